@@ -1,0 +1,3 @@
+from bco.cli import main
+
+main()

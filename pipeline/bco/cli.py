@@ -1,0 +1,417 @@
+"""The `bco` command line: one thin command per stage around the stage's core function.
+
+Each command reads its inputs through `bco.artifacts`, calls the core, writes its outputs
+atomically and prints the paths it wrote. Input problems end in a one-line `error:` message and
+exit status 2 (set BCO_DEBUG=1 for the traceback).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import click
+import typer
+
+from bco import __version__, artifacts, config
+from bco.envs import DEFAULT_ENV_ID, EnvSpec, domain_slug, parse_env_kwargs, parse_indices
+from bco.errors import BcoError
+from bco.models import Architecture, TrainConfig
+from bco.ui import info, progress_bar
+
+app = typer.Typer(
+    name="bco",
+    help="Behavioral Cloning from Observation: imitation from state-only demonstrations.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+expert_app = typer.Typer(help="Train and inspect the experts that produce demonstrations.")
+app.add_typer(expert_app, name="expert")
+
+DATA = Path("data")
+
+# Shared option declarations, so every command spells them the same way.
+EnvOpt = Annotated[str, typer.Option("--env", help="Gymnasium environment id.")]
+EnvKwargsOpt = Annotated[
+    str, typer.Option("--env-kwargs", help="Extra gymnasium.make kwargs as a JSON object.")
+]
+SeedOpt = Annotated[int, typer.Option(help="Random seed; same seed and inputs, same bytes.")]
+WorkersOpt = Annotated[int, typer.Option(help="Worker processes for rollouts; 0 = one per core.")]
+HiddenOpt = Annotated[
+    str, typer.Option(help="Hidden layer sizes, comma-separated; 'linear' for a linear model.")
+]
+ActivationOpt = Annotated[str, typer.Option(help="leaky_relu, relu or tanh.")]
+LrOpt = Annotated[float, typer.Option("--lr", help="Adam learning rate.")]
+BatchOpt = Annotated[int, typer.Option(help="Minibatch size.")]
+EpochsOpt = Annotated[int, typer.Option(help="Upper bound on training epochs.")]
+PatienceOpt = Annotated[
+    int, typer.Option(help="Stop after this many epochs without a better validation loss.")
+]
+ValOpt = Annotated[float, typer.Option(help="Share of the data held out for early stopping.")]
+
+
+def _arch(hidden: str, activation: str) -> Architecture:
+    text = hidden.strip().lower()
+    if text in ("", "linear", "none"):
+        return Architecture((), activation)
+    try:
+        sizes = tuple(int(h) for h in text.split(","))
+    except ValueError:
+        raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
+    return Architecture(sizes, activation)
+
+
+def _train_config(lr: float, batch: int, epochs: int, patience: int, val: float) -> TrainConfig:
+    return TrainConfig(
+        learning_rate=lr, batch_size=batch, max_epochs=epochs, patience=patience, val_fraction=val
+    )
+
+
+def _wrote(*paths: Path) -> None:
+    for p in paths:
+        typer.echo(f"wrote {p}")
+
+
+def _epoch_progress(description: str, max_epochs: int):
+    """Progress over epochs; early stopping ends the bar before max_epochs."""
+    return progress_bar(description, max_epochs)
+
+
+# --------------------------------------------------------------------------- explore
+
+
+@app.command()
+def explore(
+    env: EnvOpt = DEFAULT_ENV_ID,
+    env_kwargs: EnvKwargsOpt = "",
+    steps: Annotated[int, typer.Option(help="Number of environment interactions, |I_pre|.")] = 1000,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = 1,
+    out: Annotated[
+        Path | None, typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]")
+    ] = None,
+) -> None:
+    """Run a uniformly random policy for --steps interactions (the pre-demonstration data).
+
+    Example: bco explore --steps 5000
+    """
+    from bco.explore import explore as run
+
+    spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
+    out = out or DATA / domain_slug(env) / "exploration.parquet"
+    with progress_bar(f"explore {env}", steps) as advance:
+        transitions = run(spec, steps, seed, workers, advance)
+    artifacts.write_transitions(out, transitions)
+    n_eps = len(set(transitions.episode_index.tolist()))
+    info(f"{len(transitions)} transitions in {n_eps} episodes of {env}")
+    _wrote(out)
+
+
+# --------------------------------------------------------------------------- demos
+
+
+@app.command()
+def demos(
+    expert: Annotated[
+        Path | None,
+        typer.Option(help="Expert policy [default: data/experts/<domain>/policy.safetensors]"),
+    ] = None,
+    env: Annotated[str, typer.Option(help="Environment, to find the default expert.")] = DEFAULT_ENV_ID,
+    episodes: Annotated[int, typer.Option(help="Number of demonstrated trajectories.")] = 10,
+    max_transitions: Annotated[
+        int | None, typer.Option(help="Keep only the first N transitions of each trajectory.")
+    ] = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = 1,
+    out: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
+    ] = None,
+    actions_out: Annotated[
+        Path | None,
+        typer.Option(help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"),
+    ] = None,
+) -> None:
+    """Record expert trajectories as state-only demonstrations; true actions go to a withheld file."""
+    from bco.demos import record_demos
+
+    slug = domain_slug(env)
+    expert_path = expert or DATA / "experts" / slug / "policy.safetensors"
+    model = artifacts.read_model(expert_path, role="expert")
+    out = out or DATA / domain_slug(model.env.env_id) / "demos.parquet"
+    actions_out = actions_out or out.parent / "demo_actions.withheld.parquet"
+    with progress_bar("demos", episodes) as advance:
+        d, a = record_demos(model, episodes, seed, max_transitions, workers, advance)
+    d.meta["expert_sha256"] = artifacts.file_sha256(expert_path)
+    artifacts.write_demos(out, d)
+    artifacts.write_demo_actions(actions_out, a)
+    info(
+        f"{d.n_episodes} demonstrations, {len(a.actions)} transitions, "
+        f"expert mean return {d.meta['expert_mean_return']:.1f}"
+    )
+    _wrote(out, actions_out)
+
+
+# --------------------------------------------------------------------------- inverse model
+
+
+@app.command("fit-inverse-model")
+def fit_inverse_model(
+    transitions: Annotated[Path, typer.Option(help="Exploration transitions (parquet).")] = DATA
+    / "cartpole"
+    / "exploration.parquet",
+    agent_features: Annotated[
+        str, typer.Option(help="Agent-specific observation indices (0,1,6-7) or 'all'.")
+    ] = "all",
+    hidden: HiddenOpt = "linear",
+    activation: ActivationOpt = "leaky_relu",
+    lr: LrOpt = 1e-2,
+    batch_size: BatchOpt = 64,
+    max_epochs: EpochsOpt = 500,
+    patience: PatienceOpt = 20,
+    val_fraction: ValOpt = 0.3,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None,
+        typer.Option(help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"),
+    ] = None,
+) -> None:
+    """Fit the agent-specific inverse dynamics model M(a | s_t, s_t+1) on exploration data."""
+    from bco.inverse_model import fit_inverse_model as fit
+
+    data = artifacts.read_transitions(transitions)
+    indices = parse_indices(agent_features, data.env.obs_dim)
+    arch = _arch(hidden, activation)
+    cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    with _epoch_progress("fit inverse model", max_epochs) as advance:
+        model, metrics = fit(
+            data, indices, arch, cfg, seed, artifacts.file_sha256(transitions),
+            progress=lambda *_: advance(1),
+        )
+    out = out or transitions.parent / "inverse_model.safetensors"
+    metrics_out = metrics_out or transitions.parent / "metrics" / "inverse_model.json"
+    artifacts.write_model(out, model)
+    artifacts.write_json(metrics_out, metrics)
+    acc = metrics.get("val_accuracy")
+    extra = f", validation accuracy {acc:.3f}" if acc is not None else ""
+    info(f"inverse model {arch.describe()}: validation loss {metrics['val_loss']:.4f}{extra}")
+    _wrote(out, metrics_out)
+
+
+# --------------------------------------------------------------------------- inference
+
+
+@app.command("infer-demo-actions")
+def infer_demo_actions(
+    demos: Annotated[Path, typer.Option(help="State-only demos (parquet).")] = DATA
+    / "cartpole"
+    / "demos.parquet",
+    model: Annotated[
+        Path | None,
+        typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
+    ] = None,
+    iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]")
+    ] = None,
+) -> None:
+    """Infer the demonstrator's missing actions with the inverse model (writes the audit file)."""
+    from bco.infer import infer_demo_actions as infer
+
+    model = model or demos.parent / "inverse_model.safetensors"
+    d = artifacts.read_demos(demos)
+    m = artifacts.read_model(model, role="inverse_model")
+    result = infer(d, m, artifacts.file_sha256(model), iteration, str(demos))
+    out = out or demos.parent / "inferred_actions.parquet"
+    artifacts.write_inferred(out, result)
+    info(f"{len(result.actions)} actions inferred, mean confidence {result.confidence.mean():.3f}")
+    _wrote(out)
+
+
+@app.command("score-inference")
+def score_inference(
+    inferred: Annotated[Path, typer.Option(help="Inferred actions (the audit file).")] = DATA
+    / "cartpole"
+    / "inferred_actions.parquet",
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(help="Withheld true actions [default: beside, demo_actions.withheld.parquet]"),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/inference.json]")
+    ] = None,
+) -> None:
+    """Audit: compare inferred actions with the withheld true ones (never used for learning)."""
+    from bco.audit import score_inferred_actions
+
+    true_actions = true_actions or inferred.parent / "demo_actions.withheld.parquet"
+    metrics = score_inferred_actions(
+        artifacts.read_inferred(inferred), artifacts.read_demo_actions(true_actions)
+    )
+    out = out or inferred.parent / "metrics" / "inference.json"
+    artifacts.write_json(out, metrics)
+    if "accuracy" in metrics:
+        info(f"inferred actions match the true ones in {metrics['accuracy']:.1%} of transitions")
+    else:
+        info(f"inferred actions: mean absolute error {metrics['mae']:.4f}")
+    _wrote(out)
+
+
+# --------------------------------------------------------------------------- behavioral cloning
+
+
+@app.command("behavioral-clone")
+def behavioral_clone(
+    inferred: Annotated[Path, typer.Option(help="Inferred demo actions (the audit file).")] = DATA
+    / "cartpole"
+    / "inferred_actions.parquet",
+    hidden: HiddenOpt = "linear",
+    activation: ActivationOpt = "leaky_relu",
+    lr: LrOpt = 1e-2,
+    batch_size: BatchOpt = 64,
+    max_epochs: EpochsOpt = 500,
+    patience: PatienceOpt = 20,
+    val_fraction: ValOpt = 0.3,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/policy.json]")
+    ] = None,
+) -> None:
+    """Clone the policy pi(a | s) from the demo states and their inferred actions."""
+    from bco.clone import behavioral_clone as clone
+
+    x = artifacts.read_inferred(inferred)
+    arch = _arch(hidden, activation)
+    cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    with _epoch_progress("behavioral cloning", max_epochs) as advance:
+        model, metrics = clone(
+            x.env, x.obs, x.actions, arch, cfg, seed, artifacts.file_sha256(inferred),
+            progress=lambda *_: advance(1),
+        )
+    out = out or inferred.parent / "policy.safetensors"
+    metrics_out = metrics_out or inferred.parent / "metrics" / "policy.json"
+    artifacts.write_model(out, model)
+    artifacts.write_json(metrics_out, metrics)
+    info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")
+    _wrote(out, metrics_out)
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
+@app.command()
+def evaluate(
+    policy: Annotated[Path, typer.Option(help="Policy to evaluate (safetensors).")] = DATA
+    / "cartpole"
+    / "policy.safetensors",
+    episodes: Annotated[int, typer.Option(help="Evaluation episodes (the paper used 5000).")] = 100,
+    seed: Annotated[int, typer.Option(help="Episode i starts from reset(seed + i).")] = 1_000_000,
+    expert_summary: Annotated[
+        Path | None,
+        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+    ] = None,
+    stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
+    workers: WorkersOpt = 1,
+    out: Annotated[
+        Path | None, typer.Option(help="Per-episode returns [default: beside, returns.parquet]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/evaluate.json]")
+    ] = None,
+) -> None:
+    """Average return over many episodes and the score normalised to random = 0, expert = 1."""
+    from bco.evaluate import evaluate as run
+    from bco.expert import ExpertReference
+
+    model = artifacts.read_model(policy)
+    ref_path = expert_summary or DATA / "experts" / domain_slug(model.env.env_id) / "expert.json"
+    reference = ExpertReference.load(ref_path)
+    with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
+        table, metrics = run(model, episodes, seed, reference, not stochastic, workers, advance)
+    metrics["policy_sha256"] = artifacts.file_sha256(policy)
+    out = out or policy.parent / "returns.parquet"
+    metrics_out = metrics_out or policy.parent / "metrics" / "evaluate.json"
+    artifacts.write_returns(out, table)
+    artifacts.write_json(metrics_out, metrics)
+    info(
+        f"mean return {metrics['mean_return']:.2f} +/- {metrics['stderr_return']:.2f} over "
+        f"{episodes} episodes; normalized score {metrics['normalized_score']:.3f}"
+    )
+    _wrote(out, metrics_out)
+
+
+# --------------------------------------------------------------------------- experts
+
+
+@expert_app.command("train")
+def expert_train(
+    domain: Annotated[str, typer.Argument(help="Domain name in params.yaml (cartpole, ...).")],
+    params: Annotated[Path, typer.Option(help="Params file holding the domain.")] = Path("params.yaml"),
+    seed: Annotated[int | None, typer.Option(help="Training seed [default: from params]")] = None,
+    eval_episodes: Annotated[int, typer.Option(help="Episodes for the returns.")] = 100,
+    out: Annotated[
+        Path | None, typer.Option(help="Folder [default: data/experts/<domain>]")
+    ] = None,
+) -> None:
+    """Train an expert with TRPO and rl-zoo3's settings from params.yaml (minutes to hours).
+
+    Writes policy.safetensors and expert.json (deterministic expert return and random return
+    over --eval-episodes episodes, learning curve). Not part of `dvc repro`: commit the result.
+    """
+    from bco.expert import save_expert, train_expert
+
+    p = config.load_params(params)
+    dom = config.domain(p, domain)
+    expert_cfg = dom.get("expert")
+    if not expert_cfg:
+        raise BcoError(f"{params}: domain {domain!r} has no 'expert' section")
+    hyper = dict(expert_cfg["hyperparams"])
+    seed = int(expert_cfg.get("seed", 0)) if seed is None else seed
+    model, summary = train_expert(config.env_spec(dom), hyper, seed, eval_episodes, log=info)
+    out = out or DATA / "experts" / domain
+    save_expert(out, model, summary)
+    info(
+        f"expert return {summary['expert_return']:.2f}, random {summary['random_return']:.2f} "
+        f"after {summary['train_timesteps']} steps ({summary['train_seconds']} s)"
+    )
+    _wrote(out / "policy.safetensors", out / "expert.json")
+
+
+@app.callback(invoke_without_command=True)
+def _root(
+    version: Annotated[bool, typer.Option("--version", help="Print the version.")] = False,
+) -> None:
+    if version:
+        typer.echo(f"bco {__version__}")
+        raise typer.Exit()
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: user errors become one line on stderr and exit status 2."""
+    try:
+        app(args=argv, prog_name="bco", standalone_mode=False)
+    except BcoError as exc:
+        if os.environ.get("BCO_DEBUG"):
+            raise
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    except click.exceptions.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

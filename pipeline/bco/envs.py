@@ -1,0 +1,188 @@
+"""Everything that knows about environments: construction, spaces, and their description.
+
+A domain is data (a gymnasium id, kwargs and agent-specific feature indices in params.yaml),
+so a new environment needs no new code here.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from bco.errors import BcoError
+
+DEFAULT_ENV_ID = "CartPole-v1"
+
+
+@dataclass(frozen=True)
+class ActionSpace:
+    """The part of a gymnasium action space the models need: discrete n, or a box's bounds."""
+
+    kind: str  # "discrete" or "continuous"
+    n: int = 0  # number of discrete actions
+    low: tuple[float, ...] = ()
+    high: tuple[float, ...] = ()
+
+    @property
+    def is_discrete(self) -> bool:
+        return self.kind == "discrete"
+
+    @property
+    def dim(self) -> int:
+        """Width of the model head: number of classes, or number of action dimensions."""
+        return self.n if self.is_discrete else len(self.low)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ActionSpace:
+        return cls(kind=d["kind"], n=int(d["n"]), low=tuple(d["low"]), high=tuple(d["high"]))
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """How to build one environment, and what its spaces look like."""
+
+    env_id: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def make(self, render_mode: str | None = None) -> gym.Env:
+        try:
+            return gym.make(self.env_id, render_mode=render_mode, **self.kwargs)
+        except gym.error.Error as exc:
+            raise BcoError(
+                f"unknown environment {self.env_id!r} ({exc}); "
+                "pass a registered gymnasium id such as CartPole-v1 or MountainCar-v0"
+            ) from None
+        except TypeError as exc:
+            raise BcoError(f"bad env kwargs for {self.env_id}: {exc}") from None
+
+    def describe(self) -> EnvInfo:
+        env = self.make()
+        try:
+            return EnvInfo.from_env(self, env)
+        finally:
+            env.close()
+
+
+@dataclass(frozen=True)
+class EnvInfo:
+    """What artifacts record about their environment, and what loaders check against."""
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+    obs_dim: int
+    action_space: ActionSpace
+    max_episode_steps: int | None
+    dt: float  # seconds per step, for timestamps
+
+    @classmethod
+    def from_env(cls, spec: EnvSpec, env: gym.Env) -> EnvInfo:
+        obs_space = env.observation_space
+        if not isinstance(obs_space, gym.spaces.Box) or len(obs_space.shape) != 1:
+            raise BcoError(f"{spec.env_id}: only flat Box observation spaces are supported")
+        act = env.action_space
+        if isinstance(act, gym.spaces.Discrete):
+            action_space = ActionSpace(kind="discrete", n=int(act.n))
+        elif isinstance(act, gym.spaces.Box) and len(act.shape) == 1:
+            action_space = ActionSpace(
+                kind="continuous",
+                low=tuple(float(x) for x in act.low),
+                high=tuple(float(x) for x in act.high),
+            )
+        else:
+            raise BcoError(f"{spec.env_id}: only Discrete or flat Box action spaces are supported")
+        return cls(
+            env_id=spec.env_id,
+            env_kwargs=dict(spec.kwargs),
+            obs_dim=int(obs_space.shape[0]),
+            action_space=action_space,
+            max_episode_steps=env.spec.max_episode_steps if env.spec else None,
+            dt=_time_step(env),
+        )
+
+    @property
+    def spec(self) -> EnvSpec:
+        return EnvSpec(self.env_id, dict(self.env_kwargs))
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["action_space"] = self.action_space.to_dict()
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> EnvInfo:
+        return cls(
+            env_id=d["env_id"],
+            env_kwargs=dict(d.get("env_kwargs") or {}),
+            obs_dim=int(d["obs_dim"]),
+            action_space=ActionSpace.from_dict(d["action_space"]),
+            max_episode_steps=d.get("max_episode_steps"),
+            dt=float(d.get("dt", 1.0)),
+        )
+
+
+def _time_step(env: gym.Env) -> float:
+    """Seconds of simulated time per step: MuJoCo's dt, classic control's tau, else 1."""
+    base = env.unwrapped
+    for attr in ("dt", "tau"):
+        value = getattr(base, attr, None)
+        if isinstance(value, int | float):
+            return float(value)
+    return 1.0
+
+
+def parse_env_kwargs(text: str | None) -> dict[str, Any]:
+    """Environment kwargs from a JSON object on the command line."""
+    if not text:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise BcoError(f"--env-kwargs must be a JSON object: {exc}") from None
+    if not isinstance(value, dict):
+        raise BcoError("--env-kwargs must be a JSON object, such as '{\"max_episode_steps\": 200}'")
+    return value
+
+
+def domain_slug(env_id: str) -> str:
+    """Folder name for an environment's artifacts: 'CartPole-v1' -> 'cartpole'."""
+    return re.sub(r"-v\d+$", "", env_id.split("/")[-1]).lower()
+
+
+def parse_indices(text: str | None, obs_dim: int) -> tuple[int, ...]:
+    """Agent-specific feature indices from '0,1,2,3' or '0-3,6-7'; None or 'all' means every one."""
+    if text is None or text.strip().lower() in ("", "all"):
+        return tuple(range(obs_dim))
+    indices: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                indices.extend(range(lo, hi + 1))
+            else:
+                indices.append(int(part))
+        except ValueError:
+            raise BcoError(f"bad feature indices {text!r}: use a list such as 0,1,6-7") from None
+    bad = [i for i in indices if not 0 <= i < obs_dim]
+    if bad:
+        raise BcoError(f"feature indices {bad} out of range for a {obs_dim}-dim observation")
+    if len(set(indices)) != len(indices):
+        raise BcoError(f"feature indices {text!r} repeat an index")
+    return tuple(indices)
+
+
+def random_actions(action_space: ActionSpace, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n uniform random actions, drawn from our own generator so exploration is reproducible."""
+    if action_space.is_discrete:
+        return rng.integers(0, action_space.n, size=n)
+    low = np.asarray(action_space.low, dtype=np.float32)
+    high = np.asarray(action_space.high, dtype=np.float32)
+    return rng.uniform(low, high, size=(n, len(low))).astype(np.float32)

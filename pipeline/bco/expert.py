@@ -1,0 +1,190 @@
+"""Experts: TRPO (sb3-contrib, the paper's algorithm) with rl-zoo3's settings, exported to bco's
+own safetensors model so that demos never unpickle anything.
+
+Experts are inputs to the pipeline, committed in git under data/experts/<domain>/, and trained
+by `bco expert train` rather than by `dvc repro`: training takes minutes to hours.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from bco import artifacts
+from bco.envs import EnvInfo, EnvSpec
+from bco.errors import BcoError
+from bco.models import INPUT_STATE, Architecture, Model
+from bco.rollout import run_episodes
+
+POLICY_FILE = "policy.safetensors"
+SUMMARY_FILE = "expert.json"
+
+# Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
+_ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
+
+
+@dataclass(frozen=True)
+class ExpertReference:
+    """The returns that normalise scores: expert = 1, random = 0."""
+
+    expert_return: float
+    random_return: float
+
+    @classmethod
+    def load(cls, path: Path | str) -> ExpertReference:
+        data = artifacts.read_json(path, "expert summary")
+        try:
+            return cls(float(data["expert_return"]), float(data["random_return"]))
+        except KeyError as exc:
+            raise BcoError(f"{path}: expert summary lacks {exc}") from None
+
+    def normalize(self, value: float) -> float:
+        span = self.expert_return - self.random_return
+        if abs(span) < 1e-9:
+            raise BcoError("expert and random returns are equal: the score cannot be normalised")
+        return (value - self.random_return) / span
+
+
+def train_expert(
+    spec: EnvSpec,
+    hyperparams: dict[str, Any],
+    seed: int,
+    eval_episodes: int = 100,
+    log: Any = print,
+) -> tuple[Model, dict[str, Any]]:
+    """Train TRPO with the given rl-zoo3 block; return the exported policy and its summary."""
+    from sb3_contrib import TRPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    info = spec.describe()
+    n_envs = int(hyperparams.get("n_envs", 1))
+    timesteps = int(float(hyperparams["n_timesteps"]))
+    venv = make_vec_env(spec.env_id, n_envs=n_envs, seed=seed, env_kwargs=spec.kwargs)
+    normalize = bool(hyperparams.get("normalize", False))
+    if normalize:
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True)
+    kwargs = {k: v for k, v in hyperparams.items() if k not in _ZOO_KEYS}
+    if "policy_kwargs" in hyperparams:
+        kwargs["policy_kwargs"] = _policy_kwargs(hyperparams["policy_kwargs"])
+    algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
+
+    curve: list[dict[str, float]] = []
+
+    class Curve(BaseCallback):
+        def _on_rollout_end(self) -> None:
+            buf = self.model.ep_info_buffer
+            if buf:
+                mean = float(np.mean([e["r"] for e in buf]))
+                curve.append({"timesteps": int(self.num_timesteps), "mean_return": mean})
+                log(f"  {self.num_timesteps:>9d} steps  mean training return {mean:9.2f}")
+
+        def _on_step(self) -> bool:
+            return True
+
+    start = time.perf_counter()
+    algo.learn(total_timesteps=timesteps, callback=Curve())
+    train_seconds = time.perf_counter() - start
+
+    model = export_policy(algo, venv if normalize else None, info)
+    _check_export(algo, venv if normalize else None, model)
+    expert_eps = run_episodes(info, model, eval_episodes, seed=10_000 + seed, deterministic=True)
+    random_eps = run_episodes(info, None, eval_episodes, seed=20_000 + seed, deterministic=False)
+    exp_r = np.array([e.total_return for e in expert_eps])
+    rnd_r = np.array([e.total_return for e in random_eps])
+    summary = {
+        "env_id": spec.env_id,
+        "env_kwargs": spec.kwargs,
+        "algorithm": "TRPO (sb3-contrib)",
+        "hyperparams": hyperparams,
+        "seed": seed,
+        "train_timesteps": timesteps,
+        "train_seconds": round(train_seconds, 1),
+        "eval_episodes": eval_episodes,
+        "expert_return": float(exp_r.mean()),
+        "expert_return_std": float(exp_r.std()),
+        "random_return": float(rnd_r.mean()),
+        "random_return_std": float(rnd_r.std()),
+        "learning_curve": curve,
+    }
+    model.info = {"summary": {k: summary[k] for k in ("expert_return", "random_return", "seed")}}
+    return model, summary
+
+
+def _policy_kwargs(value: Any) -> dict[str, Any]:
+    """rl-zoo3 writes policy_kwargs as a Python expression; accept a mapping instead."""
+    if not isinstance(value, dict):
+        raise BcoError("expert policy_kwargs must be a mapping in params.yaml")
+    out = dict(value)
+    if "activation_fn" in out:
+        out["activation_fn"] = {"relu": nn.ReLU, "tanh": nn.Tanh}[out["activation_fn"]]
+    return out
+
+
+def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
+    """Copy an SB3 MlpPolicy actor (and VecNormalize's statistics) into a bco Model."""
+    policy = algo.policy
+    act_fn = policy.activation_fn
+    activation = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.LeakyReLU: "leaky_relu"}.get(act_fn)
+    if activation is None:
+        raise BcoError(f"cannot export an SB3 policy with activation {act_fn}")
+    linears = [m for m in policy.mlp_extractor.policy_net if isinstance(m, nn.Linear)]
+    linears.append(policy.action_net)
+    layers = [(lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy()) for lin in linears]
+    d = info.obs_dim
+    if vecnorm is not None:
+        mean = vecnorm.obs_rms.mean.astype(np.float32)
+        std = np.sqrt(vecnorm.obs_rms.var + vecnorm.epsilon).astype(np.float32)
+        clip = float(vecnorm.clip_obs)
+    else:
+        mean, std, clip = np.zeros(d, np.float32), np.ones(d, np.float32), None
+    log_std = None
+    if not info.action_space.is_discrete:
+        log_std = policy.log_std.detach().numpy().copy()
+    return Model(
+        role="expert",
+        env=info,
+        architecture=Architecture(tuple(lin.out_features for lin in linears[:-1]), activation),
+        input_kind=INPUT_STATE,
+        input_indices=tuple(range(d)),
+        input_mean=mean,
+        input_std=std,
+        layers=layers,
+        log_std=log_std,
+        input_clip=clip,
+    )
+
+
+def _check_export(algo: Any, vecnorm: Any, model: Model) -> None:
+    """The exported numpy policy must choose the same actions as SB3 itself."""
+    rng = np.random.default_rng(0)
+    env = model.env.spec.make()
+    obs = np.stack([env.observation_space.sample() for _ in range(256)]).astype(np.float32)
+    env.close()
+    obs = np.clip(obs, -10, 10)
+    sb3_in = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
+    expected, _ = algo.predict(sb3_in, deterministic=True)
+    ours = model.act(model.features(obs))
+    if model.action_space.is_discrete:
+        agree = float(np.mean(expected == ours))
+        ok = agree > 0.99
+    else:
+        low, high = np.array(model.action_space.low), np.array(model.action_space.high)
+        ok = np.allclose(np.clip(expected, low, high), ours, atol=1e-4)
+        agree = float(ok)
+    del rng
+    if not ok:
+        raise BcoError(f"exported expert disagrees with SB3 (agreement {agree:.3f})")
+
+
+def save_expert(out_dir: Path, model: Model, summary: dict[str, Any]) -> None:
+    artifacts.write_model(out_dir / POLICY_FILE, model)
+    artifacts.write_json(out_dir / SUMMARY_FILE, summary)

@@ -1,0 +1,61 @@
+"""Stage `infer-demo-actions`: the inverse model's most likely action for every demo transition.
+
+Its output is the audit file: per transition the inferred action, the model's probabilities
+(discrete) or standard deviation (continuous), a confidence, the BCO iteration and the model hash.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bco.artifacts import Demos, InferredActions, check_model_fits
+from bco.errors import BcoError
+from bco.models import INPUT_TRANSITION, Model, softmax
+
+# Continuous confidence: probability that the true action lies within this fraction of the
+# action range around the inferred mean, under the model's Gaussian.
+CONFIDENCE_BAND = 0.05
+
+
+def infer_demo_actions(
+    demos: Demos, model: Model, model_sha256: str, iteration: int = 0, demos_path: str = "demos"
+) -> InferredActions:
+    """Label each (s_t, s_t+1) pair of the demos with argmax / mean of the inverse model."""
+    if model.role != "inverse_model" or model.input_kind != INPUT_TRANSITION:
+        raise BcoError(f"expected an inverse model, got a {model.role}")
+    check_model_fits(model, demos.env, demos_path, "inverse model")
+    rows_t, rows_t1 = demos.transition_rows()
+    obs, next_obs = demos.obs[rows_t], demos.obs[rows_t1]
+    out = model.forward(model.features(obs, next_obs))
+    space = model.action_space
+    probs = std = None
+    if space.is_discrete:
+        probs = softmax(out).astype(np.float32)
+        actions = probs.argmax(axis=1)
+        confidence = probs.max(axis=1)
+    else:
+        assert model.log_std is not None
+        actions = model.act(model.features(obs, next_obs))
+        sd = np.exp(model.log_std).astype(np.float32)
+        std = np.broadcast_to(sd, actions.shape).copy()
+        band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
+        per_dim = np.array([math.erf(b / (s * math.sqrt(2))) for b, s in zip(band, sd, strict=True)])
+        # The std is input-independent (the paper's model), so what varies per row is whether the
+        # mean fell outside the action bounds and had to be clipped: that counts as no confidence.
+        inside = (out >= np.asarray(space.low)) & (out <= np.asarray(space.high))
+        confidence = (inside * per_dim).mean(axis=1)
+    return InferredActions(
+        env=demos.env,
+        episode_index=demos.episode_index[rows_t],
+        frame_index=demos.frame_index[rows_t],
+        obs=obs,
+        next_obs=next_obs,
+        actions=actions,
+        probs=probs,
+        std=std,
+        confidence=np.asarray(confidence, np.float32),
+        bco_iteration=iteration,
+        model_sha256=model_sha256,
+    )
