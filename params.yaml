@@ -89,4 +89,3 @@ domains:
       episodes: 100
       seed: 1000000
 
-workers: 1                       # rollout worker processes; 0 = one per core

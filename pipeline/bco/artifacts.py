@@ -427,7 +427,7 @@ def write_inferred(path: Path | str, x: InferredActions) -> None:
 
 def read_inferred(path: Path | str) -> InferredActions:
     required = ["episode_index", "frame_index", OBS, NEXT_OBS, "action", "confidence"]
-    f = _load(path, INFERRED, required + ["bco_iteration"])
+    f = _load(path, INFERRED, [*required, "bco_iteration"])
     d = f.env.obs_dim
     discrete = f.env.action_space.is_discrete
     extra = "action.probs" if discrete else "action.std"
@@ -505,7 +505,10 @@ def write_model(path: Path | str, m: Model) -> None:
         "producer": f"bco {__version__}",
         "role": m.role,
         "env": m.env.to_dict(),
-        "architecture": {"hidden": list(m.architecture.hidden), "activation": m.architecture.activation},
+        "architecture": {
+            "hidden": list(m.architecture.hidden),
+            "activation": m.architecture.activation,
+        },
         "input_kind": m.input_kind,
         "input_indices": list(m.input_indices),
         "input_clip": m.input_clip,

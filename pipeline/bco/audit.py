@@ -17,10 +17,16 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
         raise BcoError(
             f"inferred actions are for {inferred.env.env_id}, true actions for {true.env.env_id}"
         )
-    key = {(int(e), int(f)): i for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))}
+    key = {
+        (int(e), int(f)): i
+        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
+    }
     try:
         rows = np.array(
-            [key[(int(e), int(f))] for e, f in zip(inferred.episode_index, inferred.frame_index, strict=True)]
+            [
+                key[(int(e), int(f))]
+                for e, f in zip(inferred.episode_index, inferred.frame_index, strict=True)
+            ]
         )
     except KeyError as exc:
         raise BcoError(f"inferred transition (episode, frame) {exc} has no true action") from None
@@ -39,8 +45,12 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
         out.update(
             accuracy=float(correct.mean()),
             confusion_true_by_inferred=confusion.tolist(),
-            mean_confidence_correct=float(inferred.confidence[correct].mean()) if correct.any() else None,
-            mean_confidence_wrong=float(inferred.confidence[~correct].mean()) if (~correct).any() else None,
+            mean_confidence_correct=float(inferred.confidence[correct].mean())
+            if correct.any()
+            else None,
+            mean_confidence_wrong=float(inferred.confidence[~correct].mean())
+            if (~correct).any()
+            else None,
         )
     else:
         err = inferred.actions - truth

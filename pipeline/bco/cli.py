@@ -91,7 +91,8 @@ def explore(
     seed: SeedOpt = 0,
     workers: WorkersOpt = 1,
     out: Annotated[
-        Path | None, typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]")
+        Path | None,
+        typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]"),
     ] = None,
 ) -> None:
     """Run a uniformly random policy for --steps interactions (the pre-demonstration data).
@@ -119,7 +120,9 @@ def demos(
         Path | None,
         typer.Option(help="Expert policy [default: data/experts/<domain>/policy.safetensors]"),
     ] = None,
-    env: Annotated[str, typer.Option(help="Environment, to find the default expert.")] = DEFAULT_ENV_ID,
+    env: Annotated[
+        str, typer.Option(help="Environment, to find the default expert.")
+    ] = DEFAULT_ENV_ID,
     episodes: Annotated[int, typer.Option(help="Number of demonstrated trajectories.")] = 10,
     max_transitions: Annotated[
         int | None, typer.Option(help="Keep only the first N transitions of each trajectory.")
@@ -131,10 +134,12 @@ def demos(
     ] = None,
     actions_out: Annotated[
         Path | None,
-        typer.Option(help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"),
+        typer.Option(
+            help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"
+        ),
     ] = None,
 ) -> None:
-    """Record expert trajectories as state-only demonstrations; true actions go to a withheld file."""
+    """Record expert trajectories as state-only demos; true actions go to a withheld file."""
     from bco.demos import record_demos
 
     slug = domain_slug(env)
@@ -174,7 +179,8 @@ def fit_inverse_model(
     val_fraction: ValOpt = 0.3,
     seed: SeedOpt = 0,
     out: Annotated[
-        Path | None, typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]")
+        Path | None,
+        typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
     ] = None,
     metrics_out: Annotated[
         Path | None,
@@ -190,7 +196,12 @@ def fit_inverse_model(
     cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
     with _epoch_progress("fit inverse model", max_epochs) as advance:
         model, metrics = fit(
-            data, indices, arch, cfg, seed, artifacts.file_sha256(transitions),
+            data,
+            indices,
+            arch,
+            cfg,
+            seed,
+            artifacts.file_sha256(transitions),
             progress=lambda *_: advance(1),
         )
     out = out or transitions.parent / "inverse_model.safetensors"
@@ -217,7 +228,8 @@ def infer_demo_actions(
     ] = None,
     iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
     out: Annotated[
-        Path | None, typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]")
+        Path | None,
+        typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]"),
     ] = None,
 ) -> None:
     """Infer the demonstrator's missing actions with the inverse model (writes the audit file)."""
@@ -293,7 +305,13 @@ def behavioral_clone(
     cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
     with _epoch_progress("behavioral cloning", max_epochs) as advance:
         model, metrics = clone(
-            x.env, x.obs, x.actions, arch, cfg, seed, artifacts.file_sha256(inferred),
+            x.env,
+            x.obs,
+            x.actions,
+            arch,
+            cfg,
+            seed,
+            artifacts.file_sha256(inferred),
             progress=lambda *_: advance(1),
         )
     out = out or inferred.parent / "policy.safetensors"
@@ -354,7 +372,9 @@ def evaluate(
 @expert_app.command("train")
 def expert_train(
     domain: Annotated[str, typer.Argument(help="Domain name in params.yaml (cartpole, ...).")],
-    params: Annotated[Path, typer.Option(help="Params file holding the domain.")] = Path("params.yaml"),
+    params: Annotated[Path, typer.Option(help="Params file holding the domain.")] = Path(
+        "params.yaml"
+    ),
     seed: Annotated[int | None, typer.Option(help="Training seed [default: from params]")] = None,
     eval_episodes: Annotated[int, typer.Option(help="Episodes for the returns.")] = 100,
     out: Annotated[

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 
 from bco.envs import EnvInfo
-from bco.inverse_model import library_versions
-from bco.models import INPUT_STATE, Architecture, Model, TrainConfig, train_max_likelihood
+from bco.models import INPUT_STATE, Architecture, Model, TrainConfig
+from bco.training import library_versions, train_max_likelihood
 
 
 def behavioral_clone(
@@ -22,10 +22,13 @@ def behavioral_clone(
     progress: Any = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Fit the policy on full states and (inferred or, for the BC baseline, true) actions."""
-    result = train_max_likelihood(
-        states, actions, env.action_space, arch, config, seed, progress
-    )
-    metrics = {**result.metrics, "architecture": arch.describe(), "samples": len(states), "seed": seed}
+    result = train_max_likelihood(states, actions, env.action_space, arch, config, seed, progress)
+    metrics = {
+        **result.metrics,
+        "architecture": arch.describe(),
+        "samples": len(states),
+        "seed": seed,
+    }
     model = Model(
         role="policy",
         env=env,

@@ -26,7 +26,12 @@ def evaluate(
     if episodes <= 0:
         raise BcoError(f"--episodes must be positive, got {episodes}")
     eps = run_episodes(
-        policy.env, policy, episodes, seed, deterministic=deterministic, workers=workers,
+        policy.env,
+        policy,
+        episodes,
+        seed,
+        deterministic=deterministic,
+        workers=workers,
         progress=progress,
     )
     returns = np.array([e.total_return for e in eps])

@@ -13,8 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
-from torch import nn
 
 from bco import artifacts
 from bco.envs import EnvInfo, EnvSpec
@@ -59,6 +57,7 @@ def train_expert(
     log: Any = print,
 ) -> tuple[Model, dict[str, Any]]:
     """Train TRPO with the given rl-zoo3 block; return the exported policy and its summary."""
+    import torch
     from sb3_contrib import TRPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -121,6 +120,8 @@ def train_expert(
 
 def _policy_kwargs(value: Any) -> dict[str, Any]:
     """rl-zoo3 writes policy_kwargs as a Python expression; accept a mapping instead."""
+    from torch import nn
+
     if not isinstance(value, dict):
         raise BcoError("expert policy_kwargs must be a mapping in params.yaml")
     out = dict(value)
@@ -131,6 +132,8 @@ def _policy_kwargs(value: Any) -> dict[str, Any]:
 
 def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
     """Copy an SB3 MlpPolicy actor (and VecNormalize's statistics) into a bco Model."""
+    from torch import nn
+
     policy = algo.policy
     act_fn = policy.activation_fn
     activation = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.LeakyReLU: "leaky_relu"}.get(act_fn)
@@ -138,7 +141,9 @@ def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
         raise BcoError(f"cannot export an SB3 policy with activation {act_fn}")
     linears = [m for m in policy.mlp_extractor.policy_net if isinstance(m, nn.Linear)]
     linears.append(policy.action_net)
-    layers = [(lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy()) for lin in linears]
+    layers = [
+        (lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy()) for lin in linears
+    ]
     d = info.obs_dim
     if vecnorm is not None:
         mean = vecnorm.obs_rms.mean.astype(np.float32)
@@ -165,7 +170,6 @@ def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
 
 def _check_export(algo: Any, vecnorm: Any, model: Model) -> None:
     """The exported numpy policy must choose the same actions as SB3 itself."""
-    rng = np.random.default_rng(0)
     env = model.env.spec.make()
     obs = np.stack([env.observation_space.sample() for _ in range(256)]).astype(np.float32)
     env.close()
@@ -180,7 +184,6 @@ def _check_export(algo: Any, vecnorm: Any, model: Model) -> None:
         low, high = np.array(model.action_space.low), np.array(model.action_space.high)
         ok = np.allclose(np.clip(expected, low, high), ours, atol=1e-4)
         agree = float(ok)
-    del rng
     if not ok:
         raise BcoError(f"exported expert disagrees with SB3 (agreement {agree:.3f})")
 

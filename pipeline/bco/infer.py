@@ -41,7 +41,9 @@ def infer_demo_actions(
         sd = np.exp(model.log_std).astype(np.float32)
         std = np.broadcast_to(sd, actions.shape).copy()
         band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
-        per_dim = np.array([math.erf(b / (s * math.sqrt(2))) for b, s in zip(band, sd, strict=True)])
+        per_dim = np.array(
+            [math.erf(b / (s * math.sqrt(2))) for b, s in zip(band, sd, strict=True)]
+        )
         # The std is input-independent (the paper's model), so what varies per row is whether the
         # mean fell outside the action bounds and had to be clipped: that counts as no confidence.
         inside = (out >= np.asarray(space.low)) & (out <= np.asarray(space.high))

@@ -5,8 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 from bco.artifacts import Transitions
-from bco.models import INPUT_TRANSITION, Architecture, Model, TrainConfig, train_max_likelihood
+from bco.models import INPUT_TRANSITION, Architecture, Model, TrainConfig
 from bco.models import transition_features as _features
+from bco.training import library_versions, train_max_likelihood
 
 
 def fit_inverse_model(
@@ -49,20 +50,3 @@ def fit_inverse_model(
         },
     )
     return model, metrics
-
-
-def library_versions() -> dict[str, Any]:
-    import gymnasium
-    import numpy
-    import torch
-
-    from bco import __version__
-
-    return {
-        "versions": {
-            "bco": __version__,
-            "torch": torch.__version__.split("+")[0],
-            "numpy": numpy.__version__,
-            "gymnasium": gymnasium.__version__,
-        }
-    }

@@ -122,7 +122,9 @@ def _steps_task(args: tuple[EnvInfo, Model | None, bool, int, int]) -> list[Epis
     return out
 
 
-def _episodes_task(args: tuple[EnvInfo, Model | None, bool, list[int], int | None]) -> list[Episode]:
+def _episodes_task(
+    args: tuple[EnvInfo, Model | None, bool, list[int], int | None],
+) -> list[Episode]:
     info, model, deterministic, seeds, max_steps = args
     actor = _Actor(info, model, deterministic)
     return [_play(info, actor, s, max_steps) for s in seeds]

@@ -1,0 +1,176 @@
+"""Maximum-likelihood training of bco models with torch: Adam, early stopping, best weights."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from bco.envs import ActionSpace
+from bco.errors import BcoError
+from bco.models import Architecture, TrainConfig
+
+_ACTIVATIONS: dict[str, type[nn.Module]] = {
+    "leaky_relu": nn.LeakyReLU,
+    "relu": nn.ReLU,
+    "tanh": nn.Tanh,
+}
+
+
+@dataclass
+class TrainResult:
+    layers: list[tuple[np.ndarray, np.ndarray]]
+    log_std: np.ndarray | None
+    input_mean: np.ndarray
+    input_std: np.ndarray
+    metrics: dict[str, Any]
+
+
+class _TorchMlp(nn.Module):
+    def __init__(self, in_dim: int, out_dim: int, arch: Architecture, gaussian: bool) -> None:
+        super().__init__()
+        sizes = [in_dim, *arch.hidden, out_dim]
+        mods: list[nn.Module] = []
+        for i in range(len(sizes) - 1):
+            mods.append(nn.Linear(sizes[i], sizes[i + 1]))
+            if i < len(sizes) - 2:
+                mods.append(_ACTIVATIONS[arch.activation]())
+        self.net = nn.Sequential(*mods)
+        self.log_std = nn.Parameter(torch.zeros(out_dim)) if gaussian else None
+
+    def linears(self) -> list[nn.Linear]:
+        return [m for m in self.net if isinstance(m, nn.Linear)]
+
+    def nll(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """Per-sample negative log-likelihood of the targets."""
+        out = self.net(x)
+        if self.log_std is None:
+            return nn.functional.cross_entropy(out, y, reduction="none")
+        var = torch.exp(2 * self.log_std)
+        per_dim = 0.5 * ((y - out) ** 2 / var + 2 * self.log_std + math.log(2 * math.pi))
+        return per_dim.sum(dim=-1)
+
+
+def train_max_likelihood(
+    inputs: np.ndarray,
+    targets: np.ndarray,
+    action_space: ActionSpace,
+    arch: Architecture,
+    config: TrainConfig,
+    seed: int,
+    progress: Any = None,
+) -> TrainResult:
+    """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
+
+    The split is a seeded permutation: the first val_fraction of it validates.
+    """
+    inputs = np.asarray(inputs, dtype=np.float32)
+    n = len(inputs)
+    n_val = round(n * config.val_fraction)
+    if n < 10 or n_val < 1 or n - n_val < 1:
+        raise BcoError(f"too little data to train and validate: {n} samples (need at least 10)")
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(n)
+    val_idx, train_idx = perm[:n_val], perm[n_val:]
+
+    mean = inputs[train_idx].mean(axis=0)
+    std = inputs[train_idx].std(axis=0)
+    std = np.where(std < 1e-6, 1.0, std).astype(np.float32)  # constant features pass through
+    x = torch.from_numpy((inputs - mean) / std)
+    discrete = action_space.is_discrete
+    if discrete:
+        y = torch.from_numpy(np.asarray(targets, dtype=np.int64))
+        if int(y.min()) < 0 or int(y.max()) >= action_space.n:
+            raise BcoError(f"actions outside 0..{action_space.n - 1} in the training data")
+    else:
+        y = torch.from_numpy(np.asarray(targets, dtype=np.float32).reshape(n, -1))
+        if y.shape[1] != action_space.dim:
+            raise BcoError(f"actions have {y.shape[1]} dims, the action space {action_space.dim}")
+
+    torch.manual_seed(seed)
+    model = _TorchMlp(x.shape[1], action_space.dim, arch, gaussian=not discrete)
+    opt = torch.optim.Adam(
+        model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+    )
+    gen = torch.Generator().manual_seed(seed)
+    x_tr, y_tr = x[train_idx], y[train_idx]
+    x_va, y_va = x[val_idx], y[val_idx]
+
+    best_loss, best_epoch, best_state = math.inf, -1, None
+    history: list[float] = []
+    epoch = 0
+    for epoch in range(config.max_epochs):
+        model.train()
+        order = torch.randperm(len(x_tr), generator=gen)
+        for start in range(0, len(order), config.batch_size):
+            b = order[start : start + config.batch_size]
+            loss = model.nll(x_tr[b], y_tr[b]).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        model.eval()
+        with torch.no_grad():
+            val_loss = float(model.nll(x_va, y_va).mean())
+        if not math.isfinite(val_loss):
+            raise BcoError(
+                "training diverged (non-finite validation loss); lower the learning rate"
+            )
+        history.append(val_loss)
+        if val_loss < best_loss - 1e-7:
+            best_loss, best_epoch = val_loss, epoch
+            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        if progress is not None:
+            progress(epoch, val_loss)
+        if epoch - best_epoch >= config.patience:
+            break
+
+    assert best_state is not None
+    model.load_state_dict(best_state)
+    model.eval()
+    with torch.no_grad():
+        train_loss = float(model.nll(x_tr, y_tr).mean())
+        metrics: dict[str, Any] = {
+            "train_samples": len(train_idx),
+            "val_samples": len(val_idx),
+            "epochs_run": epoch + 1,
+            "best_epoch": best_epoch + 1,
+            "train_loss": train_loss,
+            "val_loss": best_loss,
+        }
+        if discrete:
+            metrics["train_accuracy"] = _accuracy(model, x_tr, y_tr)
+            metrics["val_accuracy"] = _accuracy(model, x_va, y_va)
+        else:
+            metrics["val_rmse"] = float(((model.net(x_va) - y_va) ** 2).mean().sqrt())
+    layers = [
+        (lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy())
+        for lin in model.linears()
+    ]
+    log_std = None if model.log_std is None else model.log_std.detach().numpy().copy()
+    if log_std is not None:
+        metrics["std"] = [float(s) for s in np.exp(log_std)]
+    return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
+
+
+def _accuracy(model: _TorchMlp, x: torch.Tensor, y: torch.Tensor) -> float:
+    return float((model.net(x).argmax(dim=-1) == y).float().mean())
+
+
+def library_versions() -> dict[str, Any]:
+    """Versions recorded in model metadata, for provenance."""
+    import gymnasium
+
+    from bco import __version__
+
+    return {
+        "versions": {
+            "bco": __version__,
+            "torch": torch.__version__.split("+")[0],
+            "numpy": np.__version__,
+            "gymnasium": gymnasium.__version__,
+        }
+    }
