@@ -1,0 +1,75 @@
+"""Shared fixtures: a small CartPole BCO(0) run built once per test session from the core
+functions and the committed expert."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+import torch
+
+from bco import artifacts
+from bco.demos import record_demos
+from bco.envs import EnvSpec
+from bco.explore import explore
+from bco.models import Architecture, TrainConfig
+
+torch.set_num_threads(1)
+
+REPO = Path(__file__).resolve().parents[1]
+CARTPOLE_EXPERT = REPO / "data" / "experts" / "cartpole"
+FAST_TRAIN = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10)
+LINEAR = Architecture(())
+
+
+@dataclass
+class CartPoleRun:
+    folder: Path
+    exploration: Path
+    demos: Path
+    withheld: Path
+    expert_summary: Path
+
+
+@pytest.fixture(scope="session")
+def cartpole_run(tmp_path_factory) -> CartPoleRun:
+    folder = tmp_path_factory.mktemp("cartpole")
+    expert = artifacts.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
+    demos, actions = record_demos(expert, episodes=3, seed=100, max_transitions=200)
+    run = CartPoleRun(
+        folder=folder,
+        exploration=folder / "exploration.parquet",
+        demos=folder / "demos.parquet",
+        withheld=folder / "demo_actions.withheld.parquet",
+        expert_summary=CARTPOLE_EXPERT / "expert.json",
+    )
+    artifacts.write_demos(run.demos, demos)
+    artifacts.write_demo_actions(run.withheld, actions)
+    artifacts.write_transitions(run.exploration, explore(EnvSpec("CartPole-v1"), 1000, seed=0))
+    return run
+
+
+@dataclass
+class CliResult:
+    code: int
+    out: str
+    err: str
+
+
+@pytest.fixture
+def cli(capsys):
+    """Run `bco ARGS...` in-process, as the console script does; return exit code and output."""
+    from bco.cli import main
+
+    def run(*args: str) -> CliResult:
+        capsys.readouterr()
+        code = 0
+        try:
+            main(list(args))
+        except SystemExit as exc:
+            code = int(exc.code or 0)
+        captured = capsys.readouterr()
+        return CliResult(code, captured.out, captured.err)
+
+    return run

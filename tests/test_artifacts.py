@@ -1,0 +1,193 @@
+"""Schemas round-trip; bad inputs are refused with one line and a non-zero exit."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from bco import artifacts
+from bco.envs import EnvSpec
+from bco.errors import BcoError
+from bco.explore import explore
+from bco.models import INPUT_TRANSITION, Architecture, Model
+
+
+def test_transitions_round_trip(tmp_path):
+    t = explore(EnvSpec("CartPole-v1"), 300, seed=3)
+    path = tmp_path / "t.parquet"
+    artifacts.write_transitions(path, t)
+    back = artifacts.read_transitions(path)
+    assert len(back) == 300
+    for name in ("obs", "actions", "next_obs", "rewards", "terminated", "truncated"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(t, name))
+    assert back.policy == ["random"] * 300
+    assert back.env == t.env
+    assert back.meta["seed"] == 3
+    cols = pq.read_schema(path).names
+    assert {"episode_index", "frame_index", "observation.state", "next.observation.state"} <= set(
+        cols
+    )
+
+
+def test_continuous_actions_round_trip(tmp_path):
+    t = explore(EnvSpec("Pendulum-v1"), 250, seed=1)
+    path = tmp_path / "p.parquet"
+    artifacts.write_transitions(path, t)
+    back = artifacts.read_transitions(path)
+    assert back.actions.shape == (250, 1)
+    np.testing.assert_array_equal(back.actions, t.actions)
+
+
+def test_demos_round_trip(cartpole_run):
+    d = artifacts.read_demos(cartpole_run.demos)
+    a = artifacts.read_demo_actions(cartpole_run.withheld)
+    rows_t, _ = d.transition_rows()
+    assert len(rows_t) == len(a.actions)  # one action per demonstrated transition
+    assert d.n_episodes == 3
+
+
+def test_model_round_trip(tmp_path):
+    rng = np.random.default_rng(0)
+    env = EnvSpec("CartPole-v1").describe()
+    m = Model(
+        role="inverse_model",
+        env=env,
+        architecture=Architecture((8,), "leaky_relu"),
+        input_kind=INPUT_TRANSITION,
+        input_indices=(0, 1, 2, 3),
+        input_mean=rng.normal(size=8).astype(np.float32),
+        input_std=np.ones(8, np.float32),
+        layers=[
+            (rng.normal(size=(8, 8)).astype(np.float32), np.zeros(8, np.float32)),
+            (rng.normal(size=(2, 8)).astype(np.float32), np.zeros(2, np.float32)),
+        ],
+        info={"note": "x"},
+    )
+    path = tmp_path / "m.safetensors"
+    artifacts.write_model(path, m)
+    back = artifacts.read_model(path, role="inverse_model")
+    x = rng.normal(size=(5, 8)).astype(np.float32)
+    np.testing.assert_array_equal(back.forward(x), m.forward(x))
+    assert back.info == {"note": "x"}
+    with pytest.raises(BcoError, match="expected a policy"):
+        artifacts.read_model(path, role="policy")
+
+
+def test_pickle_is_refused_without_running(tmp_path):
+    marker = tmp_path / "pwned"
+
+    class Evil:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    path = tmp_path / "model.safetensors"
+    path.write_bytes(pickle.dumps(Evil()))
+    with pytest.raises(BcoError, match="not a bco model"):
+        artifacts.read_model(path)
+    assert not marker.exists()
+
+
+def test_failed_write_leaves_no_partial_file(tmp_path):
+    path = tmp_path / "out.json"
+    with pytest.raises(RuntimeError), artifacts.atomic_path(path) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("boom")
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- through the CLI
+
+
+def _run(cli, *args):
+    return cli(*args)
+
+
+def test_nan_in_transitions_refused(cli, tmp_path):
+    t = explore(EnvSpec("CartPole-v1"), 200, seed=0)
+    t.obs[17, 2] = np.nan
+    bad = tmp_path / "nan.parquet"
+    artifacts.write_transitions(bad, t)
+    r = cli("fit-inverse-model", "--transitions", str(bad), "--out", str(tmp_path / "m.st"))
+    assert r.code == 2
+    assert r.err.count("\n") == 1 and "NaN" in r.err and "row 17" in r.err
+    assert "Traceback" not in r.err
+    assert not (tmp_path / "m.st").exists()
+
+
+def test_wrong_schema_refused(cli, cartpole_run, tmp_path):
+    # Demos where an exploration file is expected.
+    r = cli(
+        "fit-inverse-model", "--transitions", str(cartpole_run.demos), "--out", str(tmp_path / "m")
+    )
+    assert r.code == 2
+    assert "expected a transitions file" in r.err and r.err.count("\n") == 1
+
+
+def test_foreign_parquet_refused(cli, tmp_path):
+    path = tmp_path / "foreign.parquet"
+    pq.write_table(pa.table({"x": [1, 2, 3]}), path)
+    r = cli("infer-demo-actions", "--demos", str(path), "--model", str(path))
+    assert r.code == 2 and "not a bco artifact" in r.err
+
+
+def test_wrong_observation_size_refused(cli, tmp_path):
+    t = explore(EnvSpec("CartPole-v1"), 200, seed=0)
+    # A file that claims CartPole (4-dim) but holds 3-dim states.
+    table = pq.read_table(_write(tmp_path / "ok.parquet", t))
+    idx = table.schema.get_field_index("observation.state")
+    short = pa.FixedSizeListArray.from_arrays(pa.array(t.obs[:, :3].reshape(-1)), 3)
+    table = table.set_column(idx, "observation.state", short)
+    bad = tmp_path / "short.parquet"
+    pq.write_table(table, bad)
+    r = cli("fit-inverse-model", "--transitions", str(bad))
+    assert r.code == 2 and "has 3 values per row" in r.err and "needs 4" in r.err
+
+
+def _write(path, t):
+    artifacts.write_transitions(path, t)
+    return path
+
+
+def test_missing_file_refused(cli, tmp_path):
+    r = cli("behavioral-clone", "--inferred", str(tmp_path / "nope.parquet"))
+    assert r.code == 2 and "file not found" in r.err
+
+
+def test_unknown_environment_refused(cli, tmp_path):
+    r = cli("explore", "--env", "NoSuchEnv-v9", "--out", str(tmp_path / "x.parquet"))
+    assert r.code == 2 and "unknown environment 'NoSuchEnv-v9'" in r.err
+    assert not (tmp_path / "x.parquet").exists()
+
+
+def test_model_for_other_env_refused(cli, cartpole_run, tmp_path):
+    pend = _write(tmp_path / "pend.parquet", explore(EnvSpec("Pendulum-v1"), 200, seed=0))
+    model = tmp_path / "pend_idm.safetensors"
+    r = cli(
+        "fit-inverse-model",
+        "--transitions",
+        str(pend),
+        "--hidden",
+        "8",
+        "--max-epochs",
+        "5",
+        "--out",
+        str(model),
+    )
+    assert r.code == 0, r.err
+    out = tmp_path / "inferred.parquet"
+    r = cli(
+        "infer-demo-actions",
+        "--demos",
+        str(cartpole_run.demos),
+        "--model",
+        str(model),
+        "--out",
+        str(out),
+    )
+    assert r.code == 2
+    assert "does not fit" in r.err and "Pendulum-v1 vs CartPole-v1" in r.err
+    assert not out.exists()

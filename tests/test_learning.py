@@ -1,0 +1,117 @@
+"""The method works: inferred actions match the withheld ones, BCO(0) imitates the expert, the
+Gaussian head learns continuous inverse dynamics, and the inverse model sees only agent features."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bco import artifacts
+from bco.audit import score_inferred_actions
+from bco.clone import behavioral_clone
+from bco.envs import EnvSpec
+from bco.evaluate import evaluate
+from bco.expert import ExpertReference
+from bco.explore import explore
+from bco.infer import infer_demo_actions
+from bco.inverse_model import fit_inverse_model
+from bco.models import Architecture
+
+from .conftest import FAST_TRAIN, LINEAR
+
+
+@pytest.fixture(scope="module")
+def cartpole_bco0(cartpole_run):
+    transitions = artifacts.read_transitions(cartpole_run.exploration)
+    idm, idm_metrics = fit_inverse_model(transitions, (0, 1, 2, 3), LINEAR, FAST_TRAIN, seed=0)
+    demos = artifacts.read_demos(cartpole_run.demos)
+    inferred = infer_demo_actions(demos, idm, model_sha256="test")
+    policy, _ = behavioral_clone(
+        demos.env, inferred.obs, inferred.actions, LINEAR, FAST_TRAIN, seed=0
+    )
+    return idm, idm_metrics, inferred, policy
+
+
+def test_inverse_model_infers_cartpole_demo_actions(cartpole_bco0, cartpole_run):
+    _, idm_metrics, inferred, _ = cartpole_bco0
+    score = score_inferred_actions(inferred, artifacts.read_demo_actions(cartpole_run.withheld))
+    assert score["transitions"] == 600
+    assert score["accuracy"] >= 0.95, score
+    assert idm_metrics["val_accuracy"] >= 0.95
+    # The audit file carries probabilities that sum to one, and confidence = max probability.
+    assert inferred.probs is not None
+    np.testing.assert_allclose(inferred.probs.sum(axis=1), 1.0, atol=1e-5)
+    np.testing.assert_allclose(inferred.confidence, inferred.probs.max(axis=1))
+
+
+def test_bco0_cartpole_matches_expert_and_beats_random(cartpole_bco0, cartpole_run):
+    *_, policy = cartpole_bco0
+    reference = ExpertReference.load(cartpole_run.expert_summary)
+    _, metrics = evaluate(policy, episodes=20, seed=123, reference=reference)
+    assert metrics["normalized_score"] >= 0.95, metrics
+    assert metrics["mean_return"] > reference.random_return + 100
+
+
+def test_untrained_guessing_scores_near_zero(cartpole_run):
+    """The score is not a constant: a policy that learned nothing useful lands near random."""
+    demos = artifacts.read_demos(cartpole_run.demos)
+    rows, _ = demos.transition_rows()
+    rng = np.random.default_rng(0)
+    shuffled = rng.integers(0, 2, size=len(rows))  # labels unrelated to the states
+    policy, _ = behavioral_clone(demos.env, demos.obs[rows], shuffled, LINEAR, FAST_TRAIN, seed=0)
+    reference = ExpertReference.load(cartpole_run.expert_summary)
+    _, metrics = evaluate(policy, episodes=20, seed=5, reference=reference)
+    assert metrics["normalized_score"] < 0.5
+
+
+def test_gaussian_inverse_model_learns_pendulum():
+    """Continuous actions: Pendulum's torque is recoverable from (s, s'); the IDM finds it."""
+    data = explore(EnvSpec("Pendulum-v1"), 4000, seed=0)
+    arch = Architecture((64, 64), "leaky_relu")
+    model, metrics = fit_inverse_model(data, (0, 1, 2), arch, FAST_TRAIN, seed=0)
+    held_out = explore(EnvSpec("Pendulum-v1"), 500, seed=99)
+    pred = model.act(model.features(held_out.obs, held_out.next_obs))
+    rmse = float(np.sqrt(((pred - held_out.actions) ** 2).mean()))
+    baseline = float(held_out.actions.std())  # predicting the mean action
+    assert rmse < 0.25 * baseline, (rmse, baseline)
+    assert metrics["std"][0] < 0.5 * baseline  # the learned std shrank with the fit
+
+
+def test_inverse_model_never_sees_task_features(cartpole_run):
+    """Only the declared agent-specific indices reach the model: others can be anything."""
+    t = artifacts.read_transitions(cartpole_run.exploration)
+    model, _ = fit_inverse_model(t, (1, 3), LINEAR, FAST_TRAIN, seed=0)
+    assert model.input_indices == (1, 3)
+    assert model.layers[0][0].shape[1] == 4  # (s^a, s^a' - s^a) for two features
+    scrambled_obs, scrambled_next = t.obs.copy(), t.next_obs.copy()
+    rng = np.random.default_rng(1)
+    for a in (scrambled_obs, scrambled_next):
+        a[:, [0, 2]] = rng.normal(size=(len(a), 2)) * 1e3
+    np.testing.assert_array_equal(
+        model.forward(model.features(t.obs, t.next_obs)),
+        model.forward(model.features(scrambled_obs, scrambled_next)),
+    )
+
+
+def test_training_numpy_forward_matches_torch():
+    import torch
+
+    from bco.training import _TorchMlp
+
+    torch.manual_seed(0)
+    arch = Architecture((5, 3), "leaky_relu")
+    net = _TorchMlp(4, 2, arch, gaussian=False)
+    x = torch.randn(7, 4)
+    from bco.models import INPUT_STATE, Model
+
+    model = Model(
+        role="policy",
+        env=EnvSpec("CartPole-v1").describe(),
+        architecture=arch,
+        input_kind=INPUT_STATE,
+        input_indices=(0, 1, 2, 3),
+        input_mean=np.zeros(4, np.float32),
+        input_std=np.ones(4, np.float32),
+        layers=[(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in net.linears()],
+    )
+    np.testing.assert_allclose(model.forward(x.numpy()), net.net(x).detach().numpy(), atol=1e-5)
