@@ -75,11 +75,6 @@ def _wrote(*paths: Path) -> None:
         typer.echo(f"wrote {p}")
 
 
-def _epoch_progress(description: str, max_epochs: int):
-    """Progress over epochs; early stopping ends the bar before max_epochs."""
-    return progress_bar(description, max_epochs)
-
-
 # --------------------------------------------------------------------------- explore
 
 
@@ -194,7 +189,7 @@ def fit_inverse_model(
     indices = parse_indices(agent_features, data.env.obs_dim)
     arch = _arch(hidden, activation)
     cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
-    with _epoch_progress("fit inverse model", max_epochs) as advance:
+    with progress_bar("fit inverse model", max_epochs) as advance:
         model, metrics = fit(
             data,
             indices,
@@ -303,7 +298,7 @@ def behavioral_clone(
     x = artifacts.read_inferred(inferred)
     arch = _arch(hidden, activation)
     cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
-    with _epoch_progress("behavioral cloning", max_epochs) as advance:
+    with progress_bar("behavioral cloning", max_epochs) as advance:
         model, metrics = clone(
             x.env,
             x.obs,

@@ -8,7 +8,7 @@ import numpy as np
 
 from bco.envs import EnvInfo
 from bco.models import INPUT_STATE, Architecture, Model, TrainConfig
-from bco.training import library_versions, train_max_likelihood
+from bco.training import fit_model
 
 
 def behavioral_clone(
@@ -22,28 +22,8 @@ def behavioral_clone(
     progress: Any = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Fit the policy on full states and (inferred or, for the BC baseline, true) actions."""
-    result = train_max_likelihood(states, actions, env.action_space, arch, config, seed, progress)
-    metrics = {
-        **result.metrics,
-        "architecture": arch.describe(),
-        "samples": len(states),
-        "seed": seed,
-    }
-    model = Model(
-        role="policy",
-        env=env,
-        architecture=arch,
-        input_kind=INPUT_STATE,
-        input_indices=tuple(range(env.obs_dim)),
-        input_mean=result.input_mean,
-        input_std=result.input_std,
-        layers=result.layers,
-        log_std=result.log_std,
-        info={
-            "training_data_sha256": data_sha256,
-            "training": dict(config.__dict__),
-            "metrics": result.metrics,
-            **library_versions(),
-        },
-    )
-    return model, metrics
+    model, metrics = fit_model(
+        "policy", env, INPUT_STATE, tuple(range(env.obs_dim)), states, actions,
+        arch, config, seed, data_sha256, progress,
+    )  # fmt: skip
+    return model, {**metrics, "samples": len(states)}

@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 from bco.artifacts import Transitions
-from bco.models import INPUT_TRANSITION, Architecture, Model, TrainConfig
-from bco.models import transition_features as _features
-from bco.training import library_versions, train_max_likelihood
+from bco.models import INPUT_TRANSITION, Architecture, Model, TrainConfig, transition_features
+from bco.training import fit_model
 
 
 def fit_inverse_model(
@@ -21,32 +20,9 @@ def fit_inverse_model(
 ) -> tuple[Model, dict[str, Any]]:
     """Maximum likelihood on the agent-specific part of the states only (task features unseen)."""
     idx = list(agent_indices)
-    x = _features(transitions.obs, transitions.next_obs, idx)
-    result = train_max_likelihood(
-        x, transitions.actions, transitions.env.action_space, arch, config, seed, progress
-    )
-    metrics = {
-        **result.metrics,
-        "architecture": arch.describe(),
-        "agent_indices": idx,
-        "transitions": len(transitions),
-        "seed": seed,
-    }
-    model = Model(
-        role="inverse_model",
-        env=transitions.env,
-        architecture=arch,
-        input_kind=INPUT_TRANSITION,
-        input_indices=tuple(idx),
-        input_mean=result.input_mean,
-        input_std=result.input_std,
-        layers=result.layers,
-        log_std=result.log_std,
-        info={
-            "training_data_sha256": data_sha256,
-            "training": {k: v for k, v in config.__dict__.items()},
-            "metrics": result.metrics,
-            **library_versions(),
-        },
-    )
-    return model, metrics
+    x = transition_features(transitions.obs, transitions.next_obs, idx)
+    model, metrics = fit_model(
+        "inverse_model", transitions.env, INPUT_TRANSITION, tuple(idx), x, transitions.actions,
+        arch, config, seed, data_sha256, progress,
+    )  # fmt: skip
+    return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}

@@ -10,9 +10,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from bco.envs import ActionSpace
+from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, TrainConfig
+from bco.models import Architecture, Model, TrainConfig
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "leaky_relu": nn.LeakyReLU,
@@ -174,3 +174,38 @@ def library_versions() -> dict[str, Any]:
             "gymnasium": gymnasium.__version__,
         }
     }
+
+
+def fit_model(
+    role: str,
+    env: EnvInfo,
+    input_kind: str,
+    input_indices: tuple[int, ...],
+    inputs: np.ndarray,
+    targets: np.ndarray,
+    arch: Architecture,
+    config: TrainConfig,
+    seed: int,
+    data_sha256: str = "",
+    progress: Any = None,
+) -> tuple[Model, dict[str, Any]]:
+    """Train a model and package it with its provenance (data hash, settings, versions)."""
+    result = train_max_likelihood(inputs, targets, env.action_space, arch, config, seed, progress)
+    model = Model(
+        role=role,
+        env=env,
+        architecture=arch,
+        input_kind=input_kind,
+        input_indices=tuple(input_indices),
+        input_mean=result.input_mean,
+        input_std=result.input_std,
+        layers=result.layers,
+        log_std=result.log_std,
+        info={
+            "training_data_sha256": data_sha256,
+            "training": dict(config.__dict__),
+            "metrics": result.metrics,
+            **library_versions(),
+        },
+    )
+    return model, {**result.metrics, "architecture": arch.describe(), "seed": seed}
