@@ -102,10 +102,6 @@ def test_failed_write_leaves_no_partial_file(tmp_path):
 # --------------------------------------------------------------------------- through the CLI
 
 
-def _run(cli, *args):
-    return cli(*args)
-
-
 def test_nan_in_transitions_refused(cli, tmp_path):
     t = explore(EnvSpec("CartPole-v1"), 200, seed=0)
     t.obs[17, 2] = np.nan

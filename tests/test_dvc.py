@@ -13,32 +13,17 @@ import yaml
 
 from .conftest import REPO
 
+_TRAIN = {
+    "hidden": "linear", "activation": "leaky_relu", "lr": 0.01, "batch_size": 64,
+    "max_epochs": 30, "patience": 5, "val_fraction": 0.3, "seed": 0,
+}  # fmt: skip
 TINY = {
     "cartpole": {
         "env_id": "CartPole-v1",
         "demos": {"episodes": 2, "max_transitions": 100, "seed": 1},
         "explore": {"steps": 400, "seed": 0},
-        "inverse_model": {
-            "agent_features": "all",
-            "hidden": "linear",
-            "activation": "leaky_relu",
-            "lr": 0.01,
-            "batch_size": 64,
-            "max_epochs": 30,
-            "patience": 5,
-            "val_fraction": 0.3,
-            "seed": 0,
-        },
-        "policy": {
-            "hidden": "linear",
-            "activation": "leaky_relu",
-            "lr": 0.01,
-            "batch_size": 64,
-            "max_epochs": 30,
-            "patience": 5,
-            "val_fraction": 0.3,
-            "seed": 0,
-        },
+        "inverse_model": {"agent_features": "all", **_TRAIN},
+        "policy": dict(_TRAIN),
         "evaluate": {"episodes": 3, "seed": 5},
     }
 }

@@ -101,7 +101,6 @@ def train_max_likelihood(
     x_va, y_va = x[val_idx], y[val_idx]
 
     best_loss, best_epoch, best_state = math.inf, -1, None
-    history: list[float] = []
     epoch = 0
     for epoch in range(config.max_epochs):
         model.train()
@@ -119,7 +118,6 @@ def train_max_likelihood(
             raise BcoError(
                 "training diverged (non-finite validation loss); lower the learning rate"
             )
-        history.append(val_loss)
         if val_loss < best_loss - 1e-7:
             best_loss, best_epoch = val_loss, epoch
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
