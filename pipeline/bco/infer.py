@@ -37,16 +37,17 @@ def infer_demo_actions(
         confidence = probs.max(axis=1)
     else:
         assert model.log_std is not None
-        actions = model.act(model.features(obs, next_obs))
+        low, high = np.asarray(space.low), np.asarray(space.high)
+        actions = np.clip(out, low, high).astype(np.float32)  # the Gaussian mean, as Model.act
         sd = np.exp(model.log_std).astype(np.float32)
         std = np.broadcast_to(sd, actions.shape).copy()
-        band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
+        band = CONFIDENCE_BAND * (high - low)
         per_dim = np.array(
             [math.erf(b / (s * math.sqrt(2))) for b, s in zip(band, sd, strict=True)]
         )
         # The std is input-independent (the paper's model), so what varies per row is whether the
         # mean fell outside the action bounds and had to be clipped: that counts as no confidence.
-        inside = (out >= np.asarray(space.low)) & (out <= np.asarray(space.high))
+        inside = (out >= low) & (out <= high)
         confidence = (inside * per_dim).mean(axis=1)
     return InferredActions(
         env=demos.env,
