@@ -89,3 +89,109 @@ domains:
       episodes: 100
       seed: 1000000
 
+
+  reacher:
+    env_id: Reacher-v5
+    expert:
+      seed: 0
+      hyperparams:               # rl-zoo3 hyperparams/trpo.yml, ReacherBulletEnv-v0 (no Reacher v4/v5 entry)
+        policy: MlpPolicy
+        normalize: true
+        n_envs: 2
+        n_timesteps: 300000
+        batch_size: 128
+        n_steps: 1024
+        gamma: 0.99
+        gae_lambda: 0.95
+        sub_sampling_factor: 1
+        cg_max_steps: 25
+        cg_damping: 0.1
+        n_critic_updates: 20
+        learning_rate: 0.001
+        policy_kwargs:
+          log_std_init: -1
+          ortho_init: false
+          activation_fn: relu
+          net_arch: {pi: [256, 256], vf: [256, 256]}
+    demos:
+      episodes: 10
+      max_transitions: 50        # a Reacher episode is 50 steps; the paper's Figure 5 used 50
+      seed: 100
+    explore:
+      steps: 5000                # paper: 5000
+      seed: 0
+    inverse_model:
+      # Reacher-v5 observation: 0-1 cos(joint), 2-3 sin(joint), 4-5 target position,
+      # 6-7 joint velocities, 8-9 fingertip - target. The arm's own features are 0-3 and 6-7;
+      # the target is task-specific, so the inverse model never sees it.
+      agent_features: 0-3,6-7
+      hidden: 100,100            # paper: 2 x 100 LeakyReLU
+      activation: leaky_relu
+      lr: 0.001
+      batch_size: 64
+      max_epochs: 1000
+      patience: 30
+      val_fraction: 0.3
+      seed: 0
+    policy:
+      hidden: 32,32              # paper: 2 x 32 LeakyReLU, on the full state
+      activation: leaky_relu
+      lr: 0.001
+      batch_size: 32
+      max_epochs: 2000
+      patience: 50
+      val_fraction: 0.3
+      seed: 0
+    evaluate:
+      episodes: 1000             # 50-step episodes are cheap; the paper used 5000
+      seed: 1000000
+
+  ant:
+    env_id: Ant-v5
+    expert:
+      seed: 0
+      stop_at_return: 3000       # mean training return of the last 100 episodes
+      checkpoint_every: 250000
+      hyperparams:               # rl-zoo3 hyperparams/trpo.yml, Ant-v4, with a longer budget
+        policy: MlpPolicy
+        normalize: true
+        n_envs: 2
+        n_timesteps: 6000000
+        batch_size: 128
+        n_steps: 1024
+        gamma: 0.99
+        gae_lambda: 0.95
+        sub_sampling_factor: 1
+        cg_max_steps: 25
+        cg_damping: 0.1
+        n_critic_updates: 20
+        learning_rate: 0.001
+    demos:
+      episodes: 10
+      max_transitions: 1000      # whole 1000-step episodes (the paper's Figure 5 cut them to 50)
+      seed: 100
+    explore:
+      steps: 500000              # paper: 5e5
+      seed: 0
+    inverse_model:
+      agent_features: all        # 105-dim Ant-v5 observation, every feature is the agent's
+      hidden: 100,100
+      activation: leaky_relu
+      lr: 0.001
+      batch_size: 256
+      max_epochs: 200
+      patience: 10
+      val_fraction: 0.3
+      seed: 0
+    policy:
+      hidden: 32,32
+      activation: leaky_relu
+      lr: 0.001
+      batch_size: 64
+      max_epochs: 1000
+      patience: 30
+      val_fraction: 0.3
+      seed: 0
+    evaluate:
+      episodes: 100              # 1000-step episodes; the paper used 5000 (`--episodes 5000`)
+      seed: 1000000

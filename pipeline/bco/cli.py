@@ -84,7 +84,7 @@ def explore(
     env_kwargs: EnvKwargsOpt = "",
     steps: Annotated[int, typer.Option(help="Number of environment interactions, |I_pre|.")] = 1000,
     seed: SeedOpt = 0,
-    workers: WorkersOpt = 1,
+    workers: WorkersOpt = 0,
     out: Annotated[
         Path | None,
         typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]"),
@@ -123,7 +123,7 @@ def demos(
         int | None, typer.Option(help="Keep only the first N transitions of each trajectory.")
     ] = None,
     seed: SeedOpt = 0,
-    workers: WorkersOpt = 1,
+    workers: WorkersOpt = 0,
     out: Annotated[
         Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
     ] = None,
@@ -332,7 +332,7 @@ def evaluate(
         typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
     ] = None,
     stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
-    workers: WorkersOpt = 1,
+    workers: WorkersOpt = 0,
     out: Annotated[
         Path | None, typer.Option(help="Per-episode returns [default: beside, returns.parquet]")
     ] = None,
@@ -390,8 +390,18 @@ def expert_train(
         raise BcoError(f"{params}: domain {domain!r} has no 'expert' section")
     hyper = dict(expert_cfg["hyperparams"])
     seed = int(expert_cfg.get("seed", 0)) if seed is None else seed
-    model, summary = train_expert(config.env_spec(dom), hyper, seed, eval_episodes, log=info)
     out = out or DATA / "experts" / domain
+    stop = expert_cfg.get("stop_at_return")
+    model, summary = train_expert(
+        config.env_spec(dom),
+        hyper,
+        seed,
+        eval_episodes,
+        log=info,
+        stop_at_return=None if stop is None else float(stop),
+        checkpoint=out / "checkpoint.safetensors",
+        checkpoint_every=int(float(expert_cfg.get("checkpoint_every", 0))),
+    )
     save_expert(out, model, summary)
     info(
         f"expert return {summary['expert_return']:.2f}, random {summary['random_return']:.2f} "

@@ -55,8 +55,17 @@ def train_expert(
     seed: int,
     eval_episodes: int = 100,
     log: Any = print,
+    stop_at_return: float | None = None,
+    checkpoint: Path | None = None,
+    checkpoint_every: int = 0,
 ) -> tuple[Model, dict[str, Any]]:
-    """Train TRPO with the given rl-zoo3 block; return the exported policy and its summary."""
+    """Train TRPO with the given rl-zoo3 block; return the exported policy and its summary.
+
+    Training ends after `n_timesteps`, or earlier once the mean training return of the last 100
+    episodes reaches `stop_at_return` (a deterministic rule, unlike a wall-clock budget). Every
+    `checkpoint_every` steps the current actor is exported to `checkpoint`, so a long run that
+    has to be cut off still leaves a usable policy.
+    """
     import torch
     from sb3_contrib import TRPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -77,24 +86,41 @@ def train_expert(
     algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
 
     curve: list[dict[str, float]] = []
+    vecnorm = venv if normalize else None
+    start = time.perf_counter()
 
     class Curve(BaseCallback):
+        """Records the learning curve; stops at the target return; writes checkpoints."""
+
+        last_checkpoint = 0
+        reached = False
+
         def _on_rollout_end(self) -> None:
             buf = self.model.ep_info_buffer
-            if buf:
-                mean = float(np.mean([e["r"] for e in buf]))
-                curve.append({"timesteps": int(self.num_timesteps), "mean_return": mean})
-                log(f"  {self.num_timesteps:>9d} steps  mean training return {mean:9.2f}")
+            if not buf:
+                return
+            mean = float(np.mean([e["r"] for e in buf]))
+            elapsed = time.perf_counter() - start
+            curve.append(
+                {"timesteps": int(self.num_timesteps), "mean_return": mean, "seconds": elapsed}
+            )
+            log(f"  {self.num_timesteps:>9d} steps {elapsed:7.0f} s  training return {mean:9.2f}")
+            if stop_at_return is not None and len(buf) >= 20 and mean >= stop_at_return:
+                Curve.reached = True
+            due = self.num_timesteps - Curve.last_checkpoint >= checkpoint_every > 0
+            if checkpoint is not None and due:
+                Curve.last_checkpoint = self.num_timesteps
+                artifacts.write_model(checkpoint, export_policy(self.model, vecnorm, info))
 
         def _on_step(self) -> bool:
-            return True
+            return not Curve.reached
 
-    start = time.perf_counter()
     algo.learn(total_timesteps=timesteps, callback=Curve())
     train_seconds = time.perf_counter() - start
+    trained_steps = int(algo.num_timesteps)
 
-    model = export_policy(algo, venv if normalize else None, info)
-    _check_export(algo, venv if normalize else None, model)
+    model = export_policy(algo, vecnorm, info)
+    _check_export(algo, vecnorm, model)
     expert_eps = run_episodes(info, model, eval_episodes, seed=10_000 + seed, deterministic=True)
     random_eps = run_episodes(info, None, eval_episodes, seed=20_000 + seed, deterministic=False)
     exp_r = np.array([e.total_return for e in expert_eps])
@@ -105,7 +131,9 @@ def train_expert(
         "algorithm": "TRPO (sb3-contrib)",
         "hyperparams": hyperparams,
         "seed": seed,
-        "train_timesteps": timesteps,
+        "train_timesteps": trained_steps,
+        "max_timesteps": timesteps,
+        "stop_at_return": stop_at_return,
         "train_seconds": round(train_seconds, 1),
         "eval_episodes": eval_episodes,
         "expert_return": float(exp_r.mean()),

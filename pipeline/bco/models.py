@@ -10,6 +10,7 @@ per environment step costs far more than the arithmetic of a small MLP; training
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -76,42 +77,69 @@ class Model:
             if next_obs is None:
                 raise ValueError("an inverse model needs the next state")
             return transition_features(obs, next_obs, idx)
-        return np.asarray(obs, dtype=np.float32)[..., idx]
+        obs = np.asarray(obs, dtype=np.float32)
+        return obs if self._plan.all_inputs else obs[..., idx]
+
+    @cached_property
+    def _plan(self) -> _ForwardPlan:
+        """Arrays laid out once for the forward pass: acting calls it once per environment step."""
+        bounds = self.action_space
+        return _ForwardPlan(
+            all_inputs=self.input_indices == tuple(range(self.env.obs_dim)),
+            layers=[(w.T, b) for w, b in self.layers],
+            activation=_NUMPY_ACTIVATIONS[self.architecture.activation],
+            low=None if bounds.is_discrete else np.asarray(bounds.low, dtype=np.float32),
+            high=None if bounds.is_discrete else np.asarray(bounds.high, dtype=np.float32),
+        )
 
     def forward(self, features: np.ndarray) -> np.ndarray:
         """Logits (discrete) or Gaussian means (continuous), computed in numpy."""
+        plan = self._plan
         x = (np.asarray(features, dtype=np.float32) - self.input_mean) / self.input_std
         if self.input_clip is not None:
-            x = np.clip(x, -self.input_clip, self.input_clip)
-        act = _NUMPY_ACTIVATIONS[self.architecture.activation]
-        for i, (w, b) in enumerate(self.layers):
-            x = x @ w.T + b
-            if i < len(self.layers) - 1:
-                x = act(x)
+            x = np.minimum(np.maximum(x, -self.input_clip), self.input_clip)
+        last = len(plan.layers) - 1
+        for i, (w_t, b) in enumerate(plan.layers):
+            x = x @ w_t + b
+            if i < last:
+                x = plan.activation(x)
         return x
 
-    def act(self, features: np.ndarray) -> np.ndarray:
-        """The most likely action: argmax of the softmax, or the Gaussian mean clipped to bounds."""
-        out = self.forward(features)
-        if self.action_space.is_discrete:
+    def greedy(self, out: np.ndarray) -> np.ndarray:
+        """The most likely action for forward() outputs: argmax, or the mean clipped to bounds."""
+        plan = self._plan
+        if plan.low is None:
             return np.argmax(out, axis=-1)
-        low = np.asarray(self.action_space.low, dtype=np.float32)
-        high = np.asarray(self.action_space.high, dtype=np.float32)
-        return np.clip(out, low, high).astype(np.float32)
+        return np.minimum(np.maximum(out, plan.low), plan.high).astype(np.float32, copy=False)
 
-    def sample(self, features: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """An action drawn from the model's distribution (for stochastic rollouts)."""
-        out = self.forward(features)
-        if self.action_space.is_discrete:
+    def draw(self, out: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """An action drawn from the distribution that forward() outputs describe."""
+        plan = self._plan
+        if plan.low is None:
             probs = softmax(out)
             u = rng.random((*probs.shape[:-1], 1))
             return np.minimum((np.cumsum(probs, axis=-1) < u).sum(axis=-1), probs.shape[-1] - 1)
         assert self.log_std is not None
         noise = rng.standard_normal(out.shape).astype(np.float32)
         a = out + np.exp(self.log_std) * noise
-        low = np.asarray(self.action_space.low, dtype=np.float32)
-        high = np.asarray(self.action_space.high, dtype=np.float32)
-        return np.clip(a, low, high).astype(np.float32)
+        return np.minimum(np.maximum(a, plan.low), plan.high).astype(np.float32, copy=False)
+
+    def act(self, features: np.ndarray) -> np.ndarray:
+        """The most likely action: argmax of the softmax, or the Gaussian mean clipped to bounds."""
+        return self.greedy(self.forward(features))
+
+    def sample(self, features: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """An action drawn from the model's distribution (for stochastic rollouts)."""
+        return self.draw(self.forward(features), rng)
+
+
+@dataclass(frozen=True)
+class _ForwardPlan:
+    all_inputs: bool
+    layers: list[tuple[np.ndarray, np.ndarray]]
+    activation: Any
+    low: np.ndarray | None  # None for discrete actions
+    high: np.ndarray | None
 
 
 def transition_features(obs: np.ndarray, next_obs: np.ndarray, idx: list[int]) -> np.ndarray:
@@ -127,7 +155,8 @@ def softmax(logits: np.ndarray) -> np.ndarray:
 
 
 _NUMPY_ACTIVATIONS = {
-    "leaky_relu": lambda x: np.where(x > 0, x, 0.01 * x),
+    # max(x, 0.01 x) equals the leaky ReLU for a slope below 1, in two array operations, not three
+    "leaky_relu": lambda x: np.maximum(x, 0.01 * x),
     "relu": lambda x: np.maximum(x, 0),
     "tanh": np.tanh,
 }

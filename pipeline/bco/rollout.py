@@ -13,6 +13,7 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
 from bco.artifacts import Transitions
@@ -43,66 +44,98 @@ class Episode:
         return float(self.rewards.sum(dtype=np.float64))
 
 
-class _Actor:
-    """Chooses actions: uniformly at random, or from a model (deterministic or sampled)."""
+_ENV_CACHE: dict[str, list[gym.Env]] = {}
 
-    def __init__(self, info: EnvInfo, model: Model | None, deterministic: bool) -> None:
-        self.info = info
-        self.model = model
-        self.deterministic = deterministic
-
-    def __call__(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        if self.model is None:
-            return random_actions(self.info.action_space, rng, 1)[0]
-        features = self.model.features(obs[None, :])
-        if self.deterministic:
-            return self.model.act(features)[0]
-        return self.model.sample(features, rng)[0]
+# Random actions are drawn from each episode's generator in blocks: one call per block instead of
+# one per step. The block size is part of what makes a seed reproduce its actions, so it is fixed.
+RANDOM_BLOCK = 64
 
 
-_ENV_CACHE: dict[str, object] = {}
-
-
-def _env_for(spec: EnvSpec):
+def _envs_for(spec: EnvSpec, n: int) -> list[gym.Env]:
+    """n environments of one spec, kept for the life of the (worker) process."""
     key = repr((spec.env_id, sorted(spec.kwargs.items())))
-    if key not in _ENV_CACHE:
-        _ENV_CACHE[key] = spec.make()
-    return _ENV_CACHE[key]
+    envs = _ENV_CACHE.setdefault(key, [])
+    while len(envs) < n:
+        envs.append(spec.make())
+    return envs[:n]
 
 
-def _step_action(a: np.ndarray, info: EnvInfo):
-    return int(a) if info.action_space.is_discrete else np.asarray(a, dtype=np.float32)
+class _RandomActions:
+    """Uniform random actions of one episode, from that episode's own generator."""
+
+    def __init__(self, info: EnvInfo, rng: np.random.Generator) -> None:
+        self.space = info.action_space
+        self.rng = rng
+        self.block: np.ndarray | list = []
+        self.pos = 0
+
+    def next(self):
+        if self.pos == len(self.block):
+            block = random_actions(self.space, self.rng, RANDOM_BLOCK)
+            self.block = block.tolist() if self.space.is_discrete else block
+            self.pos = 0
+        self.pos += 1
+        return self.block[self.pos - 1]
 
 
 def _play(
     info: EnvInfo,
-    actor: _Actor,
-    seed: int,
+    model: Model | None,
+    deterministic: bool,
+    seeds: list[int],
     max_steps: int | None,
-) -> Episode:
-    """One episode from reset(seed), cut after max_steps if given (then flagged truncated)."""
-    env = _env_for(info.spec)
-    rng = np.random.default_rng([seed, 0xB0C])
-    obs, _ = env.reset(seed=seed)
-    states = [np.asarray(obs, dtype=np.float32)]
-    actions, rewards = [], []
-    terminated = truncated = False
-    while not (terminated or truncated):
-        a = actor(states[-1], rng)
-        obs, r, terminated, truncated, _ = env.step(_step_action(a, info))
-        states.append(np.asarray(obs, dtype=np.float32))
-        actions.append(a)
-        rewards.append(r)
-        if max_steps is not None and len(rewards) >= max_steps and not terminated:
-            truncated = True
-    act_arr = np.asarray(actions)
-    if info.action_space.is_discrete:
-        act_arr = act_arr.astype(np.int64)
-    else:
-        act_arr = act_arr.astype(np.float32).reshape(len(actions), -1)
-    return Episode(
-        seed, np.stack(states), act_arr, np.asarray(rewards, np.float64), terminated, truncated
-    )
+) -> list[Episode]:
+    """One episode per seed, from reset(seed), cut after max_steps if given (then truncated).
+
+    The episodes run in lock-step on one environment each, so a policy's forward pass is one
+    batched numpy call per step for all of them rather than one call per episode and step.
+    """
+    envs = _envs_for(info.spec, len(seeds))
+    rngs = [np.random.default_rng([seed, 0xB0C]) for seed in seeds]
+    randoms = [_RandomActions(info, rng) for rng in rngs] if model is None else []
+    discrete = info.action_space.is_discrete
+    states: list[list[np.ndarray]] = []
+    for env, seed in zip(envs, seeds, strict=True):
+        obs, _ = env.reset(seed=seed)
+        states.append([np.asarray(obs, dtype=np.float32)])
+    actions: list[list] = [[] for _ in seeds]
+    rewards: list[list[float]] = [[] for _ in seeds]
+    ended: list[tuple[bool, bool]] = [(False, False)] * len(seeds)
+    active = list(range(len(seeds)))
+    while active:
+        if model is None:
+            chosen = [randoms[i].next() for i in active]
+        else:
+            out = model.forward(model.features(np.stack([states[i][-1] for i in active])))
+            if deterministic:
+                chosen = list(model.greedy(out))
+            else:
+                chosen = [model.draw(out[j], rngs[i]) for j, i in enumerate(active)]
+        still = []
+        for i, a in zip(active, chosen, strict=True):
+            obs, r, terminated, truncated, _ = envs[i].step(int(a) if discrete else a)
+            states[i].append(np.asarray(obs, dtype=np.float32))
+            actions[i].append(a)
+            rewards[i].append(r)
+            if max_steps is not None and len(rewards[i]) >= max_steps and not terminated:
+                truncated = True
+            if terminated or truncated:
+                ended[i] = (bool(terminated), bool(truncated))
+            else:
+                still.append(i)
+        active = still
+    episodes = []
+    for i, seed in enumerate(seeds):
+        if discrete:
+            act_arr = np.asarray(actions[i], dtype=np.int64)
+        else:
+            act_arr = np.asarray(actions[i], dtype=np.float32).reshape(len(actions[i]), -1)
+        episodes.append(
+            Episode(
+                seed, np.stack(states[i]), act_arr, np.asarray(rewards[i], np.float64), *ended[i]
+            )
+        )
+    return episodes
 
 
 # --------------------------------------------------------------------------- tasks
@@ -110,12 +143,12 @@ def _play(
 
 def _steps_task(args: tuple[EnvInfo, Model | None, bool, int, int]) -> list[Episode]:
     info, model, deterministic, shard_seed, steps = args
-    actor = _Actor(info, model, deterministic)
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
-        ep = _play(info, actor, shard_seed * 100_003 + k, max_steps=remaining)
+        # Sequential: each episode may use only the steps that the previous ones left.
+        [ep] = _play(info, model, deterministic, [shard_seed * 100_003 + k], max_steps=remaining)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -126,8 +159,7 @@ def _episodes_task(
     args: tuple[EnvInfo, Model | None, bool, list[int], int | None],
 ) -> list[Episode]:
     info, model, deterministic, seeds, max_steps = args
-    actor = _Actor(info, model, deterministic)
-    return [_play(info, actor, s, max_steps) for s in seeds]
+    return _play(info, model, deterministic, seeds, max_steps)
 
 
 def _map(fn, tasks: list, workers: int, progress: ProgressFn | None, units: Iterable[int]):

@@ -1,0 +1,136 @@
+"""Rollout speed: exploration and evaluation steps/s beside the raw env.step rate, in one run.
+
+For each domain it measures, in this order and on this machine:
+  raw       a single process stepping the environment with pre-drawn random actions, nothing else
+  explore   `bco.explore` (uniform random policy), with `--workers` processes
+  evaluate  `bco.evaluate`'s rollouts of a policy of the pipeline's architecture (2x32 for the
+            MuJoCo domains), with `--workers` processes
+and prints each rate with its ratio to raw x workers (the goal: >= 0.85). Machines are noisy, so
+only the ratios are meant to be compared, and only within one run.
+
+    python scripts/benchmark_rollouts.py                    # all four domains, all cores
+    python scripts/benchmark_rollouts.py --domains ant --seconds 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bco import config
+from bco.envs import EnvInfo, random_actions
+from bco.evaluate import evaluate
+from bco.explore import explore
+from bco.models import INPUT_STATE, Architecture, Model
+
+
+def raw_step_rate(info: EnvInfo, seconds: float) -> float:
+    """Steps per second of the bare environment in this process (actions drawn beforehand)."""
+    env = info.spec.make()
+    actions = random_actions(info.action_space, np.random.default_rng(0), 4096)
+    if info.action_space.is_discrete:
+        actions = [int(a) for a in actions]
+    env.reset(seed=0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for a in actions[:512]:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        steps += 512
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def untrained_policy(info: EnvInfo, hidden: tuple[int, ...], seed: int = 0) -> Model:
+    """A policy of the pipeline's shape with random weights: the same arithmetic per step."""
+    rng = np.random.default_rng(seed)
+    sizes = [info.obs_dim, *hidden, info.action_space.dim]
+    layers = [
+        (rng.normal(0, 1 / np.sqrt(n_in), (n_out, n_in)).astype(np.float32),
+         np.zeros(n_out, np.float32))
+        for n_in, n_out in itertools.pairwise(sizes)
+    ]  # fmt: skip
+    continuous = not info.action_space.is_discrete
+    return Model(
+        role="policy",
+        env=info,
+        architecture=Architecture(hidden, "leaky_relu"),
+        input_kind=INPUT_STATE,
+        input_indices=tuple(range(info.obs_dim)),
+        input_mean=np.zeros(info.obs_dim, np.float32),
+        input_std=np.ones(info.obs_dim, np.float32),
+        layers=layers,
+        log_std=np.zeros(info.action_space.dim, np.float32) if continuous else None,
+    )
+
+
+def hidden_of(domain: dict) -> tuple[int, ...]:
+    text = str(domain["policy"]["hidden"])
+    return () if text == "linear" else tuple(int(h) for h in text.split(","))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--domains", default="cartpole,mountaincar,reacher,ant")
+    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--seconds", type=float, default=5.0, help="target length of each timing")
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    args = parser.parse_args(argv)
+
+    params = config.load_params(args.params)
+    rows = []
+    header = f"{'domain':<12}{'raw/s':>10}{'explore/s':>12}{'ratio':>7}"
+    header += f"{'evaluate/s':>12}{'ratio':>7}"
+    print(f"workers {args.workers}, cores {os.cpu_count()}; ratio = rate / (raw x workers)")
+    print(header)
+    for name in args.domains.split(","):
+        dom = config.domain(params, name)
+        info = config.env_spec(dom).describe()
+        raw = raw_step_rate(info, args.seconds)
+        target = raw * args.workers * args.seconds  # steps for about `seconds` of rollouts
+
+        steps = int(max(20_000, target))
+        start = time.perf_counter()
+        explore(info.spec, steps, seed=0, workers=args.workers)
+        explore_rate = steps / (time.perf_counter() - start)
+
+        policy = untrained_policy(info, hidden_of(dom))
+        episode_len = info.max_episode_steps or 1000
+        episodes = int(max(2 * args.workers, target // episode_len))
+        start = time.perf_counter()
+        table, _ = evaluate(policy, episodes, seed=0, reference=None, workers=args.workers)
+        eval_rate = int(table.lengths.sum()) / (time.perf_counter() - start)
+
+        row = {
+            "domain": name,
+            "env_id": info.env_id,
+            "workers": args.workers,
+            "raw_steps_per_s": raw,
+            "explore_steps_per_s": explore_rate,
+            "explore_ratio": explore_rate / (raw * args.workers),
+            "evaluate_steps_per_s": eval_rate,
+            "evaluate_ratio": eval_rate / (raw * args.workers),
+        }
+        rows.append(row)
+        print(
+            f"{name:<12}{raw:>10.0f}{explore_rate:>12.0f}{row['explore_ratio']:>7.2f}"
+            f"{eval_rate:>12.0f}{row['evaluate_ratio']:>7.2f}",
+            flush=True,
+        )
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
