@@ -49,7 +49,7 @@ stages:
     foreach: ${domains}
     do:
       cmd: >-
-        bco infer-demo-actions --demos data/${key}/demos.parquet
+        bco infer-demo-actions --demos data/${key}/demos.parquet --episodes ${item.demos.used}
         --model data/${key}/inverse_model.safetensors --out data/${key}/inferred_actions.parquet
       deps:
         - data/${key}/demos.parquet
@@ -107,3 +107,175 @@ stages:
       metrics:
         - data/${key}/metrics/evaluate.json:
             cache: false
+
+  # BCO(alpha) for cartpole: one stage per alpha x demo count, named improve-cartpole@<alpha>-<demos>.
+  # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
+  improve-cartpole:
+    matrix:
+      alpha: ${bco_alpha.alphas}
+      demos: ${domains.cartpole.bco_alpha.demo_counts}
+    cmd: >-
+      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos}
+      --exploration data/cartpole/exploration.parquet
+      --inverse-model data/cartpole/inverse_model.safetensors --demos data/cartpole/demos.parquet
+      --expert-summary data/experts/cartpole/expert.json
+      --max-iterations ${domains.cartpole.bco_alpha.max_iterations}
+      --patience ${domains.cartpole.bco_alpha.patience}
+      --eval-episodes ${domains.cartpole.bco_alpha.eval_episodes}
+      --final-episodes ${domains.cartpole.evaluate.episodes} --final-seed ${domains.cartpole.evaluate.seed}
+      --hidden ${domains.cartpole.policy.hidden} --activation ${domains.cartpole.policy.activation}
+      --lr ${domains.cartpole.policy.lr} --batch-size ${domains.cartpole.policy.batch_size}
+      --max-epochs ${domains.cartpole.policy.max_epochs}
+      --policy-patience ${domains.cartpole.policy.patience}
+      --val-fraction ${domains.cartpole.policy.val_fraction}
+      --idm-lr ${domains.cartpole.inverse_model.lr}
+      --idm-batch-size ${domains.cartpole.inverse_model.batch_size}
+      --idm-max-epochs ${domains.cartpole.bco_alpha.idm_max_epochs}
+      --idm-patience ${domains.cartpole.bco_alpha.idm_patience}
+      --seed ${domains.cartpole.bco_alpha.seed}
+      --out data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+    deps:
+      - data/cartpole/exploration.parquet
+      - data/cartpole/inverse_model.safetensors
+      - data/cartpole/demos.parquet
+      - data/experts/cartpole/expert.json
+    outs:
+      - data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
+    metrics:
+      - data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
+          cache: false
+    plots:
+      - data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
+          cache: false
+          x: post_demo_interactions
+          y: normalized_score
+
+  # BCO(alpha) for mountaincar: one stage per alpha x demo count, named improve-mountaincar@<alpha>-<demos>.
+  # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
+  improve-mountaincar:
+    matrix:
+      alpha: ${bco_alpha.alphas}
+      demos: ${domains.mountaincar.bco_alpha.demo_counts}
+    cmd: >-
+      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos}
+      --exploration data/mountaincar/exploration.parquet
+      --inverse-model data/mountaincar/inverse_model.safetensors --demos data/mountaincar/demos.parquet
+      --expert-summary data/experts/mountaincar/expert.json
+      --max-iterations ${domains.mountaincar.bco_alpha.max_iterations}
+      --patience ${domains.mountaincar.bco_alpha.patience}
+      --eval-episodes ${domains.mountaincar.bco_alpha.eval_episodes}
+      --final-episodes ${domains.mountaincar.evaluate.episodes} --final-seed ${domains.mountaincar.evaluate.seed}
+      --hidden ${domains.mountaincar.policy.hidden} --activation ${domains.mountaincar.policy.activation}
+      --lr ${domains.mountaincar.policy.lr} --batch-size ${domains.mountaincar.policy.batch_size}
+      --max-epochs ${domains.mountaincar.policy.max_epochs}
+      --policy-patience ${domains.mountaincar.policy.patience}
+      --val-fraction ${domains.mountaincar.policy.val_fraction}
+      --idm-lr ${domains.mountaincar.inverse_model.lr}
+      --idm-batch-size ${domains.mountaincar.inverse_model.batch_size}
+      --idm-max-epochs ${domains.mountaincar.bco_alpha.idm_max_epochs}
+      --idm-patience ${domains.mountaincar.bco_alpha.idm_patience}
+      --seed ${domains.mountaincar.bco_alpha.seed}
+      --out data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+    deps:
+      - data/mountaincar/exploration.parquet
+      - data/mountaincar/inverse_model.safetensors
+      - data/mountaincar/demos.parquet
+      - data/experts/mountaincar/expert.json
+    outs:
+      - data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
+    metrics:
+      - data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
+          cache: false
+    plots:
+      - data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
+          cache: false
+          x: post_demo_interactions
+          y: normalized_score
+
+  # BCO(alpha) for reacher: one stage per alpha x demo count, named improve-reacher@<alpha>-<demos>.
+  # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
+  improve-reacher:
+    matrix:
+      alpha: ${bco_alpha.alphas}
+      demos: ${domains.reacher.bco_alpha.demo_counts}
+    cmd: >-
+      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos}
+      --exploration data/reacher/exploration.parquet
+      --inverse-model data/reacher/inverse_model.safetensors --demos data/reacher/demos.parquet
+      --expert-summary data/experts/reacher/expert.json
+      --max-iterations ${domains.reacher.bco_alpha.max_iterations}
+      --patience ${domains.reacher.bco_alpha.patience}
+      --eval-episodes ${domains.reacher.bco_alpha.eval_episodes}
+      --final-episodes ${domains.reacher.evaluate.episodes} --final-seed ${domains.reacher.evaluate.seed}
+      --hidden ${domains.reacher.policy.hidden} --activation ${domains.reacher.policy.activation}
+      --lr ${domains.reacher.policy.lr} --batch-size ${domains.reacher.policy.batch_size}
+      --max-epochs ${domains.reacher.policy.max_epochs}
+      --policy-patience ${domains.reacher.policy.patience}
+      --val-fraction ${domains.reacher.policy.val_fraction}
+      --idm-lr ${domains.reacher.inverse_model.lr}
+      --idm-batch-size ${domains.reacher.inverse_model.batch_size}
+      --idm-max-epochs ${domains.reacher.bco_alpha.idm_max_epochs}
+      --idm-patience ${domains.reacher.bco_alpha.idm_patience}
+      --seed ${domains.reacher.bco_alpha.seed}
+      --out data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+    deps:
+      - data/reacher/exploration.parquet
+      - data/reacher/inverse_model.safetensors
+      - data/reacher/demos.parquet
+      - data/experts/reacher/expert.json
+    outs:
+      - data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
+    metrics:
+      - data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
+          cache: false
+    plots:
+      - data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
+          cache: false
+          x: post_demo_interactions
+          y: normalized_score
+
+  # BCO(alpha) for ant: one stage per alpha x demo count, named improve-ant@<alpha>-<demos>.
+  # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
+  improve-ant:
+    matrix:
+      alpha: ${bco_alpha.alphas}
+      demos: ${domains.ant.bco_alpha.demo_counts}
+    cmd: >-
+      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos}
+      --exploration data/ant/exploration.parquet
+      --inverse-model data/ant/inverse_model.safetensors --demos data/ant/demos.parquet
+      --expert-summary data/experts/ant/expert.json
+      --max-iterations ${domains.ant.bco_alpha.max_iterations}
+      --patience ${domains.ant.bco_alpha.patience}
+      --eval-episodes ${domains.ant.bco_alpha.eval_episodes}
+      --final-episodes ${domains.ant.evaluate.episodes} --final-seed ${domains.ant.evaluate.seed}
+      --hidden ${domains.ant.policy.hidden} --activation ${domains.ant.policy.activation}
+      --lr ${domains.ant.policy.lr} --batch-size ${domains.ant.policy.batch_size}
+      --max-epochs ${domains.ant.policy.max_epochs}
+      --policy-patience ${domains.ant.policy.patience}
+      --val-fraction ${domains.ant.policy.val_fraction}
+      --idm-lr ${domains.ant.inverse_model.lr}
+      --idm-batch-size ${domains.ant.inverse_model.batch_size}
+      --idm-max-epochs ${domains.ant.bco_alpha.idm_max_epochs}
+      --idm-patience ${domains.ant.bco_alpha.idm_patience}
+      --seed ${domains.ant.bco_alpha.seed}
+      --out data/ant/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+    deps:
+      - data/ant/exploration.parquet
+      - data/ant/inverse_model.safetensors
+      - data/ant/demos.parquet
+      - data/experts/ant/expert.json
+    outs:
+      - data/ant/bco_alpha/a${item.alpha}-d${item.demos}
+    metrics:
+      - data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
+          cache: false
+    plots:
+      - data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
+          cache: false
+          x: post_demo_interactions
+          y: normalized_score

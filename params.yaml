@@ -19,7 +19,8 @@ domains:
         learning_rate: 0.001
         n_critic_updates: 20
     demos:
-      episodes: 10
+      episodes: 10               # recorded; the largest demo count below
+      used: 10                   # BCO(0) uses the first `used` trajectories
       max_transitions: 500       # per trajectory; a CartPole episode is at most 500 steps
       seed: 100
     explore:
@@ -47,6 +48,14 @@ domains:
     evaluate:
       episodes: 100              # the paper used 5000
       seed: 1000000
+    bco_alpha:                 # `bco improve`, one run per alpha x demo count
+      demo_counts: [10]
+      max_iterations: 30
+      patience: 15               # iterations without a better per-iteration score
+      eval_episodes: 20          # per iteration, to judge improvement (counted apart)
+      idm_max_epochs: 100         # each refit continues from the previous model
+      idm_patience: 5
+      seed: 0
 
   mountaincar:
     env_id: MountainCar-v0
@@ -61,6 +70,7 @@ domains:
         n_critic_updates: 20
     demos:
       episodes: 10
+      used: 10
       max_transitions: 200
       seed: 100
     explore:
@@ -88,6 +98,14 @@ domains:
     evaluate:
       episodes: 100
       seed: 1000000
+    bco_alpha:                 # `bco improve`, one run per alpha x demo count
+      demo_counts: [1, 4, 7, 10]
+      max_iterations: 60
+      patience: 15               # iterations without a better per-iteration score
+      eval_episodes: 20          # per iteration, to judge improvement (counted apart)
+      idm_max_epochs: 100         # each refit continues from the previous model
+      idm_patience: 5
+      seed: 0
 
 
   reacher:
@@ -114,7 +132,8 @@ domains:
           activation_fn: relu
           net_arch: {pi: [256, 256], vf: [256, 256]}
     demos:
-      episodes: 10
+      episodes: 15
+      used: 10
       max_transitions: 50        # a Reacher episode is 50 steps; the paper's Figure 5 used 50
       seed: 100
     explore:
@@ -145,6 +164,14 @@ domains:
     evaluate:
       episodes: 1000             # 50-step episodes are cheap; the paper used 5000
       seed: 1000000
+    bco_alpha:                 # `bco improve`, one run per alpha x demo count
+      demo_counts: [1, 5, 10, 15]
+      max_iterations: 60
+      patience: 15               # iterations without a better per-iteration score
+      eval_episodes: 100          # per iteration, to judge improvement (counted apart)
+      idm_max_epochs: 100         # each refit continues from the previous model
+      idm_patience: 5
+      seed: 0
 
   ant:
     env_id: Ant-v5
@@ -167,7 +194,8 @@ domains:
         n_critic_updates: 20
         learning_rate: 0.001
     demos:
-      episodes: 10
+      episodes: 20
+      used: 10
       max_transitions: 1000      # whole 1000-step episodes (the paper's Figure 5 cut them to 50)
       seed: 100
     explore:
@@ -195,3 +223,16 @@ domains:
     evaluate:
       episodes: 100              # 1000-step episodes; the paper used 5000 (`--episodes 5000`)
       seed: 1000000
+    bco_alpha:                 # `bco improve`, one run per alpha x demo count
+      demo_counts: [5, 10, 15, 20]
+      max_iterations: 20
+      patience: 15               # iterations without a better per-iteration score
+      eval_episodes: 10          # per iteration, to judge improvement (counted apart)
+      idm_max_epochs: 20         # each refit continues from the previous model
+      idm_patience: 5
+      seed: 0
+
+# BCO(alpha): the paper's Table 1 values. M = alpha * |I_pre| post-demonstration interactions per
+# iteration; each domain's bco_alpha block sets its demo counts and stopping rules.
+bco_alpha:
+  alphas: [0.002, 0.004, 0.01]

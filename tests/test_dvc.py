@@ -20,11 +20,20 @@ _TRAIN = {
 TINY = {
     "cartpole": {
         "env_id": "CartPole-v1",
-        "demos": {"episodes": 2, "max_transitions": 100, "seed": 1},
+        "demos": {"episodes": 2, "used": 2, "max_transitions": 100, "seed": 1},
         "explore": {"steps": 400, "seed": 0},
         "inverse_model": {"agent_features": "all", **_TRAIN},
         "policy": dict(_TRAIN),
         "evaluate": {"episodes": 3, "seed": 5},
+        "bco_alpha": {
+            "demo_counts": [1],
+            "max_iterations": 2,
+            "patience": 5,
+            "eval_episodes": 2,
+            "idm_max_epochs": 5,
+            "idm_patience": 2,
+            "seed": 0,
+        },
     }
 }
 
@@ -42,10 +51,21 @@ def _ran(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
+def _pipeline_for(domains: set[str]) -> dict:
+    """The repository's dvc.yaml without the per-domain BCO(alpha) blocks of other domains."""
+    pipeline = yaml.safe_load((REPO / "dvc.yaml").read_text())
+    pipeline["stages"] = {
+        name: stage
+        for name, stage in pipeline["stages"].items()
+        if not name.startswith("improve-") or name.removeprefix("improve-") in domains
+    }
+    return pipeline
+
+
 def test_repro_and_selective_rerun(tmp_path):
-    shutil.copy(REPO / "dvc.yaml", tmp_path / "dvc.yaml")
+    (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(_pipeline_for({"cartpole"})))
     shutil.copytree(REPO / "data" / "experts" / "cartpole", tmp_path / "data/experts/cartpole")
-    params = {"domains": TINY}
+    params = {"domains": TINY, "bco_alpha": {"alphas": [0.01]}}
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     _dvc(tmp_path, "init", "--no-scm", "-q")
 
@@ -61,7 +81,7 @@ def test_repro_and_selective_rerun(tmp_path):
             "behavioral-clone",
             "evaluate",
         )
-    }
+    } | {"improve-cartpole@0.01-1"}
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
     for key in (
         "mean_return",
@@ -73,6 +93,17 @@ def test_repro_and_selective_rerun(tmp_path):
     ):
         assert key in metrics
     assert _ran(_dvc(tmp_path, "repro")) == set()  # nothing changed, nothing reruns
+    improve = yaml.safe_load(
+        (tmp_path / "data/cartpole/metrics/bco_alpha/a0.01-d1.json").read_text()
+    )
+    for key in ("normalized_score", "post_demo_interactions", "iterations", "episodes"):
+        assert key in improve
+
+    # A new alpha value runs its own BCO(alpha) stage and nothing of BCO(0).
+    params["bco_alpha"]["alphas"] = [0.01, 0.02]
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status")
+    assert _ran(_dvc(tmp_path, "repro")) == {"improve-cartpole@0.02-1"}
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -80,7 +111,13 @@ def test_repro_and_selective_rerun(tmp_path):
     assert "fit-inverse-model@cartpole" in second
     assert "explore@cartpole" not in second and "demos@cartpole" not in second
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
+    assert {"improve-cartpole@0.01-1", "improve-cartpole@0.02-1"} <= second  # new BCO(0) IDM
 
     params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    assert _ran(_dvc(tmp_path, "repro")) == {"evaluate@cartpole"}
+    # The final evaluation of BCO(alpha) follows the same protocol, so it reruns too; nothing else.
+    assert _ran(_dvc(tmp_path, "repro")) == {
+        "evaluate@cartpole",
+        "improve-cartpole@0.01-1",
+        "improve-cartpole@0.02-1",
+    }

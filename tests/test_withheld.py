@@ -93,11 +93,13 @@ def test_audit_is_the_reader_of_withheld_actions(cli, cartpole_run, tmp_path, op
 
 def test_pipeline_wires_withheld_actions_only_into_audits():
     stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    bodies = {name: stage.get("do", stage) for name, stage in stages.items()}  # foreach or matrix
+    assert any(name.startswith("improve-") for name in bodies)
     readers = {
         name
-        for name, stage in stages.items()
-        if WITHHELD_MARK in str(stage["do"].get("deps", []))
-        or (WITHHELD_MARK in stage["do"]["cmd"] and name != "demos")
+        for name, body in bodies.items()
+        if WITHHELD_MARK in str(body.get("deps", []))
+        or (WITHHELD_MARK in body["cmd"] and name != "demos")
     }
     assert readers == {"score-inference"}
     assert Path(REPO / "dvc.yaml").exists()

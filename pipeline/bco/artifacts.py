@@ -13,6 +13,7 @@ import contextlib
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -39,6 +40,7 @@ DEMOS = "bco.demos"
 DEMO_ACTIONS = "bco.demo_actions"
 INFERRED = "bco.inferred_actions"
 RETURNS = "bco.episode_returns"
+ITERATIONS = "bco.improve_iterations"
 
 OBS = "observation.state"
 NEXT_OBS = "next.observation.state"
@@ -62,7 +64,25 @@ def atomic_path(path: Path | str) -> Iterator[Path]:
         tmp_path.unlink(missing_ok=True)
 
 
-def write_json(path: Path | str, data: dict[str, Any]) -> None:
+@contextlib.contextmanager
+def atomic_dir(path: Path | str) -> Iterator[Path]:
+    """Yield a temporary folder beside `path`; it replaces `path` only if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield tmp
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+            os.replace(path, old / path.name)
+            shutil.rmtree(old)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+
+
+def write_json(path: Path | str, data: dict[str, Any] | list[Any]) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
 
@@ -230,6 +250,25 @@ class Transitions:
     def __len__(self) -> int:
         return len(self.obs)
 
+    def extend(self, more: Transitions) -> Transitions:
+        """These transitions followed by `more` (same environment), episodes kept apart."""
+        if more.env != self.env:
+            raise BcoError(f"cannot append {more.env.env_id} transitions to {self.env.env_id}")
+        offset = int(self.episode_index.max()) + 1 if len(self) else 0
+        return Transitions(
+            env=self.env,
+            episode_index=np.concatenate([self.episode_index, more.episode_index + offset]),
+            frame_index=np.concatenate([self.frame_index, more.frame_index]),
+            obs=np.concatenate([self.obs, more.obs]),
+            actions=np.concatenate([self.actions, more.actions]),
+            next_obs=np.concatenate([self.next_obs, more.next_obs]),
+            rewards=np.concatenate([self.rewards, more.rewards]),
+            terminated=np.concatenate([self.terminated, more.terminated]),
+            truncated=np.concatenate([self.truncated, more.truncated]),
+            policy=[*self.policy, *more.policy],
+            meta=dict(self.meta),
+        )
+
 
 _TRANSITION_COLUMNS = [
     "episode_index",
@@ -302,6 +341,24 @@ class Demos:
     @property
     def n_episodes(self) -> int:
         return len(np.unique(self.episode_index))
+
+    def first_episodes(self, n: int, source: str = "demos") -> Demos:
+        """The first n demonstrated trajectories (in file order), for runs over demo counts."""
+        episodes = list(dict.fromkeys(self.episode_index.tolist()))
+        if not 0 < n <= len(episodes):
+            raise BcoError(
+                f"{source}: asked for {n} demo trajectories, the file has {len(episodes)}"
+            )
+        keep = np.isin(self.episode_index, episodes[:n])
+        return Demos(
+            env=self.env,
+            episode_index=self.episode_index[keep],
+            frame_index=self.frame_index[keep],
+            obs=self.obs[keep],
+            terminated=self.terminated[keep],
+            truncated=self.truncated[keep],
+            meta={**self.meta, "episodes_used": n},
+        )
 
     def transition_rows(self) -> tuple[np.ndarray, np.ndarray]:
         """Row numbers (t, t+1) of every consecutive pair of frames inside one episode."""
@@ -483,6 +540,37 @@ def read_returns(path: Path | str) -> EpisodeReturns:
     )
 
 
+# --------------------------------------------------------------------------- BCO(alpha) iterations
+
+ITERATION_COLUMNS = {
+    "iteration": pa.int64(),
+    "post_demo_interactions": pa.int64(),
+    "idm_samples": pa.int64(),
+    "mean_return": pa.float64(),
+    "stderr_return": pa.float64(),
+    "normalized_score": pa.float64(),
+    "idm_val_loss": pa.float64(),
+    "changed_share": pa.float64(),
+    "evaluation_interactions": pa.int64(),
+}
+
+
+def write_iterations(
+    path: Path | str, env: EnvInfo, rows: list[dict[str, Any]], meta: dict
+) -> None:
+    """One row per BCO(alpha) iteration (iteration 0 is BCO(0) on the same demos)."""
+    columns = {
+        name: pa.array([row[name] for row in rows], type=kind)
+        for name, kind in ITERATION_COLUMNS.items()
+    }
+    _write_table(path, columns, _meta(ITERATIONS, env, meta))
+
+
+def read_iterations(path: Path | str) -> list[dict[str, Any]]:
+    f = _load(path, ITERATIONS, list(ITERATION_COLUMNS))
+    return f.table.select(list(ITERATION_COLUMNS)).to_pylist()
+
+
 # --------------------------------------------------------------------------- models
 
 MODEL_FORMAT = "bco.model"
@@ -490,6 +578,18 @@ MODEL_FORMAT = "bco.model"
 
 def write_model(path: Path | str, m: Model) -> None:
     """Save weights as safetensors; the description lives in the header as JSON."""
+    data = model_bytes(m)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def model_sha256(m: Model) -> str:
+    """The sha256 the model's file would have: identifies models that exist only in memory."""
+    return hashlib.sha256(model_bytes(m)).hexdigest()
+
+
+def model_bytes(m: Model) -> bytes:
+    """The model file's content: safetensors weights with a JSON description in the header."""
     tensors: dict[str, np.ndarray] = {
         "input.mean": m.input_mean.astype(np.float32),
         "input.std": m.input_std.astype(np.float32),
@@ -515,9 +615,7 @@ def write_model(path: Path | str, m: Model) -> None:
         "n_layers": len(m.layers),
         "info": m.info,
     }
-    data = save(tensors, metadata={"bco": json.dumps(header, sort_keys=True)})
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data)
+    return save(tensors, metadata={"bco": json.dumps(header, sort_keys=True)})
 
 
 def read_model(path: Path | str, role: str | None = None) -> Model:

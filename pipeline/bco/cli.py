@@ -222,6 +222,9 @@ def infer_demo_actions(
         typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
     ] = None,
     iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
+    episodes: Annotated[
+        int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
+    ] = 0,
     out: Annotated[
         Path | None,
         typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]"),
@@ -232,6 +235,8 @@ def infer_demo_actions(
 
     model = model or demos.parent / "inverse_model.safetensors"
     d = artifacts.read_demos(demos)
+    if episodes:
+        d = d.first_episodes(episodes, str(demos))
     m = artifacts.read_model(model, role="inverse_model")
     result = infer(d, m, artifacts.file_sha256(model), iteration, str(demos))
     out = out or demos.parent / "inferred_actions.parquet"
@@ -359,6 +364,165 @@ def evaluate(
         f"{episodes} episodes; normalized score {metrics['normalized_score']:.3f}"
     )
     _wrote(out, metrics_out)
+
+
+# --------------------------------------------------------------------------- BCO(alpha)
+
+
+@app.command()
+def improve(
+    alpha: Annotated[
+        float, typer.Option(help="Post-demo interactions per iteration, as a share of |I_pre|.")
+    ] = 0.004,
+    exploration: Annotated[
+        Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
+    ] = DATA / "cartpole" / "exploration.parquet",
+    inverse_model: Annotated[
+        Path | None,
+        typer.Option(help="BCO(0)'s inverse model [default: beside --exploration]"),
+    ] = None,
+    demos: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
+    ] = None,
+    demo_episodes: Annotated[
+        int, typer.Option(help="Use the first N demo trajectories; 0 = all.")
+    ] = 0,
+    expert_summary: Annotated[
+        Path | None,
+        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+    ] = None,
+    max_iterations: Annotated[int, typer.Option(help="Iteration budget.")] = 50,
+    patience: Annotated[
+        int, typer.Option(help="Stop after this many iterations without a better score.")
+    ] = 10,
+    max_post_interactions: Annotated[
+        int, typer.Option(help="Post-demo interaction budget; 0 = none.")
+    ] = 0,
+    target_score: Annotated[
+        float, typer.Option(help="Stop once an iteration scores this (normalized); 0 = never.")
+    ] = 0.0,
+    eval_episodes: Annotated[int, typer.Option(help="Episodes judging each iteration.")] = 20,
+    final_episodes: Annotated[
+        int, typer.Option(help="Episodes of the final evaluation of the best policy.")
+    ] = 100,
+    final_seed: Annotated[int, typer.Option(help="Seed of the final evaluation.")] = 1_000_000,
+    hidden: HiddenOpt = "linear",
+    activation: ActivationOpt = "leaky_relu",
+    lr: LrOpt = 1e-2,
+    batch_size: BatchOpt = 64,
+    max_epochs: EpochsOpt = 500,
+    policy_patience: PatienceOpt = 20,
+    val_fraction: ValOpt = 0.3,
+    idm_lr: Annotated[float, typer.Option(help="Adam learning rate of the IDM refits.")] = 1e-2,
+    idm_batch_size: Annotated[int, typer.Option(help="Minibatch size of the IDM refits.")] = 64,
+    idm_max_epochs: Annotated[int, typer.Option(help="Epoch bound of each IDM refit.")] = 100,
+    idm_patience: Annotated[int, typer.Option(help="Early-stopping patience of refits.")] = 5,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"),
+    ] = None,
+    metrics_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
+        ),
+    ] = None,
+) -> None:
+    """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
+
+    Writes iterations.parquet, the audit file of every iteration under inferred/, policy_best,
+    policy_final and the last inverse model into the run folder; a metrics JSON; and the
+    iteration table again as <metrics>.iterations.json for `dvc plots`.
+    Example: bco improve --alpha 0.004 --exploration data/mountaincar/exploration.parquet
+    """
+    from bco.evaluate import evaluate as run_evaluation
+    from bco.expert import ExpertReference
+    from bco.improve import ImproveSettings
+    from bco.improve import improve as run
+
+    folder = exploration.parent
+    idm_path = inverse_model or folder / "inverse_model.safetensors"
+    t = artifacts.read_transitions(exploration)
+    idm = artifacts.read_model(idm_path, role="inverse_model")
+    d_all = artifacts.read_demos(demos or folder / "demos.parquet")
+    d = d_all.first_episodes(demo_episodes) if demo_episodes else d_all
+    n_demos = d.n_episodes
+    ref_path = expert_summary or DATA / "experts" / domain_slug(d.env.env_id) / "expert.json"
+    reference = ExpertReference.load(ref_path)
+    settings = ImproveSettings(
+        alpha=alpha,
+        max_iterations=max_iterations,
+        patience=patience,
+        max_post_interactions=max_post_interactions or None,
+        target_score=target_score or None,
+        eval_episodes=eval_episodes,
+        seed=seed,
+        workers=workers,
+    )
+    policy_cfg = _train_config(lr, batch_size, max_epochs, policy_patience, val_fraction)
+    idm_cfg = _train_config(idm_lr, idm_batch_size, idm_max_epochs, idm_patience, val_fraction)
+    label = f"a{alpha:g}-d{n_demos}"
+    with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
+
+        def report(row: dict) -> None:
+            advance(1)
+            info(
+                f"iteration {row['iteration']:>3}: {row['post_demo_interactions']:>8} post-demo "
+                f"interactions, score {row['normalized_score']:.3f}, "
+                f"{row['changed_share']:.1%} of inferred actions changed"
+            )
+
+        result = run(
+            t, idm, d, reference, settings, _arch(hidden, activation), policy_cfg, idm_cfg, report
+        )
+    _, final = run_evaluation(
+        result.best_policy, final_episodes, final_seed, reference, True, workers
+    )
+    metrics = {
+        "env_id": d.env.env_id,
+        "alpha": alpha,
+        "demo_episodes": n_demos,
+        "pre_demo_interactions": result.pre_demo_interactions,
+        "interactions_per_iteration": result.meta["interactions_per_iteration"],
+        "post_demo_interactions": result.post_demo_interactions,
+        "post_demo_interactions_to_best": result.post_demo_interactions_to_best,
+        "evaluation_interactions": int(result.rows[-1]["evaluation_interactions"]),
+        "iterations": len(result.rows) - 1,
+        "best_iteration": result.best_iteration,
+        "stop_reason": result.stop_reason,
+        "bco0_iteration_score": result.rows[0]["normalized_score"],
+        "best_iteration_score": result.rows[result.best_iteration]["normalized_score"],
+        "episodes": final["episodes"],
+        "mean_return": final["mean_return"],
+        "stderr_return": final["stderr_return"],
+        "expert_return": final["expert_return"],
+        "random_return": final["random_return"],
+        "normalized_score": final["normalized_score"],
+    }
+    out = out or folder / "bco_alpha" / label
+    metrics_out = metrics_out or folder / "metrics" / "bco_alpha" / f"{label}.json"
+    with artifacts.atomic_dir(out) as tmp:
+        run_meta = {k: metrics[k] for k in ("alpha", "demo_episodes", "stop_reason")}
+        artifacts.write_iterations(tmp / "iterations.parquet", d.env, result.rows, run_meta)
+        for audit in result.inferred:
+            artifacts.write_inferred(
+                tmp / "inferred" / f"iteration-{audit.bco_iteration:03d}.parquet", audit
+            )
+        artifacts.write_model(tmp / "policy_best.safetensors", result.best_policy)
+        artifacts.write_model(tmp / "policy_final.safetensors", result.final_policy)
+        artifacts.write_model(tmp / "inverse_model_final.safetensors", result.final_inverse_model)
+    plots_out = metrics_out.with_suffix(".iterations.json")
+    artifacts.write_json(plots_out, result.rows)
+    artifacts.write_json(metrics_out, metrics)
+    info(
+        f"BCO({alpha:g}), {n_demos} demos: best iteration {result.best_iteration} of "
+        f"{metrics['iterations']} ({result.stop_reason}); {metrics['post_demo_interactions']} "
+        f"post-demo interactions; normalized score {metrics['normalized_score']:.3f} over "
+        f"{final_episodes} episodes"
+    )
+    _wrote(out, metrics_out, plots_out)
 
 
 # --------------------------------------------------------------------------- experts

@@ -20,10 +20,14 @@ def behavioral_clone(
     seed: int,
     data_sha256: str = "",
     progress: Any = None,
+    init: Model | None = None,
 ) -> tuple[Model, dict[str, Any]]:
-    """Fit the policy on full states and (inferred or, for the BC baseline, true) actions."""
+    """Fit the policy on full states and (inferred or, for the BC baseline, true) actions.
+
+    `init` continues training an existing policy (BCO(alpha)'s "improve the policy").
+    """
     model, metrics = fit_model(
         "policy", env, INPUT_STATE, tuple(range(env.obs_dim)), states, actions,
-        arch, config, seed, data_sha256, progress,
+        arch, config, seed, data_sha256, progress, init,
     )  # fmt: skip
     return model, {**metrics, "samples": len(states)}

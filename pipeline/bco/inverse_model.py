@@ -17,12 +17,16 @@ def fit_inverse_model(
     seed: int,
     data_sha256: str = "",
     progress: Any = None,
+    init: Model | None = None,
 ) -> tuple[Model, dict[str, Any]]:
-    """Maximum likelihood on the agent-specific part of the states only (task features unseen)."""
+    """Maximum likelihood on the agent-specific part of the states only (task features unseen).
+
+    `init` continues training an existing inverse model on (more) data instead of starting anew.
+    """
     idx = list(agent_indices)
     x = transition_features(transitions.obs, transitions.next_obs, idx)
     model, metrics = fit_model(
         "inverse_model", transitions.env, INPUT_TRANSITION, tuple(idx), x, transitions.actions,
-        arch, config, seed, data_sha256, progress,
+        arch, config, seed, data_sha256, progress, init,
     )  # fmt: skip
     return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}

@@ -154,12 +154,17 @@ def softmax(logits: np.ndarray) -> np.ndarray:
     return e / e.sum(axis=-1, keepdims=True)
 
 
-_NUMPY_ACTIVATIONS = {
+def _leaky_relu(x: np.ndarray) -> np.ndarray:
     # max(x, 0.01 x) equals the leaky ReLU for a slope below 1, in two array operations, not three
-    "leaky_relu": lambda x: np.maximum(x, 0.01 * x),
-    "relu": lambda x: np.maximum(x, 0),
-    "tanh": np.tanh,
-}
+    return np.maximum(x, 0.01 * x)
+
+
+def _relu(x: np.ndarray) -> np.ndarray:
+    return np.maximum(x, 0)
+
+
+# Named functions, not lambdas: models (and their cached forward plan) travel to worker processes.
+_NUMPY_ACTIVATIONS = {"leaky_relu": _leaky_relu, "relu": _relu, "tanh": np.tanh}
 
 
 @dataclass(frozen=True)

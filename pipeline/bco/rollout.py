@@ -230,6 +230,65 @@ def run_episodes(
     return [ep for chunk in results for ep in chunk]
 
 
+class ContinuingRollout:
+    """Interaction that carries on across calls, as BCO(alpha)'s loop needs.
+
+    Each call runs the given policy for n more steps from wherever the previous call stopped,
+    resetting only when an episode ends, so small per-iteration budgets still reach the later
+    parts of episodes. Episode k starts from reset(seed + k).
+    """
+
+    def __init__(self, info: EnvInfo, seed: int) -> None:
+        self.info = info
+        self.seed = seed
+        self.env = info.spec.make()
+        self.rng = np.random.default_rng([seed, 0xB0C])
+        self.episode = -1
+        self._start_episode()
+
+    def _start_episode(self) -> None:
+        self.episode += 1
+        obs, _ = self.env.reset(seed=self.seed + self.episode)
+        self.obs = np.asarray(obs, dtype=np.float32)
+        self.frame = 0
+
+    def run(self, model: Model, steps: int, label: str, deterministic: bool = False) -> Transitions:
+        """The next `steps` interactions of `model` (sampled actions unless deterministic)."""
+        discrete = self.info.action_space.is_discrete
+        cols: dict[str, list] = {
+            k: [] for k in ("ep", "frame", "obs", "act", "next", "rew", "term", "trunc")
+        }
+        for _ in range(steps):
+            out = model.forward(model.features(self.obs[None, :]))
+            a = (model.greedy(out) if deterministic else model.draw(out, self.rng))[0]
+            obs, r, terminated, truncated, _ = self.env.step(int(a) if discrete else a)
+            next_obs = np.asarray(obs, dtype=np.float32)
+            for key, value in zip(
+                cols,
+                (self.episode, self.frame, self.obs, a, next_obs, r, terminated, truncated),
+                strict=True,
+            ):
+                cols[key].append(value)
+            self.frame += 1
+            if terminated or truncated:
+                self._start_episode()
+            else:
+                self.obs = next_obs
+        actions = np.asarray(cols["act"], dtype=np.int64 if discrete else np.float32)
+        return Transitions(
+            env=self.info,
+            episode_index=np.asarray(cols["ep"], np.int64),
+            frame_index=np.asarray(cols["frame"], np.int64),
+            obs=np.stack(cols["obs"]),
+            actions=actions if discrete else actions.reshape(steps, -1),
+            next_obs=np.stack(cols["next"]),
+            rewards=np.asarray(cols["rew"], np.float32),
+            terminated=np.asarray(cols["term"], bool),
+            truncated=np.asarray(cols["trunc"], bool),
+            policy=[label] * steps,
+        )
+
+
 def episodes_to_transitions(
     info: EnvInfo, episodes: list[Episode], label: str, first_episode: int = 0
 ) -> Transitions:

@@ -63,10 +63,13 @@ def train_max_likelihood(
     config: TrainConfig,
     seed: int,
     progress: Any = None,
+    init: Model | None = None,
 ) -> TrainResult:
     """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
 
-    The split is a seeded permutation: the first val_fraction of it validates.
+    The split is a seeded permutation: the first val_fraction of it validates. With `init`,
+    training continues from that model's weights and input normalisation (BCO(alpha)'s
+    "improve the model"), and the result is never worse on validation than where it started.
     """
     inputs = np.asarray(inputs, dtype=np.float32)
     n = len(inputs)
@@ -77,9 +80,12 @@ def train_max_likelihood(
     perm = rng.permutation(n)
     val_idx, train_idx = perm[:n_val], perm[n_val:]
 
-    mean = inputs[train_idx].mean(axis=0)
-    std = inputs[train_idx].std(axis=0)
-    std = np.where(std < 1e-6, 1.0, std).astype(np.float32)  # constant features pass through
+    if init is not None:
+        mean, std = init.input_mean, init.input_std
+    else:
+        mean = inputs[train_idx].mean(axis=0)
+        std = inputs[train_idx].std(axis=0)
+        std = np.where(std < 1e-6, 1.0, std).astype(np.float32)  # constant features pass through
     x = torch.from_numpy((inputs - mean) / std)
     discrete = action_space.is_discrete
     if discrete:
@@ -93,6 +99,8 @@ def train_max_likelihood(
 
     torch.manual_seed(seed)
     model = _TorchMlp(x.shape[1], action_space.dim, arch, gaussian=not discrete)
+    if init is not None:
+        _load_weights(model, init)
     opt = torch.optim.Adam(
         model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
     )
@@ -101,6 +109,10 @@ def train_max_likelihood(
     x_va, y_va = x[val_idx], y[val_idx]
 
     best_loss, best_epoch, best_state = math.inf, -1, None
+    if init is not None:
+        with torch.no_grad():
+            best_loss = float(model.nll(x_va, y_va).mean())
+        best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
     epoch = 0
     for epoch in range(config.max_epochs):
         model.train()
@@ -154,6 +166,22 @@ def train_max_likelihood(
     return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
 
 
+def _load_weights(net: _TorchMlp, model: Model) -> None:
+    linears = net.linears()
+    shapes = [lin.weight.shape for lin in linears]
+    if [tuple(w.shape) for w, _ in model.layers] != [tuple(s) for s in shapes]:
+        raise BcoError(
+            f"cannot continue training a {model.architecture.describe()} model as "
+            f"{[tuple(s) for s in shapes]}: the architectures differ"
+        )
+    with torch.no_grad():
+        for lin, (w, b) in zip(linears, model.layers, strict=True):
+            lin.weight.copy_(torch.from_numpy(np.asarray(w, np.float32)))
+            lin.bias.copy_(torch.from_numpy(np.asarray(b, np.float32)))
+        if net.log_std is not None and model.log_std is not None:
+            net.log_std.copy_(torch.from_numpy(np.asarray(model.log_std, np.float32)))
+
+
 def _accuracy(model: _TorchMlp, x: torch.Tensor, y: torch.Tensor) -> float:
     return float((model.net(x).argmax(dim=-1) == y).float().mean())
 
@@ -186,9 +214,12 @@ def fit_model(
     seed: int,
     data_sha256: str = "",
     progress: Any = None,
+    init: Model | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Train a model and package it with its provenance (data hash, settings, versions)."""
-    result = train_max_likelihood(inputs, targets, env.action_space, arch, config, seed, progress)
+    result = train_max_likelihood(
+        inputs, targets, env.action_space, arch, config, seed, progress, init
+    )
     model = Model(
         role=role,
         env=env,

@@ -1,0 +1,71 @@
+"""Reacher: continuous actions and agent-specific features, with the committed expert."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from bco import artifacts, config
+from bco.demos import record_demos
+from bco.envs import parse_indices
+from bco.explore import explore
+from bco.inverse_model import fit_inverse_model
+from bco.models import Architecture, TrainConfig
+
+from .conftest import REPO
+
+# Reacher-v5's observation, from gymnasium's documentation: 0-1 cos(joint angles), 2-3 sin,
+# 4-5 target x, y, 6-7 joint velocities, 8-9 fingertip - target x, y.
+TASK_FEATURES = (4, 5, 8, 9)
+ARM_FEATURES = (0, 1, 2, 3, 6, 7)
+
+
+@pytest.fixture(scope="module")
+def reacher():
+    params = config.domain(yaml.safe_load((REPO / "params.yaml").read_text()), "reacher")
+    spec = config.env_spec(params)
+    indices = parse_indices(params["inverse_model"]["agent_features"], 10)
+    exploration = explore(spec, 5000, seed=0)
+    arch = Architecture((100, 100), "leaky_relu")
+    train = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30)
+    model, metrics = fit_inverse_model(exploration, indices, arch, train, seed=0)
+    return params, indices, model, metrics
+
+
+def test_params_declare_only_the_arms_features(reacher):
+    _, indices, model, metrics = reacher
+    assert indices == ARM_FEATURES
+    assert not set(indices) & set(TASK_FEATURES)
+    assert model.input_indices == ARM_FEATURES  # recorded in the model's metadata
+    assert metrics["agent_indices"] == list(ARM_FEATURES)
+    assert model.layers[0][0].shape[1] == 2 * len(ARM_FEATURES)
+
+
+def test_inverse_model_output_ignores_the_target(reacher):
+    _, _, model, _ = reacher
+    t = explore(model.env.spec, 300, seed=7)
+    obs, next_obs = t.obs.copy(), t.next_obs.copy()
+    rng = np.random.default_rng(3)
+    for a in (obs, next_obs):
+        a[:, list(TASK_FEATURES)] = rng.normal(size=(len(a), len(TASK_FEATURES))) * 100
+    np.testing.assert_array_equal(
+        model.forward(model.features(t.obs, t.next_obs)),
+        model.forward(model.features(obs, next_obs)),
+    )
+
+
+def test_inverse_model_recovers_expert_torques(reacher):
+    """Trained on random torques only, it labels the expert's demos far better than guessing."""
+    _, _, model, _ = reacher
+    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    demos, true = record_demos(expert, episodes=10, seed=100, max_transitions=50)
+    rows_t, rows_t1 = demos.transition_rows()
+    pred = model.act(model.features(demos.obs[rows_t], demos.obs[rows_t1]))
+    # The expert's torques are small (std about 0.07 of a [-1, 1] range), so the test is whether
+    # the inferred torques track the true ones, dimension by dimension.
+    corr = [np.corrcoef(pred[:, i], true.actions[:, i])[0, 1] for i in range(2)]
+    error = np.abs(pred - true.actions).mean(axis=0)
+    guess = np.abs(true.actions - true.actions.mean(axis=0)).mean(axis=0)
+    assert min(corr) > 0.75, corr
+    assert error.mean() < 0.6 * guess.mean(), (error, guess)
