@@ -130,8 +130,8 @@ stages:
       --val-fraction ${domains.cartpole.policy.val_fraction}
       --idm-lr ${domains.cartpole.inverse_model.lr}
       --idm-batch-size ${domains.cartpole.inverse_model.batch_size}
-      --idm-max-epochs ${domains.cartpole.bco_alpha.idm_max_epochs}
-      --idm-patience ${domains.cartpole.bco_alpha.idm_patience}
+      --refit-max-epochs ${domains.cartpole.bco_alpha.refit_max_epochs}
+      --refit-patience ${domains.cartpole.bco_alpha.refit_patience}
       --seed ${domains.cartpole.bco_alpha.seed}
       --out data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
@@ -173,8 +173,8 @@ stages:
       --val-fraction ${domains.mountaincar.policy.val_fraction}
       --idm-lr ${domains.mountaincar.inverse_model.lr}
       --idm-batch-size ${domains.mountaincar.inverse_model.batch_size}
-      --idm-max-epochs ${domains.mountaincar.bco_alpha.idm_max_epochs}
-      --idm-patience ${domains.mountaincar.bco_alpha.idm_patience}
+      --refit-max-epochs ${domains.mountaincar.bco_alpha.refit_max_epochs}
+      --refit-patience ${domains.mountaincar.bco_alpha.refit_patience}
       --seed ${domains.mountaincar.bco_alpha.seed}
       --out data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
@@ -216,8 +216,8 @@ stages:
       --val-fraction ${domains.reacher.policy.val_fraction}
       --idm-lr ${domains.reacher.inverse_model.lr}
       --idm-batch-size ${domains.reacher.inverse_model.batch_size}
-      --idm-max-epochs ${domains.reacher.bco_alpha.idm_max_epochs}
-      --idm-patience ${domains.reacher.bco_alpha.idm_patience}
+      --refit-max-epochs ${domains.reacher.bco_alpha.refit_max_epochs}
+      --refit-patience ${domains.reacher.bco_alpha.refit_patience}
       --seed ${domains.reacher.bco_alpha.seed}
       --out data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
@@ -259,8 +259,8 @@ stages:
       --val-fraction ${domains.ant.policy.val_fraction}
       --idm-lr ${domains.ant.inverse_model.lr}
       --idm-batch-size ${domains.ant.inverse_model.batch_size}
-      --idm-max-epochs ${domains.ant.bco_alpha.idm_max_epochs}
-      --idm-patience ${domains.ant.bco_alpha.idm_patience}
+      --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
+      --refit-patience ${domains.ant.bco_alpha.refit_patience}
       --seed ${domains.ant.bco_alpha.seed}
       --out data/ant/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json

@@ -53,8 +53,8 @@ domains:
       max_iterations: 30
       patience: 15               # iterations without a better per-iteration score
       eval_episodes: 20          # per iteration, to judge improvement (counted apart)
-      idm_max_epochs: 100         # each refit continues from the previous model
-      idm_patience: 5
+      refit_max_epochs: 100         # IDM and policy refits continue from the last weights
+      refit_patience: 5
       seed: 0
 
   mountaincar:
@@ -103,8 +103,8 @@ domains:
       max_iterations: 60
       patience: 15               # iterations without a better per-iteration score
       eval_episodes: 20          # per iteration, to judge improvement (counted apart)
-      idm_max_epochs: 100         # each refit continues from the previous model
-      idm_patience: 5
+      refit_max_epochs: 100         # IDM and policy refits continue from the last weights
+      refit_patience: 5
       seed: 0
 
 
@@ -166,11 +166,11 @@ domains:
       seed: 1000000
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [1, 5, 10, 15]
-      max_iterations: 60
-      patience: 15               # iterations without a better per-iteration score
+      max_iterations: 30
+      patience: 10               # iterations without a better per-iteration score
       eval_episodes: 100          # per iteration, to judge improvement (counted apart)
-      idm_max_epochs: 100         # each refit continues from the previous model
-      idm_patience: 5
+      refit_max_epochs: 100         # IDM and policy refits continue from the last weights
+      refit_patience: 5
       seed: 0
 
   ant:
@@ -228,8 +228,8 @@ domains:
       max_iterations: 20
       patience: 15               # iterations without a better per-iteration score
       eval_episodes: 10          # per iteration, to judge improvement (counted apart)
-      idm_max_epochs: 20         # each refit continues from the previous model
-      idm_patience: 5
+      refit_max_epochs: 20         # IDM and policy refits continue from the last weights
+      refit_patience: 5
       seed: 0
 
 # BCO(alpha): the paper's Table 1 values. M = alpha * |I_pre| post-demonstration interactions per

@@ -30,8 +30,8 @@ TINY = {
             "max_iterations": 2,
             "patience": 5,
             "eval_episodes": 2,
-            "idm_max_epochs": 5,
-            "idm_patience": 2,
+            "refit_max_epochs": 5,
+            "refit_patience": 2,
             "seed": 0,
         },
     }

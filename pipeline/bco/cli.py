@@ -415,8 +415,10 @@ def improve(
     val_fraction: ValOpt = 0.3,
     idm_lr: Annotated[float, typer.Option(help="Adam learning rate of the IDM refits.")] = 1e-2,
     idm_batch_size: Annotated[int, typer.Option(help="Minibatch size of the IDM refits.")] = 64,
-    idm_max_epochs: Annotated[int, typer.Option(help="Epoch bound of each IDM refit.")] = 100,
-    idm_patience: Annotated[int, typer.Option(help="Early-stopping patience of refits.")] = 5,
+    refit_max_epochs: Annotated[
+        int, typer.Option(help="Epoch bound of each refit (IDM and policy, warm-started).")
+    ] = 100,
+    refit_patience: Annotated[int, typer.Option(help="Early-stopping patience of refits.")] = 5,
     seed: SeedOpt = 0,
     workers: WorkersOpt = 0,
     out: Annotated[
@@ -458,11 +460,13 @@ def improve(
         max_post_interactions=max_post_interactions or None,
         target_score=target_score or None,
         eval_episodes=eval_episodes,
+        refit_max_epochs=refit_max_epochs,
+        refit_patience=refit_patience,
         seed=seed,
         workers=workers,
     )
     policy_cfg = _train_config(lr, batch_size, max_epochs, policy_patience, val_fraction)
-    idm_cfg = _train_config(idm_lr, idm_batch_size, idm_max_epochs, idm_patience, val_fraction)
+    idm_cfg = _train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val_fraction)
     label = f"a{alpha:g}-d{n_demos}"
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
 

@@ -11,6 +11,7 @@ evaluation, rollouts); only the loop, its stopping rules and its bookkeeping liv
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +44,8 @@ class ImproveSettings:
     max_post_interactions: int | None = None
     target_score: float | None = None  # stop once the per-iteration score reaches this
     eval_episodes: int = 20  # per iteration, to judge improvement
+    refit_max_epochs: int = 100  # each refit continues from the previous iteration's weights,
+    refit_patience: int = 5  # so it needs far fewer epochs than training from scratch
     eval_seed: int = 2_000_000
     rollout_seed: int = 3_000_000
     seed: int = 0
@@ -91,7 +94,15 @@ def improve(
     idm_config: TrainConfig,
     on_iteration: Callable[[dict[str, Any]], None] | None = None,
 ) -> ImproveResult:
-    """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score."""
+    """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score.
+
+    `policy_config` trains iteration 0's policy from scratch; refits (inverse model with
+    `idm_config`'s learning rate and batch size, and the policy) stop by the settings' refit
+    epochs and patience.
+    """
+    refit = {"max_epochs": settings.refit_max_epochs, "patience": settings.refit_patience}
+    idm_refit = dataclasses.replace(idm_config, **refit)
+    policy_refit = dataclasses.replace(policy_config, **refit)
     info = demos.env
     if exploration.env != info:
         raise BcoError(
@@ -119,7 +130,7 @@ def improve(
             post += len(fresh)
             data = data.extend(fresh)
             idm, idm_metrics = fit_inverse_model(
-                data, idm.input_indices, idm.architecture, idm_config, settings.seed + iteration,
+                data, idm.input_indices, idm.architecture, idm_refit, settings.seed + iteration,
                 init=idm,
             )  # fmt: skip
             idm_loss = float(idm_metrics["val_loss"])
@@ -127,8 +138,9 @@ def improve(
         changed = _changed_share(audits[-1], inferred) if audits else 0.0
         audits.append(inferred)
         policy, _ = behavioral_clone(
-            info, inferred.obs, inferred.actions, policy_arch, policy_config,
-            settings.seed + iteration, init=policy,
+            info, inferred.obs, inferred.actions, policy_arch,
+            policy_config if policy is None else policy_refit, settings.seed + iteration,
+            init=policy,
         )  # fmt: skip
         returns, metrics = evaluate(
             policy, settings.eval_episodes, settings.eval_seed + 10_000 * iteration, reference,
