@@ -224,9 +224,9 @@ domains:
       episodes: 100              # 1000-step episodes; the paper used 5000 (`--episodes 5000`)
       seed: 1000000
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
-      demo_counts: [5, 10, 15, 20]
-      max_iterations: 20
-      patience: 15               # iterations without a better per-iteration score
+      demo_counts: [10]          # paper: 5, 10, 15, 20 (each run takes minutes here)
+      max_iterations: 10
+      patience: 5                # iterations without a better per-iteration score
       eval_episodes: 10          # per iteration, to judge improvement (counted apart)
       refit_max_epochs: 20         # IDM and policy refits continue from the last weights
       refit_patience: 5

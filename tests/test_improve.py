@@ -109,3 +109,24 @@ def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
     r = cli(*args[:-4], "--demo-episodes", "9", "--out", str(tmp_path / "x"))
     assert r.code == 2 and "asked for 9 demo trajectories, the file has 3" in r.err
     assert "Traceback" not in r.err and not (tmp_path / "x").exists()
+
+
+def test_report_lays_out_table1_beside_the_paper(cli, tmp_path):
+    folder = tmp_path / "mountaincar" / "metrics" / "bco_alpha"
+    folder.mkdir(parents=True)
+    for alpha, post in ((0.002, 120), (0.01, 800)):
+        run = {
+            "env_id": "MountainCar-v0", "alpha": alpha, "demo_episodes": 4,
+            "pre_demo_interactions": 2000, "post_demo_interactions": post,
+            "post_demo_interactions_to_best": post // 2, "normalized_score": 0.97,
+            "bco0_normalized_score": 0.8, "episodes": 100, "evaluation_interactions": 5000,
+        }  # fmt: skip
+        (folder / f"a{alpha}-d4.json").write_text(json.dumps(run))
+    (folder / "a0.01-d4.iterations.json").write_text("[]")  # plot data, not a run
+    r = cli("report", "--data", str(tmp_path), "--out", str(tmp_path / "t.md"))
+    assert r.code == 0, r.err
+    row = next(line for line in r.out.splitlines() if line.startswith("| 4 "))
+    assert "0.800" in row and "120 (60 to best; paper 8,387)" in row
+    assert "800 (400 to best; paper 31,200)" in row
+    assert "10,000 further evaluation interactions over these 2 runs" in r.out
+    assert (tmp_path / "t.md").read_text().strip() in r.out

@@ -484,6 +484,10 @@ def improve(
     _, final = run_evaluation(
         result.best_policy, final_episodes, final_seed, reference, True, workers
     )
+    # BCO(0) on the same demos, under the same protocol: what BCO(alpha) has to improve on.
+    _, bco0 = run_evaluation(
+        result.bco0_policy, final_episodes, final_seed, reference, True, workers
+    )
     metrics = {
         "env_id": d.env.env_id,
         "alpha": alpha,
@@ -496,8 +500,11 @@ def improve(
         "iterations": len(result.rows) - 1,
         "best_iteration": result.best_iteration,
         "stop_reason": result.stop_reason,
-        "bco0_iteration_score": result.rows[0]["normalized_score"],
+        "bco0_normalized_score": bco0["normalized_score"],
+        "bco0_mean_return": bco0["mean_return"],
+        "bco0_stderr_return": bco0["stderr_return"],
         "best_iteration_score": result.rows[result.best_iteration]["normalized_score"],
+        "final_policy_iteration_score": result.rows[-1]["normalized_score"],
         "episodes": final["episodes"],
         "mean_return": final["mean_return"],
         "stderr_return": final["stderr_return"],
@@ -527,6 +534,27 @@ def improve(
         f"{final_episodes} episodes"
     )
     _wrote(out, metrics_out, plots_out)
+
+
+# --------------------------------------------------------------------------- reports
+
+
+@app.command()
+def report(
+    data: Annotated[Path, typer.Option(help="Folder holding data/<domain>/metrics.")] = DATA,
+    out: Annotated[Path | None, typer.Option(help="Also write the markdown here.")] = None,
+) -> None:
+    """The paper's Table 1 (BCO(alpha) post-demo interactions and scores) from the metrics."""
+    from bco.report import table1_markdown
+
+    text = table1_markdown(data)
+    if not text:
+        raise BcoError(f"{data}: no BCO(alpha) metrics found (run `dvc repro` first)")
+    typer.echo(text)
+    if out is not None:
+        with artifacts.atomic_path(out) as tmp:
+            tmp.write_text(text + "\n")
+        _wrote(out)
 
 
 # --------------------------------------------------------------------------- experts

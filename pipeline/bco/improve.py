@@ -66,6 +66,7 @@ class ImproveSettings:
 class ImproveResult:
     rows: list[dict[str, Any]]  # one per iteration, the columns of artifacts.ITERATION_COLUMNS
     inferred: list[InferredActions]  # the audit file of every iteration
+    bco0_policy: Model  # iteration 0: BCO(0) on the same demos
     best_policy: Model
     final_policy: Model
     final_inverse_model: Model
@@ -160,6 +161,8 @@ def improve(
             "evaluation_interactions": evaluation_steps,
         }
         rows.append(row)
+        if iteration == 0:
+            bco0_policy = policy
         if on_iteration is not None:
             on_iteration(row)
         if score > best_score:
@@ -180,6 +183,7 @@ def improve(
     return ImproveResult(
         rows=rows,
         inferred=audits,
+        bco0_policy=bco0_policy,
         best_policy=best_policy,
         final_policy=policy,
         final_inverse_model=idm,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,6 +14,11 @@ from torch import nn
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
+
+# One thread unless told otherwise: these MLPs are too small to gain from more, extra threads
+# fight the rollout workers for cores, and a fixed count keeps float sums, and so the bytes of
+# every model, the same on machines with different numbers of cores.
+torch.set_num_threads(int(os.environ.get("BCO_TORCH_THREADS", "1")))
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "leaky_relu": nn.LeakyReLU,
