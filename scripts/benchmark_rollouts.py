@@ -3,8 +3,9 @@
 For each domain it measures, in this order and on this machine:
   raw       a single process stepping the environment with pre-drawn random actions, nothing else
   explore   `bco.explore` (uniform random policy), with `--workers` processes
-  evaluate  `bco.evaluate`'s rollouts of a policy of the pipeline's architecture (2x32 for the
-            MuJoCo domains), with `--workers` processes
+  AsyncVectorEnv  gymnasium's process-based vector env with random actions, the same workers
+  evaluate  `bco.evaluate`'s rollouts of the pipeline's cloned policy (data/<domain>/
+            policy.safetensors; an untrained one of the same shape if absent), `--workers` processes
 and prints each rate with its ratio to raw x workers (the goal: >= 0.85). Machines are noisy, so
 only the ratios are meant to be compared, and only within one run.
 
@@ -24,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bco import config
+from bco import artifacts, config
 from bco.envs import EnvInfo, random_actions
 from bco.evaluate import evaluate
 from bco.explore import explore
 from bco.models import INPUT_STATE, Architecture, Model
+from bco.rollout import EPISODES_PER_TASK
 
 
 def raw_step_rate(info: EnvInfo, seconds: float) -> float:
@@ -47,6 +49,25 @@ def raw_step_rate(info: EnvInfo, seconds: float) -> float:
         steps += 512
     rate = steps / (time.perf_counter() - start)
     env.close()
+    return rate
+
+
+def async_vector_rate(info: EnvInfo, workers: int, seconds: float) -> float:
+    """Random-action steps per second of gymnasium's AsyncVectorEnv: the alternative we measured."""
+    import gymnasium as gym
+
+    spec = info.spec
+    venv = gym.vector.AsyncVectorEnv([spec.make for _ in range(workers)])
+    rng = np.random.default_rng(0)
+    batches = [random_actions(info.action_space, rng, workers) for _ in range(256)]
+    venv.reset(seed=0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for batch in batches:
+            venv.step(batch)
+        steps += len(batches) * workers
+    rate = steps / (time.perf_counter() - start)
+    venv.close()
     return rate
 
 
@@ -90,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     params = config.load_params(args.params)
     rows = []
     header = f"{'domain':<12}{'raw/s':>10}{'explore/s':>12}{'ratio':>7}"
-    header += f"{'evaluate/s':>12}{'ratio':>7}"
+    header += f"{'evaluate/s':>12}{'ratio':>7}{'AsyncVectorEnv/s':>18}{'ratio':>7}"
     print(f"workers {args.workers}, cores {os.cpu_count()}; ratio = rate / (raw x workers)")
     print(header)
     for name in args.domains.split(","):
@@ -104,12 +125,23 @@ def main(argv: list[str] | None = None) -> int:
         explore(info.spec, steps, seed=0, workers=args.workers)
         explore_rate = steps / (time.perf_counter() - start)
 
-        policy = untrained_policy(info, hidden_of(dom))
+        trained = Path("data") / name / "policy.safetensors"
+        policy = (
+            artifacts.read_model(trained)
+            if trained.is_file()
+            else untrained_policy(info, hidden_of(dom))
+        )
         episode_len = info.max_episode_steps or 1000
-        episodes = int(max(2 * args.workers, target // episode_len))
+        # Whole tasks of EPISODES_PER_TASK episodes, at least 10 per worker, so that the last
+        # task does not leave a core idle for long.
+        per_round = EPISODES_PER_TASK * args.workers
+        episodes = int(max(10 * per_round, target // episode_len))
+        episodes = -(-episodes // per_round) * per_round
         start = time.perf_counter()
         table, _ = evaluate(policy, episodes, seed=0, reference=None, workers=args.workers)
         eval_rate = int(table.lengths.sum()) / (time.perf_counter() - start)
+
+        vector_rate = async_vector_rate(info, args.workers, args.seconds)
 
         row = {
             "domain": name,
@@ -120,11 +152,14 @@ def main(argv: list[str] | None = None) -> int:
             "explore_ratio": explore_rate / (raw * args.workers),
             "evaluate_steps_per_s": eval_rate,
             "evaluate_ratio": eval_rate / (raw * args.workers),
+            "async_vector_env_steps_per_s": vector_rate,
+            "async_vector_env_ratio": vector_rate / (raw * args.workers),
         }
         rows.append(row)
         print(
             f"{name:<12}{raw:>10.0f}{explore_rate:>12.0f}{row['explore_ratio']:>7.2f}"
-            f"{eval_rate:>12.0f}{row['evaluate_ratio']:>7.2f}",
+            f"{eval_rate:>12.0f}{row['evaluate_ratio']:>7.2f}"
+            f"{vector_rate:>18.0f}{row['async_vector_env_ratio']:>7.2f}",
             flush=True,
         )
     if args.json:
