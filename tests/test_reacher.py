@@ -69,3 +69,18 @@ def test_inverse_model_recovers_expert_torques(reacher):
     guess = np.abs(true.actions - true.actions.mean(axis=0)).mean(axis=0)
     assert min(corr) > 0.75, corr
     assert error.mean() < 0.6 * guess.mean(), (error, guess)
+
+
+def test_reacher_rollouts_ignore_worker_count():
+    """Lock-step batches are fixed per task, so continuous rollouts repeat for any --workers."""
+    from bco.rollout import run_episodes
+
+    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    one = run_episodes(expert.env, expert, 25, seed=3, workers=1)
+    two = run_episodes(expert.env, expert, 25, seed=3, workers=2)
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_array_equal(a.obs, b.obs)
+        np.testing.assert_array_equal(a.actions, b.actions)
+    stochastic = run_episodes(expert.env, expert, 12, seed=3, deterministic=False, workers=2)
+    again = run_episodes(expert.env, expert, 12, seed=3, deterministic=False, workers=1)
+    np.testing.assert_array_equal(stochastic[11].actions, again[11].actions)
