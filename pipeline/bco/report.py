@@ -29,6 +29,7 @@ PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
     },
 }
 PAPER_PRE_DEMO = {"mountaincar": 2000, "reacher": 5000, "ant": 500_000}
+PAPER_ORDER = ["cartpole", "mountaincar", "reacher", "ant"]
 
 
 def load_bco_alpha_runs(data: Path) -> dict[str, list[dict[str, Any]]]:
@@ -38,7 +39,8 @@ def load_bco_alpha_runs(data: Path) -> dict[str, list[dict[str, Any]]]:
         if path.name.endswith(".iterations.json"):
             continue
         runs.setdefault(path.parents[2].name, []).append(artifacts.read_json(path, "metrics"))
-    return runs
+    rank = {name: i for i, name in enumerate(PAPER_ORDER)}
+    return dict(sorted(runs.items(), key=lambda kv: (rank.get(kv[0], len(rank)), kv[0])))
 
 
 def table1_markdown(data: Path) -> str:
