@@ -17,22 +17,9 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
         raise BcoError(
             f"inferred actions are for {inferred.env.env_id}, true actions for {true.env.env_id}"
         )
-    key = {
-        (int(e), int(f)): i
-        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
-    }
-    try:
-        rows = np.array(
-            [
-                key[(int(e), int(f))]
-                for e, f in zip(inferred.episode_index, inferred.frame_index, strict=True)
-            ]
-        )
-    except KeyError as exc:
-        raise BcoError(f"inferred transition (episode, frame) {exc} has no true action") from None
-    truth = true.actions[rows]
+    truth = _aligned_truth(inferred, true)
     out: dict[str, Any] = {
-        "transitions": len(rows),
+        "transitions": len(truth),
         "bco_iteration": inferred.bco_iteration,
         "model_sha256": inferred.model_sha256,
         "mean_confidence": float(inferred.confidence.mean()),
@@ -60,3 +47,91 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
             mae=float(np.abs(err).mean()),
         )
     return out
+
+
+def audit_inferred_actions(
+    inferred: InferredActions, true: DemoActions | None = None, least: int = 10
+) -> dict[str, Any]:
+    """Everything `bco audit` reports about one audit file (any BCO(alpha) iteration).
+
+    Confidence distribution, the least confident transitions, a per-episode summary and, when the
+    withheld true actions are given, accuracy (discrete) or error per dimension (continuous),
+    overall and per episode.
+    """
+    conf = np.asarray(inferred.confidence, dtype=np.float64)
+    counts, edges = np.histogram(conf, bins=10, range=(0.0, 1.0))
+    truth = _aligned_truth(inferred, true) if true is not None else None
+    discrete = inferred.env.action_space.is_discrete
+    if truth is None:
+        per_row = None
+    elif discrete:
+        per_row = (inferred.actions == truth).astype(np.float64)  # 1 = correct
+    else:
+        per_row = np.abs(inferred.actions - truth).mean(axis=1)  # mean abs. error over dims
+
+    order = np.argsort(conf, kind="stable")[:least]
+    least_rows = []
+    for i in order:
+        row: dict[str, Any] = {
+            "episode_index": int(inferred.episode_index[i]),
+            "frame_index": int(inferred.frame_index[i]),
+            "inferred_action": _plain(inferred.actions[i]),
+            "confidence": float(conf[i]),
+        }
+        if truth is not None:
+            row["true_action"] = _plain(truth[i])
+        least_rows.append(row)
+
+    episodes = []
+    for e in dict.fromkeys(inferred.episode_index.tolist()):
+        rows = inferred.episode_index == e
+        summary: dict[str, Any] = {
+            "episode_index": int(e),
+            "transitions": int(rows.sum()),
+            "mean_confidence": float(conf[rows].mean()),
+            "min_confidence": float(conf[rows].min()),
+        }
+        if per_row is not None:
+            summary["accuracy" if discrete else "mae"] = float(per_row[rows].mean())
+        episodes.append(summary)
+
+    report: dict[str, Any] = {
+        "env_id": inferred.env.env_id,
+        "transitions": len(conf),
+        "bco_iteration": inferred.bco_iteration,
+        "model_sha256": inferred.model_sha256,
+        "confidence": {
+            "mean": float(conf.mean()),
+            "quantiles": {
+                str(q): float(np.quantile(conf, q)) for q in (0.0, 0.05, 0.25, 0.5, 0.75, 1.0)
+            },
+            "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
+        },
+        "least_confident": least_rows,
+        "episodes": episodes,
+        "true_actions": true is not None,
+    }
+    if true is not None:
+        report["score"] = score_inferred_actions(inferred, true)
+    return report
+
+
+def _aligned_truth(inferred: InferredActions, true: DemoActions) -> np.ndarray:
+    """The true action of each inferred row, matched on (episode, frame)."""
+    key = {
+        (int(e), int(f)): i
+        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
+    }
+    try:
+        rows = [
+            key[(int(e), int(f))]
+            for e, f in zip(inferred.episode_index, inferred.frame_index, strict=True)
+        ]
+    except KeyError as exc:
+        raise BcoError(f"inferred transition (episode, frame) {exc} has no true action") from None
+    return true.actions[np.array(rows, dtype=np.int64)]
+
+
+def _plain(action: Any) -> Any:
+    value = np.asarray(action)
+    return value.item() if value.ndim == 0 else [round(float(x), 6) for x in value]

@@ -274,6 +274,100 @@ def score_inference(
     _wrote(out)
 
 
+@app.command()
+def audit(
+    inferred: Annotated[Path, typer.Argument(help="An inferred-actions (audit) parquet file.")],
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(
+            help="Withheld true actions [default: the nearest demo_actions.withheld.parquet "
+            "in the file's folder or above it]"
+        ),
+    ] = None,
+    without_true_actions: Annotated[
+        bool, typer.Option("--without-true-actions", help="Do not look for true actions.")
+    ] = False,
+    least: Annotated[int, typer.Option(help="How many least confident transitions to list.")] = 10,
+    out: Annotated[
+        Path | None, typer.Option(help="JSON report [default: audits/<path of the file>.json]")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="PNG figure [default: beside the JSON report]")
+    ] = None,
+) -> None:
+    """Audit inferred demo actions: confidence, least confident transitions, per-episode summary,
+    and accuracy or error against the withheld true actions where they exist.
+
+    Example: bco audit data/mountaincar/bco_alpha/a0.01-d10/inferred/iteration-039.parquet
+    """
+    from rich.console import Console
+    from rich.table import Table
+
+    from bco.audit import audit_inferred_actions
+    from bco.plots import audit_figure
+
+    console = Console()  # the report is this command's output: stdout, unlike progress messages
+
+    x = artifacts.read_inferred(inferred)
+    if true_actions is None and not without_true_actions:
+        true_actions = _nearest(inferred.parent, "demo_actions.withheld.parquet")
+    truth = artifacts.read_demo_actions(true_actions) if true_actions else None
+    report = audit_inferred_actions(x, truth, least)
+    report["inferred_file"] = str(inferred)
+    report["true_actions_file"] = str(true_actions) if true_actions else None
+
+    summary = Table(title=f"{inferred} ({x.env.env_id}, iteration {x.bco_iteration})")
+    for column in ("transitions", "mean confidence", "5% quantile", "median", "score"):
+        summary.add_column(column)
+    conf = report["confidence"]
+    score = report.get("score", {})
+    if "accuracy" in score:
+        shown = f"accuracy {score['accuracy']:.1%}"
+    elif "mae" in score:
+        shown = "MAE per dim " + ", ".join(f"{v:.4f}" for v in score["mae_per_dim"])
+    else:
+        shown = "no true actions"
+    summary.add_row(
+        str(report["transitions"]),
+        f"{conf['mean']:.3f}",
+        f"{conf['quantiles']['0.05']:.3f}",
+        f"{conf['quantiles']['0.5']:.3f}",
+        shown,
+    )
+    lows = Table(title=f"{least} least confident transitions")
+    keys = ["episode_index", "frame_index", "inferred_action", "confidence"]
+    keys += ["true_action"] if truth is not None else []
+    for k in keys:
+        lows.add_column(k)
+    for row in report["least_confident"]:
+        lows.add_row(*(f"{row[k]:.3f}" if k == "confidence" else str(row[k]) for k in keys))
+    per_episode = Table(title="per episode")
+    ep_keys = list(report["episodes"][0]) if report["episodes"] else []
+    for k in ep_keys:
+        per_episode.add_column(k)
+    for row in report["episodes"]:
+        per_episode.add_row(*(f"{v:.3f}" if isinstance(v, float) else str(v) for v in row.values()))
+    for table in (summary, lows, per_episode):
+        console.print(table)
+
+    relative = inferred.with_suffix("")
+    if relative.parts and relative.parts[0] == "data":
+        relative = Path(*relative.parts[1:])
+    out = out or Path("audits") / relative.with_suffix(".json")
+    plot = plot or out.with_suffix(".png")
+    artifacts.write_json(out, report)
+    audit_figure(report, plot)
+    _wrote(out, plot)
+
+
+def _nearest(folder: Path, name: str, levels: int = 4) -> Path | None:
+    """The file `name` in `folder` or one of its first `levels` parents, if any."""
+    for candidate in [folder, *list(folder.resolve().parents)[:levels]]:
+        if (candidate / name).is_file():
+            return candidate / name
+    return None
+
+
 # --------------------------------------------------------------------------- behavioral cloning
 
 
