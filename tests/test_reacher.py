@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import yaml
@@ -84,3 +86,55 @@ def test_reacher_rollouts_ignore_worker_count():
     stochastic = run_episodes(expert.env, expert, 12, seed=3, deterministic=False, workers=2)
     again = run_episodes(expert.env, expert, 12, seed=3, deterministic=False, workers=1)
     np.testing.assert_array_equal(stochastic[11].actions, again[11].actions)
+
+
+def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path):
+    """The paper's transfer point: trained once on the arm alone, the IDM labels demos reaching
+    for targets it never saw, and `--model` applies it to them as a shared file."""
+    model = reacher[2]
+    idm = tmp_path / "shared_idm.safetensors"
+    artifacts.write_model(idm, model)
+    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    targets: dict[int, set] = {}
+    for seed in (100, 7000):  # two demo sets, each episode with its own random target
+        demos, true = record_demos(expert, episodes=10, seed=seed, max_transitions=50)
+        artifacts.write_demos(tmp_path / f"demos{seed}.parquet", demos)
+        out = tmp_path / f"inferred{seed}.parquet"
+        r = cli("infer-demo-actions", "--demos", str(tmp_path / f"demos{seed}.parquet"),
+                "--model", str(idm), "--agent-features", "0-3,6-7", "--out", str(out))  # fmt: skip
+        assert r.code == 0, r.err
+        inferred = artifacts.read_inferred(out).actions
+        corr = [np.corrcoef(inferred[:, i], true.actions[:, i])[0, 1] for i in range(2)]
+        assert min(corr) > 0.75, (seed, corr)
+        starts = demos.obs[demos.frame_index == 0][:, 4:6]
+        targets[seed] = {tuple(np.round(t, 4).tolist()) for t in starts}
+    assert not targets[100] & targets[7000]  # no target of one set appears in the other
+
+
+def test_shared_model_mismatches_are_refused_with_what_differs(cli, reacher, tmp_path):
+    _, _, model, _ = reacher
+    idm = tmp_path / "idm.safetensors"
+    artifacts.write_model(idm, model)
+    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    demos, _ = record_demos(expert, episodes=1, seed=100, max_transitions=10)
+    path = tmp_path / "demos.parquet"
+    artifacts.write_demos(path, demos)
+
+    r = cli("infer-demo-actions", "--demos", str(path), "--model", str(idm),
+            "--agent-features", "all", "--out", str(tmp_path / "x.parquet"))  # fmt: skip
+    assert r.code == 2 and "sees features [0, 1, 2, 3, 6, 7], not the expected" in r.err
+
+    other = dataclasses.replace(demos, env=dataclasses.replace(
+        demos.env, env_kwargs={"reward_control_weight": 0.5}))  # fmt: skip
+    artifacts.write_demos(tmp_path / "other.parquet", other)
+    r = cli("infer-demo-actions", "--demos", str(tmp_path / "other.parquet"), "--model", str(idm),
+            "--out", str(tmp_path / "x.parquet"))  # fmt: skip
+    assert r.code == 2 and "environment kwargs {} vs {'reward_control_weight': 0.5}" in r.err
+
+    broken = dataclasses.replace(model, input_std=np.zeros_like(model.input_std))
+    artifacts.write_model(tmp_path / "broken.safetensors", broken)
+    broken_path = tmp_path / "broken.safetensors"
+    r = cli("infer-demo-actions", "--demos", str(path), "--model", str(broken_path),
+            "--out", str(tmp_path / "x.parquet"))  # fmt: skip
+    assert r.code == 2 and "normalisation input.std has values <= 0" in r.err
+    assert not (tmp_path / "x.parquet").exists() and "Traceback" not in r.err

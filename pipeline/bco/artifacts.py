@@ -661,6 +661,20 @@ def read_model(path: Path | str, role: str | None = None) -> Model:
         raise BcoError(f"{path}: bco model is missing {exc}") from None
     if model.layers[0][0].shape[1] != model.input_dim:
         raise BcoError(f"{path}: first layer does not match the declared input features")
+    bad = [i for i in model.input_indices if not 0 <= i < model.env.obs_dim]
+    if bad:
+        raise BcoError(
+            f"{path}: agent-specific indices {bad} do not exist in its "
+            f"{model.env.obs_dim}-dim observation"
+        )
+    n_in = model.input_dim
+    for name, value in (("input.mean", model.input_mean), ("input.std", model.input_std)):
+        if value.shape != (n_in,):
+            raise BcoError(f"{path}: normalisation {name} has shape {value.shape}, not ({n_in},)")
+        if not np.isfinite(value).all():
+            raise BcoError(f"{path}: normalisation {name} holds NaN or infinite values")
+    if not (model.input_std > 0).all():
+        raise BcoError(f"{path}: normalisation input.std has values <= 0")
     return model
 
 
@@ -669,6 +683,8 @@ def check_model_fits(model: Model, env: EnvInfo, data_path: Path | str, what: st
     diffs = []
     if model.env.env_id != env.env_id:
         diffs.append(f"environment {model.env.env_id} vs {env.env_id}")
+    if model.env.env_kwargs != env.env_kwargs:
+        diffs.append(f"environment kwargs {model.env.env_kwargs} vs {env.env_kwargs}")
     if model.env.obs_dim != env.obs_dim:
         diffs.append(f"observation size {model.env.obs_dim} vs {env.obs_dim}")
     if model.env.action_space != env.action_space:

@@ -225,12 +225,21 @@ def infer_demo_actions(
     episodes: Annotated[
         int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
     ] = 0,
+    agent_features: Annotated[
+        str | None,
+        typer.Option(help="Expected agent-specific indices; refuse a model that uses others."),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]"),
     ] = None,
 ) -> None:
-    """Infer the demonstrator's missing actions with the inverse model (writes the audit file)."""
+    """Infer the demonstrator's missing actions with the inverse model (writes the audit file).
+
+    --model may be an inverse model trained elsewhere (shared, `dvc get`); its metadata is checked
+    against the demos (environment and kwargs, observation size, action space, agent-specific
+    indices, normalisation) and a mismatch is refused, saying what differs.
+    """
     from bco.infer import infer_demo_actions as infer
 
     model = model or demos.parent / "inverse_model.safetensors"
@@ -238,6 +247,13 @@ def infer_demo_actions(
     if episodes:
         d = d.first_episodes(episodes, str(demos))
     m = artifacts.read_model(model, role="inverse_model")
+    if agent_features is not None:
+        expected = parse_indices(agent_features, d.env.obs_dim)
+        if expected != m.input_indices:
+            raise BcoError(
+                f"{model}: the inverse model sees features {list(m.input_indices)}, "
+                f"not the expected {list(expected)}"
+            )
     result = infer(d, m, artifacts.file_sha256(model), iteration, str(demos))
     out = out or demos.parent / "inferred_actions.parquet"
     artifacts.write_inferred(out, result)
