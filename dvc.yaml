@@ -1,6 +1,29 @@
 # BCO(0) for every domain in params.yaml. Values reach the code through the command lines, so a
 # changed value reruns exactly the stage that uses it (and what depends on that stage's output).
 # Experts are inputs committed in git (`bco expert train <domain>`), not stages.
+# Shareable pre-demonstration inverse models, by name: `dvc artifacts get <repo> <name>`.
+artifacts:
+  cartpole-inverse-model:
+    path: data/cartpole/inverse_model.safetensors
+    type: model
+    desc: BCO pre-demonstration inverse dynamics model for CartPole-v1 (agent-specific features)
+    labels: [inverse-model, cartpole]
+  mountaincar-inverse-model:
+    path: data/mountaincar/inverse_model.safetensors
+    type: model
+    desc: BCO pre-demonstration inverse dynamics model for MountainCar-v0 (agent-specific features)
+    labels: [inverse-model, mountaincar]
+  reacher-inverse-model:
+    path: data/reacher/inverse_model.safetensors
+    type: model
+    desc: BCO pre-demonstration inverse dynamics model for Reacher-v5 (agent-specific features)
+    labels: [inverse-model, reacher]
+  ant-inverse-model:
+    path: data/ant/inverse_model.safetensors
+    type: model
+    desc: BCO pre-demonstration inverse dynamics model for Ant-v5 (agent-specific features)
+    labels: [inverse-model, ant]
+
 stages:
   demos:
     foreach: ${domains}
