@@ -88,7 +88,7 @@ def write_json(path: Path | str, data: dict[str, Any] | list[Any]) -> None:
 
 
 def read_json(path: Path | str, what: str = "JSON") -> dict[str, Any]:
-    path = _existing(path, what)
+    path = require_file(path, what)
     try:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -106,7 +106,8 @@ def file_sha256(path: Path | str) -> str:
     return h.hexdigest()
 
 
-def _existing(path: Path | str, what: str) -> Path:
+def require_file(path: Path | str, what: str) -> Path:
+    """The path, if it names an existing file; else a one-line error naming what was expected."""
     path = Path(path)
     if not path.is_file():
         raise BcoError(f"{path}: {what} file not found")
@@ -159,7 +160,7 @@ class _Loaded:
 
     def floats(self, name: str) -> np.ndarray:
         values = self.table.column(name).to_numpy().astype(np.float32)
-        _check_finite(self.path, name, values)
+        check_finite(self.path, name, values)
         return values
 
     def vectors(self, name: str, width: int | None = None) -> np.ndarray:
@@ -176,7 +177,7 @@ class _Loaded:
             )
         values = col.flatten().to_numpy(zero_copy_only=False).astype(np.float32)
         values = values.reshape(-1, size)
-        _check_finite(self.path, name, values)
+        check_finite(self.path, name, values)
         return values
 
     def actions(self, name: str = "action") -> np.ndarray:
@@ -189,7 +190,8 @@ class _Loaded:
         return self.vectors(name, self.env.action_space.dim)
 
 
-def _check_finite(path: Path, name: str, values: np.ndarray) -> None:
+def check_finite(path: Path, name: str, values: np.ndarray) -> None:
+    """Refuse NaN or infinite values, naming the column and the first bad rows."""
     bad = ~np.isfinite(values)
     if bad.any():
         rows = np.flatnonzero(bad.reshape(len(values), -1).any(axis=1))
@@ -201,7 +203,7 @@ def _check_finite(path: Path, name: str, values: np.ndarray) -> None:
 
 def _load(path: Path | str, schema: str, required: list[str]) -> _Loaded:
     what = schema.removeprefix("bco.").replace("_", " ")
-    path = _existing(path, what)
+    path = require_file(path, what)
     try:
         table = pq.read_table(path)
     except (pa.ArrowInvalid, OSError) as exc:
@@ -226,6 +228,18 @@ def _load(path: Path | str, schema: str, required: list[str]) -> _Loaded:
         raise BcoError(f"{path}: missing columns {missing} for a {what} file")
     env = EnvInfo.from_dict(meta["env"])
     return _Loaded(path, table, meta, env)
+
+
+def schema_of(path: Path | str) -> str:
+    """The bco schema name of a parquet artifact, read from its metadata alone."""
+    path = require_file(path, "parquet")
+    try:
+        raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    except (pa.ArrowInvalid, OSError) as exc:
+        raise BcoError(f"{path}: not a readable parquet file ({exc})") from None
+    if raw is None:
+        raise BcoError(f"{path}: not a bco artifact (no 'bco' metadata)")
+    return str(json.loads(raw).get("schema"))
 
 
 # --------------------------------------------------------------------------- transitions
@@ -517,6 +531,7 @@ class EpisodeReturns:
     returns: np.ndarray
     lengths: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    episodes: list[Any] = field(default_factory=list)  # the rollouts themselves, not written
 
 
 def write_returns(path: Path | str, r: EpisodeReturns) -> None:
@@ -620,7 +635,7 @@ def model_bytes(m: Model) -> bytes:
 
 def read_model(path: Path | str, role: str | None = None) -> Model:
     """Load a model without executing anything from the file; refuse anything else."""
-    path = _existing(path, "model")
+    path = require_file(path, "model")
     try:
         with safe_open(str(path), framework="numpy") as f:
             raw = (f.metadata() or {}).get("bco")

@@ -109,8 +109,16 @@ def explore(
 # --------------------------------------------------------------------------- demos
 
 
-@app.command()
+demos_app = typer.Typer(
+    help="Record expert demos (no subcommand), or import state-only demos (`import`).",
+    invoke_without_command=True,
+)
+app.add_typer(demos_app, name="demos")
+
+
+@demos_app.callback(invoke_without_command=True)
 def demos(
+    ctx: typer.Context,
     expert: Annotated[
         Path | None,
         typer.Option(help="Expert policy [default: data/experts/<domain>/policy.safetensors]"),
@@ -134,7 +142,12 @@ def demos(
         ),
     ] = None,
 ) -> None:
-    """Record expert trajectories as state-only demos; true actions go to a withheld file."""
+    """Record expert trajectories as state-only demos; true actions go to a withheld file.
+
+    `bco demos import FILE.mcap` reads state-only demos recorded elsewhere instead.
+    """
+    if ctx.invoked_subcommand is not None:
+        return
     from bco.demos import record_demos
 
     slug = domain_slug(env)
@@ -152,6 +165,63 @@ def demos(
         f"expert mean return {d.meta['expert_mean_return']:.1f}"
     )
     _wrote(out, actions_out)
+
+
+@demos_app.command("import")
+def demos_import(
+    mcap_file: Annotated[Path, typer.Argument(help="MCAP file with JSON-encoded messages.")],
+    env: EnvOpt = DEFAULT_ENV_ID,
+    env_kwargs: EnvKwargsOpt = "",
+    topic: Annotated[str, typer.Option(help="Topic whose messages hold the states.")] = "/state",
+    fields: Annotated[
+        str,
+        typer.Option(
+            help="Comma-separated message fields that form the state, in order "
+            "(numbers or lists; dotted paths for nested fields)."
+        ),
+    ] = "state",
+    episode_field: Annotated[
+        str, typer.Option(help="Field numbering the episodes; '' to split by --split-gap.")
+    ] = "episode",
+    split_gap: Annotated[
+        float, typer.Option(help="Without an episode field: a new episode after this many seconds.")
+    ] = 0.0,
+    out: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
+    ] = None,
+) -> None:
+    """Import state-only demonstrations from MCAP into the demos parquet (no actions needed).
+
+    Example: bco demos import run.mcap --env Reacher-v5 --topic /arm --fields joints,target
+    """
+    from bco.mcap_io import read_demos_mcap
+
+    info_env = EnvSpec(env, parse_env_kwargs(env_kwargs)).describe()
+    names = [f.strip() for f in fields.split(",") if f.strip()]
+    if not episode_field and split_gap <= 0:
+        raise BcoError("without --episode-field, give --split-gap (seconds) to split episodes")
+    d = read_demos_mcap(mcap_file, info_env, topic, names, episode_field or None, split_gap or None)
+    out = out or DATA / domain_slug(env) / "demos.parquet"
+    artifacts.write_demos(out, d)
+    info(f"{d.n_episodes} demonstrations, {len(d.obs)} states from {mcap_file}:{topic}")
+    _wrote(out)
+
+
+@app.command("export-mcap")
+def export_mcap(
+    source: Annotated[
+        Path, typer.Argument(help="Exploration/transitions, demos, or inferred-actions parquet.")
+    ],
+    out: Annotated[Path | None, typer.Option(help="MCAP file [default: beside, .mcap]")] = None,
+) -> None:
+    """Write a bco parquet file as MCAP for Foxglove: /state, /action and /reward topics."""
+    from bco.mcap_io import stream_of, write_mcap
+
+    stream = stream_of(source)
+    out = out or source.with_suffix(".mcap")
+    write_mcap(out, stream, str(source))
+    info(f"{len(stream.states)} states of {stream.env.env_id} on one clock (dt {stream.env.dt} s)")
+    _wrote(out)
 
 
 # --------------------------------------------------------------------------- inverse model
@@ -454,6 +524,9 @@ def evaluate(
     metrics_out: Annotated[
         Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/evaluate.json]")
     ] = None,
+    mcap_out: Annotated[
+        Path | None, typer.Option(help="Also log the episodes as MCAP (state, action, reward).")
+    ] = None,
 ) -> None:
     """Average return over many episodes and the score normalised to random = 0, expert = 1."""
     from bco.evaluate import evaluate as run
@@ -469,6 +542,11 @@ def evaluate(
     metrics_out = metrics_out or policy.parent / "metrics" / "evaluate.json"
     artifacts.write_returns(out, table)
     artifacts.write_json(metrics_out, metrics)
+    if mcap_out is not None:
+        from bco.mcap_io import episodes_stream, write_mcap
+
+        write_mcap(mcap_out, episodes_stream(model.env, table.episodes), f"bco evaluate {policy}")
+        _wrote(mcap_out)
     info(
         f"mean return {metrics['mean_return']:.2f} +/- {metrics['stderr_return']:.2f} over "
         f"{episodes} episodes; normalized score {metrics['normalized_score']:.3f}"

@@ -54,5 +54,5 @@ def evaluate(
         metrics["random_return"] = reference.random_return
         metrics["normalized_score"] = reference.normalize(float(returns.mean()))
     seeds = np.array([e.seed for e in eps])
-    table = EpisodeReturns(policy.env, seeds, returns, lengths, meta={"seed": seed})
+    table = EpisodeReturns(policy.env, seeds, returns, lengths, meta={"seed": seed}, episodes=eps)
     return table, metrics
