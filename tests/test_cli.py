@@ -14,6 +14,11 @@ COMMANDS = [
     "score-inference",
     "behavioral-clone",
     "evaluate",
+    "improve",
+    "report",
+    "audit",
+    "export",
+    "demos import",
     "expert train",
 ]
 

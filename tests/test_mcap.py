@@ -27,7 +27,7 @@ def _summary(path):
 
 def test_demos_round_trip_through_mcap(cli, cartpole_run, tmp_path):
     mcap = tmp_path / "demos.mcap"
-    assert cli("export-mcap", str(cartpole_run.demos), "--out", str(mcap)).code == 0
+    assert cli("export", str(cartpole_run.demos), "--out", str(mcap)).code == 0
     r = cli(
         "demos", "import", str(mcap), "--env", "CartPole-v1", "--out", str(tmp_path / "d.parquet")
     )
@@ -46,7 +46,7 @@ def test_demos_round_trip_through_mcap(cli, cartpole_run, tmp_path):
 
 def test_episodes_split_by_time_gaps_without_an_episode_field(cli, cartpole_run, tmp_path):
     mcap = tmp_path / "exploration.mcap"
-    assert cli("export-mcap", str(cartpole_run.exploration), "--out", str(mcap)).code == 0
+    assert cli("export", str(cartpole_run.exploration), "--out", str(mcap)).code == 0
     counts, _, _ = _summary(mcap)
     n = len(artifacts.read_transitions(cartpole_run.exploration))
     assert counts == {"/state": n, "/action": n, "/reward": n}
@@ -81,7 +81,7 @@ def test_evaluation_episodes_as_mcap(cli, cartpole_run, tmp_path):
 
 def test_bad_imports_are_one_line_errors(cli, cartpole_run, tmp_path):
     mcap = tmp_path / "demos.mcap"
-    cli("export-mcap", str(cartpole_run.demos), "--out", str(mcap))
+    cli("export", str(cartpole_run.demos), "--out", str(mcap))
     out = tmp_path / "d.parquet"
     r = cli("demos", "import", str(mcap), "--env", "MountainCar-v0", "--out", str(out))
     assert r.code == 2 and "give a 4-dim state, MountainCar-v0 observes 2" in r.err

@@ -207,20 +207,53 @@ def demos_import(
     _wrote(out)
 
 
-@app.command("export-mcap")
-def export_mcap(
+@app.command("export")
+def export(
     source: Annotated[
-        Path, typer.Argument(help="Exploration/transitions, demos, or inferred-actions parquet.")
+        Path,
+        typer.Argument(help="Exploration transitions, demos, or inferred-actions (audit) parquet."),
     ],
-    out: Annotated[Path | None, typer.Option(help="MCAP file [default: beside, .mcap]")] = None,
+    to: Annotated[str, typer.Option("--to", help="mcap, imitation or minari.")] = "mcap",
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Output: the .mcap or .parquet file, or Minari's datasets folder "
+            "[default: beside the source; minari: ~/.minari/datasets]"
+        ),
+    ] = None,
+    dataset_id: Annotated[
+        str | None, typer.Option(help="Minari dataset id [default: bco/<domain>-<file>-v0]")
+    ] = None,
 ) -> None:
-    """Write a bco parquet file as MCAP for Foxglove: /state, /action and /reward topics."""
-    from bco.mcap_io import stream_of, write_mcap
+    """Export for other tools: MCAP (Foxglove), `imitation` trajectories, a Minari dataset.
 
-    stream = stream_of(source)
-    out = out or source.with_suffix(".mcap")
-    write_mcap(out, stream, str(source))
-    info(f"{len(stream.states)} states of {stream.env.env_id} on one clock (dt {stream.env.dt} s)")
+    MCAP takes any of the three files (demos: states only); imitation and Minari need actions,
+    so they take exploration transitions or an audit file (demo states + inferred actions).
+    """
+    if to == "mcap":
+        from bco.mcap_io import stream_of, write_mcap
+
+        stream = stream_of(source)
+        out = out or source.with_suffix(".mcap")
+        write_mcap(out, stream, str(source))
+        info(f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)")
+        _wrote(out)
+        return
+    from bco.interop import trajectories_of, write_imitation, write_minari
+
+    env, trajectories = trajectories_of(source)
+    if to == "imitation":
+        out = out or source.with_name(source.stem + ".imitation.parquet")
+        write_imitation(out, trajectories)
+    elif to == "minari":
+        name = dataset_id or f"bco/{domain_slug(env.env_id)}-{source.stem.replace('_', '-')}-v0"
+        root = out or Path(
+            os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")
+        )
+        out = write_minari(root, name, env, trajectories)
+    else:
+        raise BcoError(f"--to must be mcap, imitation or minari, not {to!r}")
+    info(f"{len(trajectories)} trajectories of {env.env_id} as {to}")
     _wrote(out)
 
 

@@ -1,0 +1,135 @@
+"""Exports to other imitation-learning tools: Minari datasets and `imitation` trajectories.
+
+Both take whole trajectories: every visited state (T + 1), the T actions (true for exploration,
+inferred for demos), rewards where known, and whether the trajectory ended in a terminal state.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from bco import artifacts
+from bco.envs import EnvInfo
+from bco.errors import BcoError
+
+
+@dataclass
+class Trajectory:
+    obs: np.ndarray  # (T + 1, obs_dim)
+    acts: np.ndarray  # (T,) or (T, act_dim)
+    rews: np.ndarray | None  # (T,), None when unknown (demos)
+    terminal: bool  # ended in a terminal state (not cut by a time limit or the recording)
+    truncated: bool
+
+
+def trajectories_of(path: Path | str) -> tuple[EnvInfo, list[Trajectory]]:
+    """Trajectories of a transitions file (true actions, rewards) or an audit file (inferred
+    actions; rewards unknown)."""
+    schema = artifacts.schema_of(path)
+    if schema == artifacts.EXPLORATION:
+        t = artifacts.read_transitions(path)
+        rows_of = _episode_rows(t.episode_index)
+        return t.env, [
+            Trajectory(
+                obs=np.concatenate([t.obs[r], t.next_obs[r[-1:]]]),
+                acts=t.actions[r],
+                rews=t.rewards[r].astype(np.float64),
+                terminal=bool(t.terminated[r[-1]]),
+                truncated=bool(t.truncated[r[-1]]),
+            )
+            for r in rows_of
+        ]
+    if schema == artifacts.INFERRED:
+        x = artifacts.read_inferred(path)
+        return x.env, [
+            Trajectory(
+                obs=np.concatenate([x.obs[r], x.next_obs[r[-1:]]]),
+                acts=x.actions[r],
+                rews=None,
+                terminal=False,  # an audit file does not record how the demo ended
+                truncated=True,
+            )
+            for r in _episode_rows(x.episode_index)
+        ]
+    raise BcoError(
+        f"{path}: a {schema} file has no actions; export exploration transitions or an "
+        "inferred-actions (audit) file"
+    )
+
+
+def _episode_rows(episode_index: np.ndarray) -> list[np.ndarray]:
+    return [np.flatnonzero(episode_index == e) for e in dict.fromkeys(episode_index.tolist())]
+
+
+def write_imitation(path: Path | str, trajectories: list[Trajectory]) -> None:
+    """The `imitation` library's trajectory layout, one row per trajectory, as parquet.
+
+    Columns as imitation.data.huggingface_utils.trajectories_to_dict writes them: obs (T + 1
+    states), acts (T), infos (T jsonpickled dicts, here empty), terminal, and rews when every
+    trajectory has rewards. `datasets.Dataset.from_parquet(path)` wrapped in imitation's
+    `TrajectoryDatasetSequence` gives back the trajectories.
+    """
+    columns = {
+        "obs": [t.obs.tolist() for t in trajectories],
+        "acts": [t.acts.tolist() for t in trajectories],
+        "infos": [[json.dumps({})] * len(t.acts) for t in trajectories],
+        "terminal": [t.terminal for t in trajectories],
+    }
+    if all(t.rews is not None for t in trajectories):
+        columns["rews"] = [t.rews.tolist() for t in trajectories]  # type: ignore[union-attr]
+    with artifacts.atomic_path(path) as tmp:
+        pq.write_table(pa.table(columns), tmp, compression="zstd")
+
+
+def write_minari(
+    root: Path | str, dataset_id: str, env: EnvInfo, trajectories: list[Trajectory]
+) -> Path:
+    """A Minari dataset (its own layout, written by Minari) under `root`; returns its folder."""
+    import minari
+    from minari.data_collector import EpisodeBuffer
+
+    root = Path(root).resolve()
+    made = env.spec.make()
+    obs_dtype, act_dtype = made.observation_space.dtype, made.action_space.dtype
+    made.close()
+    buffers = [
+        EpisodeBuffer(
+            id=i,
+            observations=t.obs.astype(obs_dtype),  # Minari checks the space's dtype
+            actions=t.acts.astype(act_dtype),
+            rewards=(t.rews if t.rews is not None else np.zeros(len(t.acts))).tolist(),
+            terminations=[False] * (len(t.acts) - 1) + [t.terminal],
+            truncations=[False] * (len(t.acts) - 1) + [t.truncated and not t.terminal],
+        )
+        for i, t in enumerate(trajectories)
+    ]
+    previous = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(root)
+    try:
+        with warnings.catch_warnings():
+            # Minari asks for an author, e-mail, code link and evaluation env; none is ours.
+            warnings.simplefilter("ignore", UserWarning)
+            minari.create_dataset_from_buffers(
+                dataset_id=dataset_id,
+                buffer=buffers,
+                env=env.env_id,
+                algorithm_name="bco",
+                description="exported by bco (rewards are zero where the source had none)",
+                data_format="arrow",
+            )
+    except ValueError as exc:
+        raise BcoError(f"minari refused the dataset {dataset_id!r}: {exc}") from None
+    finally:
+        if previous is None:
+            os.environ.pop("MINARI_DATASETS_PATH", None)
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = previous
+    return root / dataset_id
