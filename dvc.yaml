@@ -131,6 +131,45 @@ stages:
         - data/${key}/metrics/evaluate.json:
             cache: false
 
+  # Baseline BC: the same policy class cloned from the TRUE demo actions, on the same demos.
+  # Besides score-inference, the only stage that reads the withheld actions (by design).
+  bc:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco bc --demos data/${key}/demos.parquet --episodes ${item.demos.used}
+        --true-actions data/${key}/demo_actions.withheld.parquet
+        --hidden ${item.policy.hidden} --activation ${item.policy.activation}
+        --lr ${item.policy.lr} --batch-size ${item.policy.batch_size}
+        --max-epochs ${item.policy.max_epochs} --patience ${item.policy.patience}
+        --val-fraction ${item.policy.val_fraction} --seed ${item.policy.seed}
+        --out data/${key}/bc/policy.safetensors --metrics-out data/${key}/metrics/bc.json
+      deps:
+        - data/${key}/demos.parquet
+        - data/${key}/demo_actions.withheld.parquet
+      outs:
+        - data/${key}/bc/policy.safetensors
+      metrics:
+        - data/${key}/metrics/bc.json:
+            cache: false
+
+  evaluate-bc:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco evaluate --policy data/${key}/bc/policy.safetensors
+        --episodes ${item.evaluate.episodes} --seed ${item.evaluate.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/bc/returns.parquet --metrics-out data/${key}/metrics/bc_evaluate.json
+      deps:
+        - data/${key}/bc/policy.safetensors
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/bc/returns.parquet
+      metrics:
+        - data/${key}/metrics/bc_evaluate.json:
+            cache: false
+
   # BCO(alpha) for cartpole: one stage per alpha x demo count, named improve-cartpole@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
   improve-cartpole:

@@ -15,6 +15,7 @@ COMMANDS = [
     "behavioral-clone",
     "evaluate",
     "improve",
+    "bc",
     "report",
     "audit",
     "export",

@@ -80,6 +80,8 @@ def test_repro_and_selective_rerun(tmp_path):
             "score-inference",
             "behavioral-clone",
             "evaluate",
+            "bc",
+            "evaluate-bc",
         )
     } | {"improve-cartpole@0.01-1"}
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
@@ -110,6 +112,7 @@ def test_repro_and_selective_rerun(tmp_path):
     second = _ran(_dvc(tmp_path, "repro"))
     assert "fit-inverse-model@cartpole" in second
     assert "explore@cartpole" not in second and "demos@cartpole" not in second
+    assert "bc@cartpole" not in second  # BC does not use the inverse model
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
     assert {"improve-cartpole@0.01-1", "improve-cartpole@0.02-1"} <= second  # new BCO(0) IDM
 
@@ -118,6 +121,7 @@ def test_repro_and_selective_rerun(tmp_path):
     # The final evaluation of BCO(alpha) follows the same protocol, so it reruns too; nothing else.
     assert _ran(_dvc(tmp_path, "repro")) == {
         "evaluate@cartpole",
+        "evaluate-bc@cartpole",
         "improve-cartpole@0.01-1",
         "improve-cartpole@0.02-1",
     }

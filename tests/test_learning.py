@@ -3,6 +3,8 @@ Gaussian head learns continuous inverse dynamics, and the inverse model sees onl
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -115,3 +117,18 @@ def test_training_numpy_forward_matches_torch():
         layers=[(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in net.linears()],
     )
     np.testing.assert_allclose(model.forward(x.numpy()), net.net(x).detach().numpy(), atol=1e-5)
+
+
+def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
+    """BC reads the withheld actions (BCO never does) and, on CartPole, matches the expert."""
+    out, metrics = tmp_path / "bc.safetensors", tmp_path / "bc.json"
+    r = cli("bc", "--demos", str(cartpole_run.demos), "--true-actions", str(cartpole_run.withheld),
+            "--max-epochs", "200", "--patience", "10", "--out", str(out),
+            "--metrics-out", str(metrics))  # fmt: skip
+    assert r.code == 0, r.err
+    m = json.loads(metrics.read_text())
+    assert m["baseline"] == "bc" and m["pre_demo_interactions"] == m["post_demo_interactions"] == 0
+    policy = artifacts.read_model(out, role="policy")
+    reference = ExpertReference.load(cartpole_run.expert_summary)
+    _, scores = evaluate(policy, episodes=20, seed=5, reference=reference)
+    assert scores["normalized_score"] >= 0.95

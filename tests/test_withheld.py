@@ -101,5 +101,5 @@ def test_pipeline_wires_withheld_actions_only_into_audits():
         if WITHHELD_MARK in str(body.get("deps", []))
         or (WITHHELD_MARK in body["cmd"] and name != "demos")
     }
-    assert readers == {"score-inference"}
+    assert readers == {"score-inference", "bc"}  # the audit, and the BC baseline by design
     assert Path(REPO / "dvc.yaml").exists()

@@ -535,6 +535,58 @@ def behavioral_clone(
     _wrote(out, metrics_out)
 
 
+@app.command()
+def bc(
+    demos: Annotated[Path, typer.Option(help="State-only demos (parquet).")] = DATA
+    / "cartpole"
+    / "demos.parquet",
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(help="Withheld true actions [default: beside, demo_actions.withheld.parquet]"),
+    ] = None,
+    episodes: Annotated[
+        int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
+    ] = 0,
+    hidden: HiddenOpt = "linear",
+    activation: ActivationOpt = "leaky_relu",
+    lr: LrOpt = 1e-2,
+    batch_size: BatchOpt = 64,
+    max_epochs: EpochsOpt = 500,
+    patience: PatienceOpt = 20,
+    val_fraction: ValOpt = 0.3,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Policy [default: <folder>/bc/policy.safetensors]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/bc.json]")
+    ] = None,
+) -> None:
+    """Baseline BC: the same policy class as BCO's, cloned from the demonstrator's TRUE actions.
+
+    Unlike BCO it reads the withheld actions, and it needs no environment interaction.
+    """
+    from bco.baselines import behavioral_cloning_baseline
+
+    true_actions = true_actions or demos.parent / "demo_actions.withheld.parquet"
+    d = artifacts.read_demos(demos)
+    if episodes:
+        d = d.first_episodes(episodes, str(demos))
+    a = artifacts.read_demo_actions(true_actions)
+    arch = _arch(hidden, activation)
+    cfg = _train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    with progress_bar("BC (true actions)", max_epochs) as advance:
+        model, metrics = behavioral_cloning_baseline(
+            d, a, arch, cfg, seed, artifacts.file_sha256(true_actions), lambda *_: advance(1)
+        )
+    out = out or demos.parent / "bc" / "policy.safetensors"
+    metrics_out = metrics_out or demos.parent / "metrics" / "bc.json"
+    artifacts.write_model(out, model)
+    artifacts.write_json(metrics_out, metrics)
+    info(f"BC policy {arch.describe()} on {metrics['samples']} true-action transitions")
+    _wrote(out, metrics_out)
+
+
 # --------------------------------------------------------------------------- evaluate
 
 

@@ -1,0 +1,53 @@
+"""Baselines the paper compares BCO with. BC: the same policy class as BCO's, cloned from the
+demonstrator's true actions (the withheld file), with no environment interaction at all."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from bco.artifacts import DemoActions, Demos
+from bco.clone import behavioral_clone
+from bco.errors import BcoError
+from bco.models import Architecture, Model, TrainConfig
+
+
+def true_action_pairs(demos: Demos, true: DemoActions) -> tuple[np.ndarray, np.ndarray]:
+    """(state, true action) for every demo transition, matched on (episode, frame)."""
+    if demos.env.env_id != true.env.env_id:
+        raise BcoError(f"demos are for {demos.env.env_id}, true actions for {true.env.env_id}")
+    key = {
+        (int(e), int(f)): i
+        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
+    }
+    rows_t, _ = demos.transition_rows()
+    try:
+        picks = [key[(int(demos.episode_index[r]), int(demos.frame_index[r]))] for r in rows_t]
+    except KeyError as exc:
+        raise BcoError(f"demo transition (episode, frame) {exc} has no true action") from None
+    return demos.obs[rows_t], true.actions[np.array(picks, dtype=np.int64)]
+
+
+def behavioral_cloning_baseline(
+    demos: Demos,
+    true: DemoActions,
+    arch: Architecture,
+    config: TrainConfig,
+    seed: int,
+    data_sha256: str = "",
+    progress: Any = None,
+) -> tuple[Model, dict[str, Any]]:
+    """BC on the true actions; its metrics carry its interaction counts (none)."""
+    states, actions = true_action_pairs(demos, true)
+    model, metrics = behavioral_clone(
+        demos.env, states, actions, arch, config, seed, data_sha256, progress
+    )
+    model.info["baseline"] = "bc"
+    metrics.update(
+        baseline="bc",
+        demo_episodes=demos.n_episodes,
+        pre_demo_interactions=0,
+        post_demo_interactions=0,
+    )
+    return model, metrics
