@@ -22,7 +22,7 @@ for ((s = 0; s < n; s++)); do
     # shellcheck disable=SC2046
     bco fit-inverse-model --transitions "$d/exploration.parquet" --agent-features "$feats" \
       $(train_flags inverse_model) --seed $s
-    bco infer-demo-actions --demos "$d/demos.parquet"
+    bco infer-demo-actions --demos "$d/demos.parquet" --episodes "$(val demos.used)"
     bco score-inference --inferred "$d/inferred_actions.parquet"
     # shellcheck disable=SC2046
     bco behavioral-clone --inferred "$d/inferred_actions.parquet" $(train_flags policy) --seed $s
@@ -38,10 +38,12 @@ scores, accs = [], []
 for s in range(n):
     e = json.load(open(f"{root}/seed{s}/metrics/evaluate.json"))
     i = json.load(open(f"{root}/seed{s}/metrics/inference.json"))
-    scores.append(e["normalized_score"]); accs.append(i["accuracy"])
+    # accuracy for discrete actions, mean absolute error for continuous ones
+    kind = "accuracy" if "accuracy" in i else "mae"
+    scores.append(e["normalized_score"]); accs.append(i[kind])
     print(f"seed {s}: return {e['mean_return']:.2f} over {e['episodes']} episodes, "
-          f"normalized {e['normalized_score']:.3f}, inferred-action accuracy {i['accuracy']:.3f}")
+          f"normalized {e['normalized_score']:.3f}, inferred-action {kind} {i[kind]:.4f}")
 se = lambda x: np.std(x, ddof=1) / np.sqrt(len(x)) if len(x) > 1 else 0.0
 print(f"mean over {n} seeds: normalized {np.mean(scores):.3f} +/- {se(scores):.3f} (s.e.), "
-      f"accuracy {np.mean(accs):.3f} +/- {se(accs):.3f}")
+      f"inferred-action {kind} {np.mean(accs):.4f} +/- {se(accs):.4f}")
 PY
