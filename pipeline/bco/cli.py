@@ -230,6 +230,8 @@ def export(
     MCAP takes any of the three files (demos: states only); imitation and Minari need actions,
     so they take exploration transitions or an audit file (demo states + inferred actions).
     """
+    if to not in ("mcap", "imitation", "minari"):
+        raise BcoError(f"--to must be mcap, imitation or minari, not {to!r}")
     if to == "mcap":
         from bco.mcap_io import stream_of, write_mcap
 
@@ -245,14 +247,12 @@ def export(
     if to == "imitation":
         out = out or source.with_name(source.stem + ".imitation.parquet")
         write_imitation(out, trajectories)
-    elif to == "minari":
+    else:
         name = dataset_id or f"bco/{domain_slug(env.env_id)}-{source.stem.replace('_', '-')}-v0"
         root = out or Path(
             os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")
         )
         out = write_minari(root, name, env, trajectories)
-    else:
-        raise BcoError(f"--to must be mcap, imitation or minari, not {to!r}")
     info(f"{len(trajectories)} trajectories of {env.env_id} as {to}")
     _wrote(out)
 
