@@ -393,6 +393,18 @@ class DemoActions:
     actions: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
 
+    def at(self, episode_index: np.ndarray, frame_index: np.ndarray, what: str) -> np.ndarray:
+        """The true action taken in each given (episode, frame); `what` names those rows."""
+        key = {
+            (int(e), int(f)): i
+            for i, (e, f) in enumerate(zip(self.episode_index, self.frame_index, strict=True))
+        }
+        try:
+            rows = [key[(int(e), int(f))] for e, f in zip(episode_index, frame_index, strict=True)]
+        except KeyError as exc:
+            raise BcoError(f"{what} (episode, frame) {exc} has no true action") from None
+        return self.actions[np.array(rows, dtype=np.int64)]
+
 
 _DEMO_COLUMNS = [
     "episode_index",

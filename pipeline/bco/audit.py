@@ -118,18 +118,7 @@ def audit_inferred_actions(
 
 def _aligned_truth(inferred: InferredActions, true: DemoActions) -> np.ndarray:
     """The true action of each inferred row, matched on (episode, frame)."""
-    key = {
-        (int(e), int(f)): i
-        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
-    }
-    try:
-        rows = [
-            key[(int(e), int(f))]
-            for e, f in zip(inferred.episode_index, inferred.frame_index, strict=True)
-        ]
-    except KeyError as exc:
-        raise BcoError(f"inferred transition (episode, frame) {exc} has no true action") from None
-    return true.actions[np.array(rows, dtype=np.int64)]
+    return true.at(inferred.episode_index, inferred.frame_index, "inferred transition")
 
 
 def _plain(action: Any) -> Any:

@@ -17,16 +17,9 @@ def true_action_pairs(demos: Demos, true: DemoActions) -> tuple[np.ndarray, np.n
     """(state, true action) for every demo transition, matched on (episode, frame)."""
     if demos.env.env_id != true.env.env_id:
         raise BcoError(f"demos are for {demos.env.env_id}, true actions for {true.env.env_id}")
-    key = {
-        (int(e), int(f)): i
-        for i, (e, f) in enumerate(zip(true.episode_index, true.frame_index, strict=True))
-    }
     rows_t, _ = demos.transition_rows()
-    try:
-        picks = [key[(int(demos.episode_index[r]), int(demos.frame_index[r]))] for r in rows_t]
-    except KeyError as exc:
-        raise BcoError(f"demo transition (episode, frame) {exc} has no true action") from None
-    return demos.obs[rows_t], true.actions[np.array(picks, dtype=np.int64)]
+    actions = true.at(demos.episode_index[rows_t], demos.frame_index[rows_t], "demo transition")
+    return demos.obs[rows_t], actions
 
 
 def behavioral_cloning_baseline(

@@ -51,6 +51,9 @@ PatienceOpt = Annotated[
     int, typer.Option(help="Stop after this many epochs without a better validation loss.")
 ]
 ValOpt = Annotated[float, typer.Option(help="Share of the data held out for early stopping.")]
+DemoEpisodesOpt = Annotated[
+    int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
+]
 
 
 def _arch(hidden: str, activation: str) -> Architecture:
@@ -325,9 +328,7 @@ def infer_demo_actions(
         typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
     ] = None,
     iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
-    episodes: Annotated[
-        int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
-    ] = 0,
+    episodes: DemoEpisodesOpt = 0,
     agent_features: Annotated[
         str | None,
         typer.Option(help="Expected agent-specific indices; refuse a model that uses others."),
@@ -544,9 +545,7 @@ def bc(
         Path | None,
         typer.Option(help="Withheld true actions [default: beside, demo_actions.withheld.parquet]"),
     ] = None,
-    episodes: Annotated[
-        int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
-    ] = 0,
+    episodes: DemoEpisodesOpt = 0,
     hidden: HiddenOpt = "linear",
     activation: ActivationOpt = "leaky_relu",
     lr: LrOpt = 1e-2,
@@ -657,9 +656,7 @@ def improve(
     demos: Annotated[
         Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
     ] = None,
-    demo_episodes: Annotated[
-        int, typer.Option(help="Use the first N demo trajectories; 0 = all.")
-    ] = 0,
+    demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: Annotated[
         Path | None,
         typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),

@@ -114,12 +114,10 @@ def write_mcap(path: Path | str, stream: Stream, source: str) -> None:
         for i, t in enumerate(times):
             head = {"episode": int(stream.episode_index[i]), "frame": int(stream.frame_index[i])}
             messages = {STATE_TOPIC: {**head, "state": stream.states[i].tolist()}}
-            if stream.acted is not None and not stream.acted[i]:
-                pass  # an episode's final state: nothing was done in it
-            elif stream.actions is not None:
-                a = stream.actions[i]
-                messages[ACTION_TOPIC] = {**head, "action": np.asarray(a).tolist()}
-            if stream.rewards is not None and (stream.acted is None or stream.acted[i]):
+            acted = stream.acted is None or bool(stream.acted[i])  # not an episode's final state
+            if acted and stream.actions is not None:
+                messages[ACTION_TOPIC] = {**head, "action": np.asarray(stream.actions[i]).tolist()}
+            if acted and stream.rewards is not None:
                 messages[REWARD_TOPIC] = {**head, "reward": float(stream.rewards[i])}
             for topic, msg in messages.items():
                 writer.add_message(

@@ -64,13 +64,11 @@ def table1_markdown(data: Path) -> str:
                     cells.append(" - ")
                     continue
                 theirs = paper.get(d, {}).get(a)
+                paper_part = f"; paper {theirs:,}" if theirs is not None else ""
                 cells.append(
                     f" **{r['normalized_score']:.3f}** with {r['post_demo_interactions']:,} "
-                    f"({r['post_demo_interactions_to_best']:,} to best; "
-                    f"paper {theirs:,}) " if theirs is not None else
-                    f" **{r['normalized_score']:.3f}** with {r['post_demo_interactions']:,} "
-                    f"({r['post_demo_interactions_to_best']:,} to best) "
-                )  # fmt: skip
+                    f"({r['post_demo_interactions_to_best']:,} to best{paper_part}) "
+                )
             out.append("|" + "|".join(cells) + "|")
         episodes = runs[0]["episodes"]
         evaluation = sum(int(r["evaluation_interactions"]) for r in runs)
