@@ -170,6 +170,154 @@ stages:
         - data/${key}/metrics/bc_evaluate.json:
             cache: false
 
+  # Baseline GAIL: a discriminator on (s, a), with the TRUE demo actions.
+  # Generator: TRPO with the expert's rl-zoo3 block; budget and curve from adversarial.
+  gail:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco imitate gail --demos data/${key}/demos.parquet --episodes ${item.demos.used}
+        --true-actions data/${key}/demo_actions.withheld.parquet
+        --generator params.yaml:domains.${key}.expert.hyperparams
+        --timesteps ${item.adversarial.timesteps} --eval-every ${item.adversarial.eval_every}
+        --eval-episodes ${item.adversarial.eval_episodes}
+        --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
+        --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
+        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/gail/policy.safetensors --metrics-out data/${key}/metrics/gail.json
+      params:
+        - domains.${key}.expert.hyperparams
+      deps:
+        - data/${key}/demos.parquet
+        - data/${key}/demo_actions.withheld.parquet
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/gail/policy.safetensors
+      metrics:
+        - data/${key}/metrics/gail.json:
+            cache: false
+      plots:
+        - data/${key}/metrics/gail.curve.json:
+            cache: false
+            x: post_demo_interactions
+            y: normalized_score
+
+  evaluate-gail:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco evaluate --policy data/${key}/gail/policy.safetensors
+        --episodes ${item.evaluate.episodes} --seed ${item.evaluate.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/gail/returns.parquet --metrics-out data/${key}/metrics/gail_evaluate.json
+      deps:
+        - data/${key}/gail/policy.safetensors
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/gail/returns.parquet
+      metrics:
+        - data/${key}/metrics/gail_evaluate.json:
+            cache: false
+
+  # Baseline GAIfO: a discriminator on (s, s'), state-only like BCO.
+  # Generator: TRPO with the expert's rl-zoo3 block; budget and curve from adversarial.
+  gaifo:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco imitate gaifo --demos data/${key}/demos.parquet --episodes ${item.demos.used}
+        --generator params.yaml:domains.${key}.expert.hyperparams
+        --timesteps ${item.adversarial.timesteps} --eval-every ${item.adversarial.eval_every}
+        --eval-episodes ${item.adversarial.eval_episodes}
+        --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
+        --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
+        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/gaifo/policy.safetensors --metrics-out data/${key}/metrics/gaifo.json
+      params:
+        - domains.${key}.expert.hyperparams
+      deps:
+        - data/${key}/demos.parquet
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/gaifo/policy.safetensors
+      metrics:
+        - data/${key}/metrics/gaifo.json:
+            cache: false
+      plots:
+        - data/${key}/metrics/gaifo.curve.json:
+            cache: false
+            x: post_demo_interactions
+            y: normalized_score
+
+  evaluate-gaifo:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco evaluate --policy data/${key}/gaifo/policy.safetensors
+        --episodes ${item.evaluate.episodes} --seed ${item.evaluate.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/gaifo/returns.parquet --metrics-out data/${key}/metrics/gaifo_evaluate.json
+      deps:
+        - data/${key}/gaifo/policy.safetensors
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/gaifo/returns.parquet
+      metrics:
+        - data/${key}/metrics/gaifo_evaluate.json:
+            cache: false
+
+  # Baseline FEM: a linear reward on features of (s, a), with the TRUE demo actions.
+  # Generator: TRPO with the expert's rl-zoo3 block; budget and curve from adversarial.
+  fem:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco imitate fem --demos data/${key}/demos.parquet --episodes ${item.demos.used}
+        --true-actions data/${key}/demo_actions.withheld.parquet
+        --generator params.yaml:domains.${key}.expert.hyperparams
+        --timesteps ${item.adversarial.timesteps} --eval-every ${item.adversarial.eval_every}
+        --eval-episodes ${item.adversarial.eval_episodes}
+        --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
+        --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
+        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/fem/policy.safetensors --metrics-out data/${key}/metrics/fem.json
+      params:
+        - domains.${key}.expert.hyperparams
+      deps:
+        - data/${key}/demos.parquet
+        - data/${key}/demo_actions.withheld.parquet
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/fem/policy.safetensors
+      metrics:
+        - data/${key}/metrics/fem.json:
+            cache: false
+      plots:
+        - data/${key}/metrics/fem.curve.json:
+            cache: false
+            x: post_demo_interactions
+            y: normalized_score
+
+  evaluate-fem:
+    foreach: ${domains}
+    do:
+      cmd: >-
+        bco evaluate --policy data/${key}/fem/policy.safetensors
+        --episodes ${item.evaluate.episodes} --seed ${item.evaluate.seed}
+        --expert-summary data/experts/${key}/expert.json
+        --out data/${key}/fem/returns.parquet --metrics-out data/${key}/metrics/fem_evaluate.json
+      deps:
+        - data/${key}/fem/policy.safetensors
+        - data/experts/${key}/expert.json
+      outs:
+        - data/${key}/fem/returns.parquet
+      metrics:
+        - data/${key}/metrics/fem_evaluate.json:
+            cache: false
+
   # BCO(alpha) for cartpole: one stage per alpha x demo count, named improve-cartpole@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these stages.
   improve-cartpole:

@@ -48,6 +48,16 @@ domains:
     evaluate:
       episodes: 100              # the paper used 5000
       seed: 1000000
+    adversarial:               # GAIL, GAIfO, FEM (`bco imitate`); generator: the expert's TRPO block
+      timesteps: 100000         # reduced budget (post-demo interactions); full: 1000000
+      eval_every: 5000           # learning-curve point (Figure 3) every N generator steps
+      eval_episodes: 10           # per curve point, counted apart as evaluation interactions
+      disc_hidden: 100,100       # GAIL / GAIfO discriminator (tanh), as in Ho and Ermon 2016
+      disc_lr: 0.0003
+      disc_epochs: 1             # discriminator passes over each rollout
+      fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
+      reward_sign: positive        # falling ends the episode: reward surviving
+      seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [10]
       max_iterations: 30
@@ -98,6 +108,16 @@ domains:
     evaluate:
       episodes: 100
       seed: 1000000
+    adversarial:               # GAIL, GAIfO, FEM (`bco imitate`); generator: the expert's TRPO block
+      timesteps: 300000         # reduced budget (post-demo interactions); full: 3000000
+      eval_every: 10000           # learning-curve point (Figure 3) every N generator steps
+      eval_episodes: 10           # per curve point, counted apart as evaluation interactions
+      disc_hidden: 100,100       # GAIL / GAIfO discriminator (tanh), as in Ho and Ermon 2016
+      disc_lr: 0.0003
+      disc_epochs: 1             # discriminator passes over each rollout
+      fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
+      reward_sign: negative        # reaching the flag ends the episode: reward ending
+      seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [1, 4, 7, 10]
       max_iterations: 60
@@ -164,6 +184,16 @@ domains:
     evaluate:
       episodes: 1000             # 50-step episodes are cheap; the paper used 5000
       seed: 1000000
+    adversarial:               # GAIL, GAIfO, FEM (`bco imitate`); generator: the expert's TRPO block
+      timesteps: 300000         # reduced budget (post-demo interactions); full: 3000000
+      eval_every: 20000           # learning-curve point (Figure 3) every N generator steps
+      eval_episodes: 20           # per curve point, counted apart as evaluation interactions
+      disc_hidden: 100,100       # GAIL / GAIfO discriminator (tanh), as in Ho and Ermon 2016
+      disc_lr: 0.0003
+      disc_epochs: 1             # discriminator passes over each rollout
+      fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
+      reward_sign: positive        # fixed 50-step episodes: the sign does not matter
+      seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [1, 5, 10, 15]
       max_iterations: 30
@@ -223,6 +253,16 @@ domains:
     evaluate:
       episodes: 100              # 1000-step episodes; the paper used 5000 (`--episodes 5000`)
       seed: 1000000
+    adversarial:               # GAIL, GAIfO, FEM (`bco imitate`); generator: the expert's TRPO block
+      timesteps: 500000         # reduced budget (post-demo interactions); full: 5000000
+      eval_every: 25000           # learning-curve point (Figure 3) every N generator steps
+      eval_episodes: 5           # per curve point, counted apart as evaluation interactions
+      disc_hidden: 100,100       # GAIL / GAIfO discriminator (tanh), as in Ho and Ermon 2016
+      disc_lr: 0.0003
+      disc_epochs: 1             # discriminator passes over each rollout
+      fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
+      reward_sign: positive        # falling ends the episode: reward surviving
+      seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [10]          # paper: 5, 10, 15, 20 (each run takes minutes here)
       max_iterations: 10

@@ -586,6 +586,122 @@ def bc(
     _wrote(out, metrics_out)
 
 
+# --------------------------------------------------------------------------- GAIL, GAIfO, FEM
+
+
+def _generator_block(ref: str) -> dict:
+    """An rl-zoo3 block from 'FILE:dotted.key' (params.yaml holds the experts' TRPO blocks)."""
+    path, _, key = ref.partition(":")
+    if not key:
+        raise BcoError(
+            f"--generator must be FILE:KEY (params.yaml:domains.<d>.expert.hyperparams): {ref!r}"
+        )
+    node: object = config.load_params(Path(path))
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise BcoError(f"{path}: no key {key!r} (missing {part!r})")
+        node = node[part]
+    if not isinstance(node, dict):
+        raise BcoError(f"{path}: {key} is not a mapping of TRPO settings")
+    return dict(node)
+
+
+@app.command()
+def imitate(
+    method: Annotated[
+        str, typer.Argument(help="gail (s,a), gaifo (s,s', state-only) or fem (linear).")
+    ],
+    demos: Annotated[Path, typer.Option(help="Demos (parquet).")] = DATA
+    / "cartpole"
+    / "demos.parquet",
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(help="Withheld true actions, for gail and fem [default: beside the demos]"),
+    ] = None,
+    episodes: DemoEpisodesOpt = 0,
+    generator: Annotated[
+        str | None,
+        typer.Option(
+            help="TRPO settings, FILE:KEY [default: params.yaml:domains.<d>.expert.hyperparams]"
+        ),
+    ] = None,
+    timesteps: Annotated[
+        int, typer.Option(help="Generator environment steps (the budget).")
+    ] = 100_000,
+    eval_every: Annotated[int, typer.Option(help="Learning-curve point every N steps.")] = 5_000,
+    eval_episodes: Annotated[int, typer.Option(help="Episodes per learning-curve point.")] = 10,
+    disc_hidden: Annotated[
+        str, typer.Option(help="Discriminator hidden sizes (gail, gaifo).")
+    ] = "100,100",
+    disc_lr: Annotated[float, typer.Option(help="Discriminator Adam learning rate.")] = 3e-4,
+    disc_epochs: Annotated[int, typer.Option(help="Discriminator passes over each rollout.")] = 1,
+    fem_decay: Annotated[
+        float, typer.Option(help="FEM: weight of past rollouts' feature means.")
+    ] = 0.9,
+    reward_sign: Annotated[
+        str,
+        typer.Option(help="positive: reward surviving (termination = failure); negative: ending."),
+    ] = "positive",
+    expert_summary: Annotated[
+        Path | None,
+        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+    ] = None,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Policy [default: <folder>/<method>/policy.safetensors]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Metrics [default: <folder>/metrics/<method>.json]")
+    ] = None,
+) -> None:
+    """Baselines GAIL, GAIfO and FEM: learn a reward from the demos, optimise it with TRPO.
+
+    Every generator step is a post-demonstration interaction. Writes the final policy, metrics
+    and the learning curve (<metrics>.curve.json: score against interactions, for Figure 3).
+    """
+    from bco.adversarial import NEEDS_ACTIONS, AdversarialSettings, train_adversarial
+    from bco.expert import ExpertReference
+
+    method = method.lower()
+    hidden = _arch(disc_hidden, "tanh").hidden
+    settings = AdversarialSettings(
+        method=method, timesteps=timesteps, eval_every=eval_every, eval_episodes=eval_episodes,
+        seed=seed, disc_hidden=hidden, disc_lr=disc_lr, disc_epochs=disc_epochs,
+        fem_decay=fem_decay, reward_sign=reward_sign,
+    )  # fmt: skip
+    d = artifacts.read_demos(demos)
+    if episodes:
+        d = d.first_episodes(episodes, str(demos))
+    slug = domain_slug(d.env.env_id)
+    hyper = _generator_block(generator or f"params.yaml:domains.{slug}.expert.hyperparams")
+    true = None
+    if NEEDS_ACTIONS[method]:
+        true = artifacts.read_demo_actions(
+            true_actions or demos.parent / "demo_actions.withheld.parquet"
+        )
+    reference = ExpertReference.load(expert_summary or DATA / "experts" / slug / "expert.json")
+    out = out or demos.parent / method / "policy.safetensors"
+    metrics_out = metrics_out or demos.parent / "metrics" / f"{method}.json"
+    curve_out = metrics_out.with_suffix(".curve.json")
+    with progress_bar(f"{method} {d.env.env_id}", timesteps) as advance:
+        done = [0]
+
+        def step_to(n: int) -> None:
+            advance(n - done[0])
+            done[0] = n
+
+        model, result = train_adversarial(settings, d, true, hyper, reference, info, step_to)
+    artifacts.write_model(out, model)
+    artifacts.write_json(metrics_out, result["metrics"])
+    artifacts.write_json(curve_out, {"curve": result["curve"]})
+    m = result["metrics"]
+    info(
+        f"{method}: {m['post_demo_interactions']:,} post-demo interactions, last curve score "
+        f"{m['final_curve_score']:.3f} ({m['train_seconds']} s)"
+    )
+    _wrote(out, metrics_out, curve_out)
+
+
 # --------------------------------------------------------------------------- evaluate
 
 

@@ -66,27 +66,13 @@ def train_expert(
     `checkpoint_every` steps the current actor is exported to `checkpoint`, so a long run that
     has to be cut off still leaves a usable policy.
     """
-    import torch
-    from sb3_contrib import TRPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
 
-    torch.set_num_threads(1)
     info = spec.describe()
-    n_envs = int(hyperparams.get("n_envs", 1))
     timesteps = int(float(hyperparams["n_timesteps"]))
-    venv = make_vec_env(spec.env_id, n_envs=n_envs, seed=seed, env_kwargs=spec.kwargs)
-    normalize = bool(hyperparams.get("normalize", False))
-    if normalize:
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=True)
-    kwargs = {k: v for k, v in hyperparams.items() if k not in _ZOO_KEYS}
-    if "policy_kwargs" in hyperparams:
-        kwargs["policy_kwargs"] = _policy_kwargs(hyperparams["policy_kwargs"])
-    algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
+    algo, vecnorm = build_trpo(spec, hyperparams, seed)
 
     curve: list[dict[str, float]] = []
-    vecnorm = venv if normalize else None
     start = time.perf_counter()
 
     class Curve(BaseCallback):
@@ -146,6 +132,34 @@ def train_expert(
     return model, summary
 
 
+def build_trpo(
+    spec: EnvSpec, hyperparams: dict[str, Any], seed: int, wrap: Any = None
+) -> tuple[Any, Any]:
+    """TRPO on vectorised envs as an rl-zoo3 block describes it; returns (algo, VecNormalize|None).
+
+    `wrap`, if given, wraps the raw vectorised env before normalisation (the adversarial
+    baselines put their learned reward there, so that it sees unnormalised observations).
+    """
+    import torch
+    from sb3_contrib import TRPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    n_envs = int(hyperparams.get("n_envs", 1))
+    venv = make_vec_env(spec.env_id, n_envs=n_envs, seed=seed, env_kwargs=spec.kwargs)
+    if wrap is not None:
+        venv = wrap(venv)
+    vecnorm = None
+    if bool(hyperparams.get("normalize", False)):
+        venv = vecnorm = VecNormalize(venv, norm_obs=True, norm_reward=True)
+    kwargs = {k: v for k, v in hyperparams.items() if k not in _ZOO_KEYS}
+    if "policy_kwargs" in hyperparams:
+        kwargs["policy_kwargs"] = _policy_kwargs(hyperparams["policy_kwargs"])
+    algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
+    return algo, vecnorm
+
+
 def _policy_kwargs(value: Any) -> dict[str, Any]:
     """rl-zoo3 writes policy_kwargs as a Python expression; accept a mapping instead."""
     from torch import nn
@@ -158,7 +172,7 @@ def _policy_kwargs(value: Any) -> dict[str, Any]:
     return out
 
 
-def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
+def export_policy(algo: Any, vecnorm: Any, info: EnvInfo, role: str = "expert") -> Model:
     """Copy an SB3 MlpPolicy actor (and VecNormalize's statistics) into a bco Model."""
     from torch import nn
 
@@ -183,7 +197,7 @@ def export_policy(algo: Any, vecnorm: Any, info: EnvInfo) -> Model:
     if not info.action_space.is_discrete:
         log_std = policy.log_std.detach().numpy().copy()
     return Model(
-        role="expert",
+        role=role,
         env=info,
         architecture=Architecture(tuple(lin.out_features for lin in linears[:-1]), activation),
         input_kind=INPUT_STATE,
