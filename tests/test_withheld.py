@@ -101,5 +101,6 @@ def test_pipeline_wires_withheld_actions_only_into_audits():
         if WITHHELD_MARK in str(body.get("deps", []))
         or (WITHHELD_MARK in body["cmd"] and name != "demos")
     }
-    assert readers == {"score-inference", "bc"}  # the audit, and the BC baseline by design
+    # the audit, and by design the baselines that use actions: BC, GAIL and FEM (not GAIfO)
+    assert readers == {"score-inference", "bc", "gail", "fem"}
     assert Path(REPO / "dvc.yaml").exists()

@@ -928,19 +928,60 @@ def improve(
 @app.command()
 def report(
     data: Annotated[Path, typer.Option(help="Folder holding data/<domain>/metrics.")] = DATA,
-    out: Annotated[Path | None, typer.Option(help="Also write the markdown here.")] = None,
+    params: Annotated[Path, typer.Option(help="Params file, for each domain's demo count.")] = Path(
+        "params.yaml"
+    ),
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(help="Write results.md, figures/*.png and plots/*.json here (e.g. reports)."),
+    ] = None,
 ) -> None:
-    """The paper's Table 1 (BCO(alpha) post-demo interactions and scores) from the metrics."""
-    from bco.report import table1_markdown
+    """Results from the metrics: every method's score and interactions, the paper's claims,
+    seed sweeps and Table 1 as markdown; with --out-dir also the figures and DVC plot data."""
+    from bco import report as rep
 
-    text = table1_markdown(data)
-    if not text:
-        raise BcoError(f"{data}: no BCO(alpha) metrics found (run `dvc repro` first)")
+    demos_used: dict[str, int] = {}
+    if params.is_file():
+        for name, dom in config.load_params(params)["domains"].items():
+            used = (dom.get("demos") or {}).get("used")
+            if used is not None:
+                demos_used[name] = int(used)
+    results = rep.collect(data, demos_used) if data.is_dir() else {}
+    table1 = rep.table1_markdown(data) if data.is_dir() else ""
+    if not results and not table1:
+        raise BcoError(f"{data}: no metrics found (run `dvc repro` first)")
+    sections = []
+    if results:
+        sections += ["## Every method, default params\n", rep.results_markdown(results)]
+        sections += ["## Interactions to reach BCO(0)'s score\n", rep.interaction_markdown(results)]
+        sweep = rep.sweep_markdown(results)
+        if sweep:
+            sections += ["## Seed sweeps\n", sweep]
+    if table1:
+        sections += ["## BCO(alpha): Table 1\n", table1]
+    text = "\n".join(sections)
     typer.echo(text)
-    if out is not None:
-        with artifacts.atomic_path(out) as tmp:
-            tmp.write_text(text + "\n")
-        _wrote(out)
+    if out_dir is None:
+        return
+    written = [out_dir / "results.md"]
+    with artifacts.atomic_path(written[0]) as tmp:
+        tmp.write_text(text + "\n")
+    rows = rep.plot_rows(results)
+    for name, table in rows.items():
+        written.append(out_dir / "plots" / f"{name}.json")
+        artifacts.write_json(written[-1], table)
+    if results:
+        from bco import plots
+
+        figures = out_dir / "figures"
+        plots.interactions_figure(results, figures / "interactions.png")
+        env_ids = {k: r.env_id for k, r in results.items()}
+        plots.demos_figure(rows["by_demos"], env_ids, figures / "demos.png")
+        written += [figures / "interactions.png", figures / "demos.png"]
+        if any(r.bco_alpha for r in results.values()):
+            plots.alpha_figure(results, figures / "bco_alpha.png")
+            written.append(figures / "bco_alpha.png")
+    _wrote(*written)
 
 
 # --------------------------------------------------------------------------- experts

@@ -36,3 +36,125 @@ def audit_figure(report: dict[str, Any], path: Path) -> None:
     with artifacts.atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    with artifacts.atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    _pyplot().close(fig)
+
+
+def _grid(n: int) -> tuple[Any, list[Any]]:
+    plt = _pyplot()
+    cols = min(n, 2)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 4.2 * rows), squeeze=False)
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    return fig, flat[:n]
+
+
+_COLOURS = {"bco0": "black", "bc": "tab:grey", "gail": "tab:red", "fem": "tab:green",
+            "gaifo": "tab:purple"}  # fmt: skip
+
+
+def interactions_figure(results: dict[str, Any], path: Path) -> None:
+    """The paper's Figure 3: score against post-demonstration interactions, per domain."""
+    from bco.report import METHODS, bco0_demo_count
+
+    fig, axes = _grid(len(results))
+    for ax, r in zip(axes, results.values(), strict=True):
+        bco0 = r.methods.get("bco0")
+        if bco0 is not None:
+            ax.axhline(bco0.normalized_score, color="black", lw=2,
+                       label=f"BCO(0): {bco0.pre_demo_interactions:,} pre-demo")  # fmt: skip
+        if "bc" in r.methods:
+            ax.axhline(r.methods["bc"].normalized_score, color="tab:grey", ls="--",
+                       label="BC (true actions, no interaction)")  # fmt: skip
+        for name in ("gail", "fem", "gaifo"):
+            m = r.methods.get(name)
+            points = [p for p in (m.curve if m else []) if p["post_demo_interactions"] > 0]
+            if points:
+                ax.plot([p["post_demo_interactions"] for p in points],
+                        [p["normalized_score"] for p in points], "-", color=_COLOURS[name],
+                        label=METHODS[name][0])  # fmt: skip
+        demos = bco0_demo_count(r)
+        markers = iter("o^sDv")
+        for run in sorted(r.bco_alpha, key=lambda x: x["alpha"]):
+            if int(run["demo_episodes"]) == demos and run["post_demo_interactions"] > 0:
+                ax.plot(run["post_demo_interactions"], run["normalized_score"], next(markers),
+                        ms=8, label=f"BCO(alpha={run['alpha']:g})")  # fmt: skip
+        ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
+        ax.axhline(0.0, color="tab:orange", ls=":", lw=1)
+        ax.set_xscale("log")
+        ax.set_xlabel("post-demonstration interactions")
+        ax.set_ylabel("normalized score (random 0, expert 1)")
+        ax.set_title(f"{r.env_id}, {demos if demos else '?'} demos")
+        ax.legend(fontsize=7, loc="lower right")
+    _save(fig, path)
+
+
+def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path) -> None:
+    """The paper's Figure 4: score against the number of demonstrations, every method."""
+    from bco.report import METHODS
+
+    domains = list(env_ids)
+    fig, axes = _grid(len(domains))
+    for ax, domain in zip(axes, domains, strict=True):
+        for name in METHODS:
+            pts = sorted((r for r in rows if r["domain"] == domain and r["method"] == name),
+                         key=lambda r: r["demos"])  # fmt: skip
+            if not pts:
+                continue
+            seeds = max(p["seeds"] for p in pts)
+            label = f"{METHODS[name][0]} ({seeds} seed{'s' if seeds > 1 else ''})"
+            ax.errorbar(
+                [p["demos"] for p in pts],
+                [p["normalized_score"] for p in pts],
+                yerr=[p["stderr"] for p in pts],
+                marker="o",
+                capsize=3,
+                color=_COLOURS[name],
+                label=label,
+            )
+        ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
+        ax.axhline(0.0, color="tab:orange", ls=":", lw=1)
+        ax.set_xlabel("demonstrated trajectories")
+        ax.set_ylabel("normalized score")
+        ax.set_title(env_ids[domain])
+        ax.legend(fontsize=7, loc="lower right")
+    _save(fig, path)
+
+
+def alpha_figure(results: dict[str, Any], path: Path) -> None:
+    """The paper's Figure 5: BCO(alpha) across alpha and demo counts, beside BCO(0)."""
+    with_runs = {k: r for k, r in results.items() if r.bco_alpha}
+    if not with_runs:
+        return
+    fig, axes = _grid(len(with_runs))
+    for ax, r in zip(axes, with_runs.values(), strict=True):
+        demos = sorted({int(x["demo_episodes"]) for x in r.bco_alpha})
+        bco0 = {int(x["demo_episodes"]): x["bco0_normalized_score"] for x in r.bco_alpha}
+        ax.plot(demos, [bco0[d] for d in demos], "o-", color="black", label="BCO(0)")
+        for alpha in sorted({float(x["alpha"]) for x in r.bco_alpha}):
+            runs = {int(x["demo_episodes"]): x for x in r.bco_alpha if x["alpha"] == alpha}
+            xs = [d for d in demos if d in runs]
+            ax.plot(xs, [runs[d]["normalized_score"] for d in xs], "s--",
+                    label=f"BCO(alpha={alpha:g})")  # fmt: skip
+        ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
+        ax.set_xlabel("demonstrated trajectories")
+        ax.set_ylabel("normalized score")
+        ax.set_title(f"{r.env_id}: BCO(alpha), one seed per cell")
+        ax.legend(fontsize=7, loc="lower right")
+    _save(fig, path)

@@ -1,7 +1,10 @@
-"""Results tables from the committed metrics: the paper's Table 1 layout for BCO(alpha)."""
+"""Results from the committed metrics: every method's normalized score and interaction counts,
+the paper's Table 1 layout for BCO(alpha), seed sweeps, and the data behind the figures."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +33,239 @@ PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
 }
 PAPER_PRE_DEMO = {"mountaincar": 2000, "reacher": 5000, "ant": 500_000}
 PAPER_ORDER = ["cartpole", "mountaincar", "reacher", "ant"]
+# Method name -> (label, metrics file of its final evaluation, training metrics file or None).
+METHODS: dict[str, tuple[str, str, str | None]] = {
+    "bco0": ("BCO(0)", "evaluate.json", None),
+    "bc": ("BC", "bc_evaluate.json", "bc.json"),
+    "gail": ("GAIL", "gail_evaluate.json", "gail.json"),
+    "fem": ("FEM", "fem_evaluate.json", "fem.json"),
+    "gaifo": ("GAIfO", "gaifo_evaluate.json", "gaifo.json"),
+}
+USES_ACTIONS = {"bco0": False, "bc": True, "gail": True, "fem": True, "gaifo": False}
+# The paper's claim checked against our curves: GAIL and FEM need at least this many times
+# BCO(0)'s interactions to reach BCO(0)'s performance.
+PAPER_INTERACTION_RATIO = 40
+
+
+@dataclass
+class MethodResult:
+    """One method's final evaluation on one domain, with its interaction counts."""
+
+    method: str
+    normalized_score: float
+    stderr_score: float  # standard error over evaluation episodes, normalized
+    episodes: int
+    demo_episodes: int | None
+    pre_demo_interactions: int
+    post_demo_interactions: int
+    evaluation_interactions: int = 0
+    curve: list[dict[str, Any]] = field(default_factory=list)
+
+
+@dataclass
+class DomainResults:
+    domain: str
+    env_id: str
+    expert_return: float
+    random_return: float
+    methods: dict[str, MethodResult]
+    bco_alpha: list[dict[str, Any]]
+    sweep: list[dict[str, Any]]  # aggregated rows: method, demos, seeds, mean, stderr
+
+
+def _ranked(names: list[str]) -> list[str]:
+    rank = {name: i for i, name in enumerate(PAPER_ORDER)}
+    return sorted(names, key=lambda n: (rank.get(n, len(rank)), n))
+
+
+def _read_optional(path: Path) -> dict[str, Any] | None:
+    return artifacts.read_json(path, "metrics") if path.is_file() else None
+
+
+def collect(data: Path, demos_used: dict[str, int] | None = None) -> dict[str, DomainResults]:
+    """Every domain under `data` that has a BCO(0) evaluation, with whatever else was run.
+
+    `demos_used` (params.yaml's `demos.used` per domain) is BCO(0)'s demo count, which its
+    metrics do not record."""
+    alpha_runs = load_bco_alpha_runs(data)
+    out: dict[str, DomainResults] = {}
+    for folder in sorted(p for p in data.iterdir() if (p / "metrics" / "evaluate.json").is_file()):
+        metrics = folder / "metrics"
+        bco0 = artifacts.read_json(metrics / "evaluate.json", "metrics")
+        span = bco0["expert_return"] - bco0["random_return"]
+        methods: dict[str, MethodResult] = {}
+        for name, (_, eval_file, train_file) in METHODS.items():
+            ev = _read_optional(metrics / eval_file)
+            if ev is None or ev.get("normalized_score") is None:
+                continue
+            train = _read_optional(metrics / train_file) if train_file else None
+            curve_file = metrics / f"{name}.curve.json"
+            curve = (
+                artifacts.read_json(curve_file, "curve")["curve"] if curve_file.is_file() else []
+            )
+            if name == "bco0":
+                idm = _read_optional(metrics / "inverse_model.json") or {}
+                pre, post = int(idm.get("transitions", 0)), 0
+                demos = (demos_used or {}).get(folder.name)
+            else:
+                train = train or {}
+                pre = int(train.get("pre_demo_interactions", 0))
+                post = int(train.get("post_demo_interactions", 0))
+                demos = train.get("demo_episodes")
+            methods[name] = MethodResult(
+                method=name,
+                normalized_score=float(ev["normalized_score"]),
+                stderr_score=float(ev["stderr_return"]) / span,
+                episodes=int(ev["episodes"]),
+                demo_episodes=demos,
+                pre_demo_interactions=pre,
+                post_demo_interactions=post,
+                evaluation_interactions=int((train or {}).get("evaluation_interactions", 0)),
+                curve=curve,
+            )
+        out[folder.name] = DomainResults(
+            domain=folder.name,
+            env_id=bco0["env_id"],
+            expert_return=float(bco0["expert_return"]),
+            random_return=float(bco0["random_return"]),
+            methods=methods,
+            bco_alpha=alpha_runs.get(folder.name, []),
+            sweep=aggregate_sweep(data / "sweeps" / f"{folder.name}.json"),
+        )
+    return {name: out[name] for name in _ranked(list(out))}
+
+
+def aggregate_sweep(path: Path) -> list[dict[str, Any]]:
+    """Mean and standard error over seeds of each (method, demo count) in a sweep file."""
+    if not path.is_file():
+        return []
+    runs = artifacts.read_json(path, "sweep").get("runs", [])
+    groups: dict[tuple[str, int], list[float]] = {}
+    for r in runs:
+        groups.setdefault((r["method"], int(r["demos"])), []).append(float(r["normalized_score"]))
+    rows = []
+    for (method, demos), scores in sorted(groups.items()):
+        n = len(scores)
+        mean = sum(scores) / n
+        var = sum((x - mean) ** 2 for x in scores) / (n - 1) if n > 1 else 0.0
+        rows.append({"method": method, "demos": demos, "seeds": n, "mean": mean,
+                     "stderr": math.sqrt(var / n), "scores": scores})  # fmt: skip
+    return rows
+
+
+def interactions_to_reach(curve: list[dict[str, Any]], score: float) -> int | None:
+    """Post-demo interactions at the first curve point scoring at least `score`."""
+    for point in curve:
+        if point["normalized_score"] >= score:
+            return int(point["post_demo_interactions"])
+    return None
+
+
+def results_markdown(results: dict[str, DomainResults]) -> str:
+    """Every method's score per domain, the expert's and random returns, interaction counts."""
+    out = [
+        "| domain | expert return | random return | method | actions? | normalized score "
+        "| episodes | demos | pre-demo | post-demo | evaluation |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results.values():
+        for name, m in r.methods.items():
+            out.append(
+                f"| {r.env_id} | {r.expert_return:.2f} | {r.random_return:.2f} "
+                f"| {METHODS[name][0]} | {'yes' if USES_ACTIONS[name] else 'no'} "
+                f"| **{m.normalized_score:.3f}** ± {m.stderr_score:.3f} | {m.episodes} "
+                f"| {m.demo_episodes if m.demo_episodes is not None else '-'} "
+                f"| {m.pre_demo_interactions:,} | {m.post_demo_interactions:,} "
+                f"| {m.evaluation_interactions:,} |"
+            )
+    out.append(
+        "\nOne seed per method; ± is the standard error over the evaluation episodes, "
+        "normalized (random 0, expert 1). Evaluation interactions (learning-curve points) are "
+        "counted apart from the post-demonstration ones.\n"
+    )
+    return "\n".join(out)
+
+
+def interaction_markdown(results: dict[str, DomainResults]) -> str:
+    """The paper's claim: interactions GAIL / FEM / GAIfO need to reach BCO(0)'s score."""
+    out = [
+        "| domain | BCO(0) score | BCO(0) interactions (pre-demo) | method | reaches it after "
+        "| ratio to BCO(0) | best curve score within budget |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in results.values():
+        bco0 = r.methods.get("bco0")
+        if bco0 is None:
+            continue
+        for name in ("gail", "fem", "gaifo"):
+            m = r.methods.get(name)
+            if m is None or not m.curve:
+                continue
+            reach = interactions_to_reach(m.curve, bco0.normalized_score)
+            pre = max(bco0.pre_demo_interactions, 1)
+            budget = m.post_demo_interactions
+            when = f"{reach:,}" if reach is not None else f"not within {budget:,}"
+            ratio = f"{reach / pre:.1f}x" if reach is not None else f"> {budget / pre:.1f}x"
+            best = max(p["normalized_score"] for p in m.curve)
+            out.append(
+                f"| {r.env_id} | {bco0.normalized_score:.3f} | {bco0.pre_demo_interactions:,} "
+                f"| {METHODS[name][0]} | {when} | {ratio} | {best:.3f} |"
+            )
+    out.append(
+        f"\nThe paper: GAIL and FEM need at least {PAPER_INTERACTION_RATIO} times more "
+        "interactions than BCO(0) for the same performance. Curve points are scored on "
+        "few episodes (params.yaml `adversarial.eval_episodes`), so first crossings are noisy.\n"
+    )
+    return "\n".join(out)
+
+
+def sweep_markdown(results: dict[str, DomainResults]) -> str:
+    """Seed sweeps: mean ± standard error over seeds, per method and demo count."""
+    out = ["| domain | method | demos | seeds | normalized score (mean ± s.e. over seeds) |",
+           "|---|---|---|---|---|"]  # fmt: skip
+    rows = 0
+    for r in results.values():
+        for row in r.sweep:
+            out.append(
+                f"| {r.env_id} | {METHODS.get(row['method'], (row['method'],))[0]} "
+                f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f} ± {row['stderr']:.3f} |"
+            )
+            rows += 1
+    return "\n".join(out) + "\n" if rows else ""
+
+
+def plot_rows(results: dict[str, DomainResults]) -> dict[str, list[dict[str, Any]]]:
+    """Flat tables for DVC plots (and the PNG figures): by demo count, by interactions."""
+    by_demos: list[dict[str, Any]] = []
+    by_interactions: list[dict[str, Any]] = []
+    for r in results.values():
+        swept = {(row["method"], row["demos"]) for row in r.sweep}
+        for row in r.sweep:
+            by_demos.append({"domain": r.domain, "method": row["method"], "demos": row["demos"],
+                             "normalized_score": row["mean"], "stderr": row["stderr"],
+                             "seeds": row["seeds"]})  # fmt: skip
+        for name, m in r.methods.items():
+            demos = m.demo_episodes
+            if demos is not None and (name, demos) not in swept:
+                by_demos.append({"domain": r.domain, "method": name, "demos": demos,
+                                 "normalized_score": m.normalized_score,
+                                 "stderr": m.stderr_score, "seeds": 1})  # fmt: skip
+            for p in m.curve:
+                by_interactions.append({"domain": r.domain, "method": name,
+                                        "post_demo_interactions": p["post_demo_interactions"],
+                                        "normalized_score": p["normalized_score"]})  # fmt: skip
+        for run in r.bco_alpha:
+            by_interactions.append({"domain": r.domain, "method": f"bco_alpha{run['alpha']:g}",
+                                    "demos": int(run["demo_episodes"]),
+                                    "post_demo_interactions": run["post_demo_interactions"],
+                                    "normalized_score": run["normalized_score"]})  # fmt: skip
+    return {"by_demos": by_demos, "by_interactions": by_interactions}
+
+
+def bco0_demo_count(r: DomainResults) -> int | None:
+    """How many demo trajectories BCO(0) (and the baselines) used on this domain."""
+    bco0 = r.methods.get("bco0")
+    return bco0.demo_episodes if bco0 is not None else None
 
 
 def load_bco_alpha_runs(data: Path) -> dict[str, list[dict[str, Any]]]:
@@ -39,8 +275,7 @@ def load_bco_alpha_runs(data: Path) -> dict[str, list[dict[str, Any]]]:
         if path.name.endswith(".iterations.json"):
             continue
         runs.setdefault(path.parents[2].name, []).append(artifacts.read_json(path, "metrics"))
-    rank = {name: i for i, name in enumerate(PAPER_ORDER)}
-    return dict(sorted(runs.items(), key=lambda kv: (rank.get(kv[0], len(rank)), kv[0])))
+    return {name: runs[name] for name in _ranked(list(runs))}
 
 
 def table1_markdown(data: Path) -> str:

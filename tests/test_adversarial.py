@@ -1,0 +1,119 @@
+"""GAIL, GAIfO and FEM: the reward classes, the shared TRPO loop, interaction counting, the CLI."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+from bco import artifacts
+from bco.adversarial import (
+    AdversarialSettings,
+    Discriminator,
+    LinearFeatureReward,
+    Transitions3,
+    _Inputs,
+    expert_transitions,
+    train_adversarial,
+)
+from bco.envs import EnvSpec
+from bco.errors import BcoError
+from bco.evaluate import evaluate
+from bco.expert import ExpertReference
+
+from .conftest import REPO
+
+CARTPOLE_TRPO = yaml.safe_load((REPO / "params.yaml").read_text())["domains"]["cartpole"]["expert"][
+    "hyperparams"
+]
+INFO = EnvSpec("CartPole-v1").describe()
+
+
+def _batch(rng: np.random.Generator, n: int, centre: float) -> Transitions3:
+    obs = rng.normal(centre, 0.3, size=(n, 4))
+    return Transitions3(obs, rng.integers(0, 2, size=n), obs + rng.normal(0, 0.05, size=(n, 4)))
+
+
+def test_discriminator_rewards_demonstrator_like_inputs_with_either_sign():
+    rng = np.random.default_rng(0)
+    expert, agent = _batch(rng, 512, 1.0), _batch(rng, 512, -1.0)
+    for positive in (True, False):
+        inputs = _Inputs(INFO, expert, "state_transition")
+        disc = Discriminator(inputs, (32,), 1e-2, 20, 128, seed=0, positive=positive)
+        stats = disc.update(expert, agent)
+        r_expert, r_agent = disc.reward(expert), disc.reward(agent)
+        assert stats["disc_accuracy"] > 0.9
+        assert r_expert.mean() > r_agent.mean() + 1.0
+        assert (r_expert >= 0).all() if positive else (r_expert <= 0).all()
+
+
+def test_fem_weights_point_from_policy_to_demonstrator_features():
+    rng = np.random.default_rng(1)
+    expert, agent = _batch(rng, 400, 0.5), _batch(rng, 400, -0.5)
+    fem = LinearFeatureReward(_Inputs(INFO, expert, "state_action"), expert, decay=0.9)
+    stats = fem.update(expert, agent)
+    assert stats["feature_gap"] > 0
+    assert np.linalg.norm(fem.w) == pytest.approx(1.0)
+    assert fem.reward(expert).mean() > fem.reward(agent).mean()
+    assert fem.reward(expert).min() >= -1e-9  # shifted non-negative on the demonstrator's data
+
+
+def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
+    demos = artifacts.read_demos(cartpole_run.demos)
+    sprime = expert_transitions("gaifo", demos, None)
+    assert len(sprime) > 0 and np.array_equal(sprime.obs[1:3], demos.obs[1:3])
+    with pytest.raises(BcoError, match="true actions"):
+        expert_transitions("gail", demos, None)
+    with pytest.raises(BcoError, match="unknown method"):
+        AdversarialSettings(method="airl", timesteps=10, eval_every=10, eval_episodes=1)
+
+
+def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
+    """From a policy that falls at once (seed 1: return about 9), GAIL reaches the expert."""
+    demos = artifacts.read_demos(cartpole_run.demos)
+    true = artifacts.read_demo_actions(cartpole_run.withheld)
+    reference = ExpertReference.load(cartpole_run.expert_summary)
+    settings = AdversarialSettings(
+        method="gail", timesteps=30_000, eval_every=10_000, eval_episodes=5, seed=1
+    )
+    model, result = train_adversarial(settings, demos, true, CARTPOLE_TRPO, reference)
+    curve, metrics = result["curve"], result["metrics"]
+    assert curve[0]["post_demo_interactions"] == 0 and curve[0]["normalized_score"] < 0.1
+    steps = [p["post_demo_interactions"] for p in curve]
+    assert steps == sorted(steps) and steps[-1] == metrics["post_demo_interactions"]
+    rollout = CARTPOLE_TRPO["n_steps"] * CARTPOLE_TRPO["n_envs"]
+    assert metrics["post_demo_interactions"] == -(-30_000 // rollout) * rollout
+    assert metrics["pre_demo_interactions"] == 0 and metrics["uses_true_actions"]
+    assert metrics["evaluation_interactions"] == curve[-1]["evaluation_interactions"] > 0
+    _, final = evaluate(model, 20, 1_000_000, reference)
+    assert final["normalized_score"] >= 0.9, final
+
+
+def test_imitate_cli_writes_policy_metrics_and_curve(cli, cartpole_run, tmp_path):
+    folder = tmp_path / "run"
+    shutil.copytree(cartpole_run.folder, folder)
+    (folder / "demo_actions.withheld.parquet").unlink()  # GAIfO must not need it
+    args = ["--demos", str(folder / "demos.parquet"), "--timesteps", "1024"]
+    args += ["--eval-every", "1024", "--eval-episodes", "2"]
+    args += ["--expert-summary", str(cartpole_run.expert_summary), "--seed", "1"]
+    r = cli("imitate", "gaifo", *args)
+    assert r.code == 0, r.err
+    metrics = json.loads((folder / "metrics" / "gaifo.json").read_text())
+    curve = json.loads((folder / "metrics" / "gaifo.curve.json").read_text())["curve"]
+    assert metrics["baseline"] == "gaifo" and not metrics["uses_true_actions"]
+    assert [p["post_demo_interactions"] for p in curve] == [0, 1024]
+    policy = artifacts.read_model(folder / "gaifo" / "policy.safetensors")
+    assert policy.role == "policy" and policy.env.env_id == "CartPole-v1"
+
+    r = cli("imitate", "gail", *args)
+    assert (
+        r.code == 2 and r.err.strip().startswith("error:") and len(r.err.strip().splitlines()) == 1
+    )
+    assert not (folder / "gail").exists()
+    r = cli("imitate", "airl", *args)
+    assert r.code == 2 and "unknown method" in r.err
+    r = cli("imitate", "gaifo", *args, "--generator", "params.yaml:domains.nope")
+    assert r.code == 2 and "nope" in r.err
