@@ -1,0 +1,154 @@
+"""Seed x demo-count sweeps through DVC's experiment queue, aggregated into data/sweeps/.
+
+    python scripts/sweep.py queue mountaincar --seeds 0-4 --demos 1,4,7,10 --methods bco0,bc
+    dvc queue start -j 2            # two workers; `dvc queue status` to follow
+    python scripts/sweep.py collect mountaincar
+    bco report --out-dir reports    # mean and standard error over seeds, figures
+
+Each queued experiment sets one seed and `demos.used` with `-S` and reproduces only the named
+methods' evaluation stages (and what they need), in its own temporary workspace. `collect`
+reads every finished sweep experiment from `dvc exp show --json --all-commits` and writes one
+row per (method, seed, demo count) to data/sweeps/<domain>.json, replacing older rows for the
+same cell. Written by hand because DVC queues and shows experiments but does not aggregate them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+PREFIX = "sweep"
+
+# method -> (evaluation stage, seed params under domains.<d>, final metrics, training metrics)
+METHODS: dict[str, tuple[str, list[str], str, str | None]] = {
+    "bco0": (
+        "evaluate",
+        ["explore.seed", "inverse_model.seed", "policy.seed"],
+        "evaluate.json",
+        "inverse_model.json",
+    ),
+    "bc": ("evaluate-bc", ["policy.seed"], "bc_evaluate.json", "bc.json"),
+    "gail": ("evaluate-gail", ["adversarial.seed"], "gail_evaluate.json", "gail.json"),
+    "fem": ("evaluate-fem", ["adversarial.seed"], "fem_evaluate.json", "fem.json"),
+    "gaifo": ("evaluate-gaifo", ["adversarial.seed"], "gaifo_evaluate.json", "gaifo.json"),
+}
+
+
+def _range(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def _name(domain: str, methods: list[str], seed: int, demos: int) -> str:
+    return f"{PREFIX}-{domain}-{'+'.join(methods)}-s{seed}-d{demos}"
+
+
+def queue(domain: str, seeds: list[int], demos: list[int], methods: list[str]) -> None:
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:
+        sys.exit(f"error: unknown methods {unknown}; choose from {sorted(METHODS)}")
+    targets = [f"{METHODS[m][0]}@{domain}" for m in methods]
+    params = sorted({p for m in methods for p in METHODS[m][1]})
+    for seed in seeds:
+        for n in demos:
+            sets = [f"domains.{domain}.{p}={seed}" for p in params]
+            sets.append(f"domains.{domain}.demos.used={n}")
+            cmd = ["dvc", "exp", "run", "--queue", "-n", _name(domain, methods, seed, n)]
+            for s in sets:
+                cmd += ["-S", s]
+            subprocess.run(cmd + targets, cwd=REPO, check=True)
+
+
+def _experiments() -> list[dict[str, Any]]:
+    shown = subprocess.run(
+        ["dvc", "exp", "show", "--json", "--all-commits"],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    revs = []
+    for commit in json.loads(shown):
+        for exp in commit.get("experiments") or []:
+            for rev in exp.get("revs") or []:
+                if rev.get("name") and rev.get("data"):
+                    revs.append(rev)
+    return revs
+
+
+def collect(domain: str) -> Path:
+    out = REPO / "data" / "sweeps" / f"{domain}.json"
+    rows: dict[tuple[str, int, int], dict[str, Any]] = {}
+    if out.is_file():
+        for r in json.loads(out.read_text())["runs"]:
+            rows[(r["method"], r["seed"], r["demos"])] = r
+    found = 0
+    for rev in _experiments():
+        name = rev["name"]
+        if not name.startswith(f"{PREFIX}-{domain}-"):
+            continue
+        methods = name.split("-")[2].split("+")
+        params = rev["data"]["params"]["params.yaml"]["data"]["domains"][domain]
+        metrics = rev["data"].get("metrics") or {}
+        demos = int(params["demos"]["used"])
+        for method in methods:
+            stage, seed_keys, final_file, train_file = METHODS[method]
+            final = metrics.get(f"data/{domain}/metrics/{final_file}", {}).get("data")
+            if not final or final.get("normalized_score") is None:
+                continue
+            train = metrics.get(f"data/{domain}/metrics/{train_file}", {}).get("data") or {}
+            section, key = seed_keys[-1].split(".")
+            seed = int(params[section][key])
+            pre = int(train.get("transitions", 0)) if method == "bco0" else 0
+            rows[(method, seed, demos)] = {
+                "method": method,
+                "seed": seed,
+                "demos": demos,
+                "normalized_score": float(final["normalized_score"]),
+                "mean_return": float(final["mean_return"]),
+                "stderr_return": float(final["stderr_return"]),
+                "episodes": int(final["episodes"]),
+                "pre_demo_interactions": pre,
+                "post_demo_interactions": int(train.get("post_demo_interactions", 0)),
+                "experiment": name,
+                "experiment_rev": rev["rev"],
+            }
+            found += 1
+    if not found:
+        sys.exit(f"error: no finished sweep experiments for {domain} (see `dvc queue status`)")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ordered = [rows[k] for k in sorted(rows)]
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"domain": domain, "runs": ordered}, indent=2) + "\n")
+    tmp.replace(out)
+    print(f"{found} runs from experiments, {len(ordered)} in {out.relative_to(REPO)}")
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    q = sub.add_parser("queue", help="queue one experiment per seed x demo count")
+    q.add_argument("domain")
+    q.add_argument("--seeds", default="0-4", help="e.g. 0-4 or 0,3,7")
+    q.add_argument("--demos", default="10", help="demo counts, e.g. 1,4,7,10")
+    q.add_argument("--methods", default="bco0,bc", help=f"of {','.join(METHODS)}")
+    c = sub.add_parser("collect", help="aggregate finished experiments into data/sweeps/")
+    c.add_argument("domain")
+    args = parser.parse_args()
+    if args.command == "queue":
+        queue(args.domain, _range(args.seeds), _range(args.demos), args.methods.split(","))
+    else:
+        collect(args.domain)
+
+
+if __name__ == "__main__":
+    main()
