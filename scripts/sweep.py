@@ -100,7 +100,7 @@ def collect(domain: str) -> Path:
         metrics = rev["data"].get("metrics") or {}
         demos = int(params["demos"]["used"])
         for method in methods:
-            stage, seed_keys, final_file, train_file = METHODS[method]
+            _, seed_keys, final_file, train_file = METHODS[method]
             final = metrics.get(f"data/{domain}/metrics/{final_file}", {}).get("data")
             if not final or final.get("normalized_score") is None:
                 continue
