@@ -489,3 +489,38 @@ stages:
           cache: false
           x: post_demo_interactions
           y: normalized_score
+
+  # Tables and figures from every metrics file and the seed sweeps (data/sweeps, written by
+  # scripts/sweep.py). Committed in git: reports/results.md, reports/figures/*.png.
+  report:
+    cmd: bco report --data data --params params.yaml --out-dir reports
+    deps:
+      - data/cartpole/metrics
+      - data/mountaincar/metrics
+      - data/reacher/metrics
+      - data/ant/metrics
+      - data/sweeps
+    params:
+      - domains
+    outs:
+      - reports/results.md:
+          cache: false
+      - reports/figures:
+          cache: false
+    plots:
+      - reports/plots/by_demos.json:
+          cache: false
+          template: scatter
+          x: demos
+          y: normalized_score
+      - reports/plots/by_interactions.json:
+          cache: false
+          template: scatter
+          x: post_demo_interactions
+          y: normalized_score
+
+# `dvc plots show`: the report's figures beside the per-stage curves declared above.
+plots:
+  - reports/figures/interactions.png
+  - reports/figures/demos.png
+  - reports/figures/bco_alpha.png

@@ -17,6 +17,7 @@ COMMANDS = [
     "improve",
     "bc",
     "report",
+    "imitate",
     "audit",
     "export",
     "demos import",

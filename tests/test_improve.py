@@ -123,10 +123,10 @@ def test_report_lays_out_table1_beside_the_paper(cli, tmp_path):
         }  # fmt: skip
         (folder / f"a{alpha}-d4.json").write_text(json.dumps(run))
     (folder / "a0.01-d4.iterations.json").write_text("[]")  # plot data, not a run
-    r = cli("report", "--data", str(tmp_path), "--out", str(tmp_path / "t.md"))
+    r = cli("report", "--data", str(tmp_path), "--out-dir", str(tmp_path / "rep"))
     assert r.code == 0, r.err
     row = next(line for line in r.out.splitlines() if line.startswith("| 4 "))
     assert "0.800" in row and "120 (60 to best; paper 8,387)" in row
     assert "800 (400 to best; paper 31,200)" in row
     assert "10,000 further evaluation interactions over these 2 runs" in r.out
-    assert (tmp_path / "t.md").read_text().strip() in r.out
+    assert (tmp_path / "rep" / "results.md").read_text().strip() in r.out

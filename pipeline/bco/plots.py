@@ -112,15 +112,17 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path
     domains = list(env_ids)
     fig, axes = _grid(len(domains))
     for ax, domain in zip(axes, domains, strict=True):
-        for name in METHODS:
+        for offset, name in enumerate(METHODS):
             pts = sorted((r for r in rows if r["domain"] == domain and r["method"] == name),
                          key=lambda r: r["demos"])  # fmt: skip
             if not pts:
                 continue
             seeds = max(p["seeds"] for p in pts)
             label = f"{METHODS[name][0]} ({seeds} seed{'s' if seeds > 1 else ''})"
+            # methods side by side at each demo count, so equal scores do not hide each other
+            shift = 1 + 0.015 * (offset - len(METHODS) // 2)
             ax.errorbar(
-                [p["demos"] for p in pts],
+                [p["demos"] * shift for p in pts],
                 [p["normalized_score"] for p in pts],
                 yerr=[p["stderr"] for p in pts],
                 marker="o",

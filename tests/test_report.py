@@ -1,0 +1,87 @@
+"""`bco report`: every method's scores and interactions, the interaction-ratio claim, seed
+sweeps, figures and DVC plot data, from metrics files laid out as the pipeline writes them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from bco.report import aggregate_sweep, interactions_to_reach
+
+
+def _write(path: Path, data: object) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data))
+
+
+def _evaluation(score: float, expert: float = -100.0, rand: float = -200.0) -> dict:
+    mean = rand + score * (expert - rand)
+    return {"env_id": "MountainCar-v0", "episodes": 100, "mean_return": mean,
+            "stderr_return": 2.0, "expert_return": expert, "random_return": rand,
+            "normalized_score": score}  # fmt: skip
+
+
+@pytest.fixture
+def metrics_tree(tmp_path) -> Path:
+    m = tmp_path / "data" / "mountaincar" / "metrics"
+    _write(m / "evaluate.json", _evaluation(0.8))
+    _write(m / "inverse_model.json", {"transitions": 2000})
+    _write(m / "bc_evaluate.json", _evaluation(1.0))
+    _write(m / "bc.json", {"demo_episodes": 10, "pre_demo_interactions": 0,
+                           "post_demo_interactions": 0})  # fmt: skip
+    curve = [{"post_demo_interactions": n, "normalized_score": s, "evaluation_interactions": 0}
+             for n, s in ((0, 0.0), (40_000, 0.5), (100_000, 0.85), (120_000, 0.7))]  # fmt: skip
+    for name, pts in (("gail", curve), ("fem", curve[:2])):
+        _write(m / f"{name}_evaluate.json", _evaluation(0.7))
+        _write(m / f"{name}.json", {"demo_episodes": 10, "pre_demo_interactions": 0,
+                                    "post_demo_interactions": pts[-1]["post_demo_interactions"],
+                                    "evaluation_interactions": 5000})  # fmt: skip
+        _write(m / f"{name}.curve.json", {"curve": pts})
+    runs = [{"method": "bco0", "seed": s, "demos": d, "normalized_score": x}
+            for d, xs in ((1, (0.2, 0.4, 0.6)), (10, (0.8, 0.8, 0.9)))
+            for s, x in enumerate(xs)]  # fmt: skip
+    _write(tmp_path / "data" / "sweeps" / "mountaincar.json", {"runs": runs})
+    (tmp_path / "params.yaml").write_text("domains:\n  mountaincar:\n    demos: {used: 10}\n")
+    return tmp_path
+
+
+def test_sweep_aggregates_mean_and_standard_error(metrics_tree):
+    rows = aggregate_sweep(metrics_tree / "data" / "sweeps" / "mountaincar.json")
+    one = next(r for r in rows if r["demos"] == 1)
+    assert one["seeds"] == 3 and one["mean"] == pytest.approx(0.4)
+    assert one["stderr"] == pytest.approx(0.2 / 3**0.5)  # sample std 0.2 over 3 seeds
+
+
+def test_interactions_to_reach_takes_the_first_crossing():
+    curve = [{"post_demo_interactions": n, "normalized_score": s} for n, s in ((0, 0.1), (5, 0.9))]
+    assert interactions_to_reach(curve, 0.8) == 5
+    assert interactions_to_reach(curve, 0.95) is None
+
+
+def test_report_writes_tables_figures_and_plot_data(cli, metrics_tree):
+    data, out = metrics_tree / "data", metrics_tree / "reports"
+    params = metrics_tree / "params.yaml"
+    r = cli("report", "--data", str(data), "--params", str(params), "--out-dir", str(out))
+    assert r.code == 0, r.err
+    text = (out / "results.md").read_text()
+    bco0 = next(line for line in text.splitlines() if "| BCO(0) |" in line)
+    assert "**0.800** ± 0.020" in bco0 and "| 2,000 | 0 |" in bco0 and "| 10 |" in bco0
+    lines = text.splitlines()
+    gail_result = next(line for line in lines if line.count("|") == 12 and "| GAIL |" in line)
+    assert "| 0 | 120,000 | 5,000 |" in gail_result  # pre, post, evaluation interactions
+    gail_reach = next(line for line in lines if line.count("|") == 8 and "| GAIL |" in line)
+    assert "| 100,000 | 50.0x | 0.850 |" in gail_reach  # first point >= 0.8; 100,000 / 2,000
+    fem = next(line for line in lines if line.count("|") == 8 and "| FEM |" in line)
+    assert "not within 40,000" in fem and "> 20.0x" in fem
+    assert "| 1 | 3 | 0.400 ± 0.115 |" in text  # the sweep row
+    for name in ("interactions", "demos"):
+        png = (out / "figures" / f"{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    by_demos = json.loads((out / "plots" / "by_demos.json").read_text())
+    assert {(row["method"], row["demos"]) for row in by_demos} >= {("bco0", 1), ("gail", 10)}
+    swept = next(row for row in by_demos if row["method"] == "bco0" and row["demos"] == 10)
+    assert swept["seeds"] == 3  # the sweep replaces the single pipeline run in the figure
+    by_x = json.loads((out / "plots" / "by_interactions.json").read_text())
+    assert len([row for row in by_x if row["method"] == "gail"]) == 4
