@@ -71,9 +71,11 @@ def test_report_writes_tables_figures_and_plot_data(cli, metrics_tree):
     lines = text.splitlines()
     gail_result = next(line for line in lines if line.count("|") == 12 and "| GAIL |" in line)
     assert "| 0 | 120,000 | 5,000 |" in gail_result  # pre, post, evaluation interactions
-    gail_reach = next(line for line in lines if line.count("|") == 8 and "| GAIL |" in line)
-    assert "| 100,000 | 50.0x | 0.850 |" in gail_reach  # first point >= 0.8; 100,000 / 2,000
-    fem = next(line for line in lines if line.count("|") == 8 and "| FEM |" in line)
+    gail_reach = next(line for line in lines if line.count("|") == 9 and "| GAIL |" in line)
+    assert (
+        "| 100,000 | 50.0x | 0.850 | 0.000 |" in gail_reach
+    )  # first point >= 0.8; 100,000 / 2,000
+    fem = next(line for line in lines if line.count("|") == 9 and "| FEM |" in line)
     assert "not within 40,000" in fem and "> 20.0x" in fem
     assert "| 1 | 3 | 0.400 ± 0.115 |" in text  # the sweep row
     for name in ("interactions", "demos"):

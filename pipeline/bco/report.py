@@ -190,8 +190,8 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
     """The paper's claim: interactions GAIL / FEM / GAIfO need to reach BCO(0)'s score."""
     out = [
         "| domain | BCO(0) score | BCO(0) interactions (pre-demo) | method | reaches it after "
-        "| ratio to BCO(0) | best curve score within budget |",
-        "|---|---|---|---|---|---|---|",
+        "| ratio to BCO(0) | best curve score within budget | untrained generator |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in results.values():
         bco0 = r.methods.get("bco0")
@@ -209,12 +209,15 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
             best = max(p["normalized_score"] for p in m.curve)
             out.append(
                 f"| {r.env_id} | {bco0.normalized_score:.3f} | {bco0.pre_demo_interactions:,} "
-                f"| {METHODS[name][0]} | {when} | {ratio} | {best:.3f} |"
+                f"| {METHODS[name][0]} | {when} | {ratio} | {best:.3f} "
+                f"| {m.curve[0]['normalized_score']:.3f} |"
             )
     out.append(
         f"\nThe paper: GAIL and FEM need at least {PAPER_INTERACTION_RATIO} times more "
         "interactions than BCO(0) for the same performance. Curve points are scored on "
-        "few episodes (params.yaml `adversarial.eval_episodes`), so first crossings are noisy.\n"
+        "few episodes (params.yaml `adversarial.eval_episodes`), so first crossings are noisy. "
+        "The untrained generator (near-zero actions, deterministic) is the curve's first point: "
+        "where doing nothing scores well (Reacher, Ant), normalized scores say less.\n"
     )
     return "\n".join(out)
 
