@@ -117,8 +117,9 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path
                          key=lambda r: r["demos"])  # fmt: skip
             if not pts:
                 continue
-            seeds = max(p["seeds"] for p in pts)
-            label = f"{METHODS[name][0]} ({seeds} seed{'s' if seeds > 1 else ''})"
+            seeds = sorted({p["seeds"] for p in pts})
+            many = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
+            label = f"{METHODS[name][0]} ({many} seed{'s' if seeds[-1] > 1 else ''})"
             # methods side by side at each demo count, so equal scores do not hide each other
             shift = 1 + 0.015 * (offset - len(METHODS) // 2)
             ax.errorbar(
@@ -132,6 +133,10 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path
             )
         ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
         ax.axhline(0.0, color="tab:orange", ls=":", lw=1)
+        counts = sorted({r["demos"] for r in rows if r["domain"] == domain})
+        if counts:
+            ax.set_xticks(counts)
+            ax.set_xlim(0, counts[-1] + 1)
         ax.set_xlabel("demonstrated trajectories")
         ax.set_ylabel("normalized score")
         ax.set_title(env_ids[domain])
@@ -155,6 +160,10 @@ def alpha_figure(results: dict[str, Any], path: Path) -> None:
             ax.plot(xs, [runs[d]["normalized_score"] for d in xs], "s--",
                     label=f"BCO(alpha={alpha:g})")  # fmt: skip
         ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
+        ax.set_xticks(demos)
+        ax.set_xlim(0, demos[-1] + 1)
+        low = min(0.0, *(x["normalized_score"] for x in r.bco_alpha), *bco0.values())
+        ax.set_ylim(low - 0.05, 1.15)  # the whole random-to-expert range: small gaps look small
         ax.set_xlabel("demonstrated trajectories")
         ax.set_ylabel("normalized score")
         ax.set_title(f"{r.env_id}: BCO(alpha), one seed per cell")

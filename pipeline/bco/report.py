@@ -144,7 +144,10 @@ def aggregate_sweep(path: Path) -> list[dict[str, Any]]:
     for r in runs:
         groups.setdefault((r["method"], int(r["demos"])), []).append(float(r["normalized_score"]))
     rows = []
-    for (method, demos), scores in sorted(groups.items()):
+    order = {name: i for i, name in enumerate(METHODS)}
+    for (method, demos), scores in sorted(
+        groups.items(), key=lambda kv: (order.get(kv[0][0], len(order)), kv[0])
+    ):
         n = len(scores)
         mean = sum(scores) / n
         var = sum((x - mean) ** 2 for x in scores) / (n - 1) if n > 1 else 0.0
@@ -231,7 +234,8 @@ def sweep_markdown(results: dict[str, DomainResults]) -> str:
         for row in r.sweep:
             out.append(
                 f"| {r.env_id} | {METHODS.get(row['method'], (row['method'],))[0]} "
-                f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f} ± {row['stderr']:.3f} |"
+                f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f}"
+                + (f" ± {row['stderr']:.3f} |" if row["seeds"] > 1 else " (one seed) |")
             )
             rows += 1
     return "\n".join(out) + "\n" if rows else ""
