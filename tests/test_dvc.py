@@ -25,6 +25,26 @@ TINY = {
         "inverse_model": {"agent_features": "all", **_TRAIN},
         "policy": dict(_TRAIN),
         "evaluate": {"episodes": 3, "seed": 5},
+        "expert": {
+            "hyperparams": {
+                "policy": "MlpPolicy",
+                "n_envs": 2,
+                "n_timesteps": 0,
+                "n_steps": 64,
+                "batch_size": 128,
+            }
+        },
+        "adversarial": {
+            "timesteps": 128,
+            "eval_every": 128,
+            "eval_episodes": 2,
+            "disc_hidden": "16",
+            "disc_lr": 0.001,
+            "disc_epochs": 1,
+            "fem_decay": 0.9,
+            "reward_sign": "positive",
+            "seed": 0,
+        },
         "bco_alpha": {
             "demo_counts": [1],
             "max_iterations": 2,
@@ -59,6 +79,8 @@ def _pipeline_for(domains: set[str]) -> dict:
         for name, stage in pipeline["stages"].items()
         if not name.startswith("improve-") or name.removeprefix("improve-") in domains
     }
+    report = pipeline["stages"]["report"]
+    report["deps"] = [d for d in report["deps"] if d.split("/")[1] in domains | {"sweeps"}]
     return pipeline
 
 
@@ -67,6 +89,7 @@ def test_repro_and_selective_rerun(tmp_path):
     shutil.copytree(REPO / "data" / "experts" / "cartpole", tmp_path / "data/experts/cartpole")
     params = {"domains": TINY, "bco_alpha": {"alphas": [0.01]}}
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    (tmp_path / "data" / "sweeps").mkdir()
     _dvc(tmp_path, "init", "--no-scm", "-q")
 
     first = _ran(_dvc(tmp_path, "repro"))
@@ -82,8 +105,10 @@ def test_repro_and_selective_rerun(tmp_path):
             "evaluate",
             "bc",
             "evaluate-bc",
+            *(f"{kind}{m}" for m in ("gail", "gaifo", "fem") for kind in ("", "evaluate-")),
         )
-    } | {"improve-cartpole@0.01-1"}
+    } | {"improve-cartpole@0.01-1", "report"}
+    assert (tmp_path / "reports" / "figures" / "interactions.png").is_file()
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
     for key in (
         "mean_return",
@@ -105,7 +130,7 @@ def test_repro_and_selective_rerun(tmp_path):
     params["bco_alpha"]["alphas"] = [0.01, 0.02]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status")
-    assert _ran(_dvc(tmp_path, "repro")) == {"improve-cartpole@0.02-1"}
+    assert _ran(_dvc(tmp_path, "repro")) == {"improve-cartpole@0.02-1", "report"}
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -113,6 +138,7 @@ def test_repro_and_selective_rerun(tmp_path):
     assert "fit-inverse-model@cartpole" in second
     assert "explore@cartpole" not in second and "demos@cartpole" not in second
     assert "bc@cartpole" not in second  # BC does not use the inverse model
+    assert not {"gail@cartpole", "gaifo@cartpole", "fem@cartpole"} & second  # nor GAIL & co
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
     assert {"improve-cartpole@0.01-1", "improve-cartpole@0.02-1"} <= second  # new BCO(0) IDM
 
@@ -122,6 +148,10 @@ def test_repro_and_selective_rerun(tmp_path):
     assert _ran(_dvc(tmp_path, "repro")) == {
         "evaluate@cartpole",
         "evaluate-bc@cartpole",
+        "evaluate-gail@cartpole",
+        "evaluate-gaifo@cartpole",
+        "evaluate-fem@cartpole",
         "improve-cartpole@0.01-1",
         "improve-cartpole@0.02-1",
+        "report",
     }

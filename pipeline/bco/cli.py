@@ -935,6 +935,10 @@ def report(
         Path | None,
         typer.Option(help="Write results.md, figures/*.png and plots/*.json here (e.g. reports)."),
     ] = None,
+    readme: Annotated[
+        Path | None,
+        typer.Option(help="Also put the tables between the report markers of this markdown file."),
+    ] = None,
 ) -> None:
     """Results from the metrics: every method's score and interactions, the paper's claims,
     seed sweeps and Table 1 as markdown; with --out-dir also the figures and DVC plot data."""
@@ -961,6 +965,9 @@ def report(
         sections += ["## BCO(alpha): Table 1\n", table1]
     text = "\n".join(sections)
     typer.echo(text)
+    if readme is not None:
+        rep.replace_between_markers(readme, text)
+        _wrote(readme)
     if out_dir is None:
         return
     written = [out_dir / "results.md"]

@@ -101,7 +101,7 @@ def interactions_figure(results: dict[str, Any], path: Path) -> None:
         ax.set_xlabel("post-demonstration interactions")
         ax.set_ylabel("normalized score (random 0, expert 1)")
         ax.set_title(f"{r.env_id}, {demos if demos else '?'} demos")
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     _save(fig, path)
 
 
@@ -140,7 +140,7 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path
         ax.set_xlabel("demonstrated trajectories")
         ax.set_ylabel("normalized score")
         ax.set_title(env_ids[domain])
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     _save(fig, path)
 
 
@@ -167,5 +167,5 @@ def alpha_figure(results: dict[str, Any], path: Path) -> None:
         ax.set_xlabel("demonstrated trajectories")
         ax.set_ylabel("normalized score")
         ax.set_title(f"{r.env_id}: BCO(alpha), one seed per cell")
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="best")
     _save(fig, path)

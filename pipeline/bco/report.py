@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from bco import artifacts
+from bco.errors import BcoError
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).
 PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
@@ -321,3 +322,20 @@ def table1_markdown(data: Path) -> str:
             f"{len(runs)} runs.\n"
         )
     return "\n".join(out)
+
+
+README_START = "<!-- bco report: start -->"
+README_END = "<!-- bco report: end -->"
+
+
+def replace_between_markers(path: Path, text: str) -> None:
+    """Put `text` between the report markers of a markdown file (e.g. the README)."""
+    if not path.is_file():
+        raise BcoError(f"{path}: file not found")
+    body = path.read_text()
+    start, end = body.find(README_START), body.find(README_END)
+    if start < 0 or end < start:
+        raise BcoError(f"{path}: add the lines {README_START} and {README_END} where the tables go")
+    new = body[: start + len(README_START)] + "\n" + text.strip() + "\n" + body[end:]
+    with artifacts.atomic_path(path) as tmp:
+        tmp.write_text(new)
