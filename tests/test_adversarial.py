@@ -117,3 +117,19 @@ def test_imitate_cli_writes_policy_metrics_and_curve(cli, cartpole_run, tmp_path
     assert r.code == 2 and "unknown method" in r.err
     r = cli("imitate", "gaifo", *args, "--generator", "params.yaml:domains.nope")
     assert r.code == 2 and "nope" in r.err
+
+
+def test_same_seed_same_policy_bytes(cartpole_run, tmp_path):
+    """DVC's cache is honest only if a rerun gives the same outputs."""
+    demos = artifacts.read_demos(cartpole_run.demos)
+    true = artifacts.read_demo_actions(cartpole_run.withheld)
+    reference = ExpertReference.load(cartpole_run.expert_summary)
+    settings = AdversarialSettings(
+        method="gail", timesteps=2048, eval_every=1024, eval_episodes=2, seed=3
+    )
+    paths = []
+    for i in range(2):
+        model, _ = train_adversarial(settings, demos, true, CARTPOLE_TRPO, reference)
+        paths.append(tmp_path / f"p{i}.safetensors")
+        artifacts.write_model(paths[-1], model)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
