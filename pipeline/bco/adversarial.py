@@ -320,7 +320,9 @@ def train_adversarial(
     counted = {"evaluation": 0, "last_eval": -settings.eval_every}
     eval_seed = 2_000_000 + 1000 * settings.seed
 
-    def evaluate_now(steps: int, extra: dict[str, float]) -> None:
+    reward_curve: list[dict[str, float]] = []
+
+    def evaluate_now(steps: int, stats: dict[str, float]) -> None:
         model = export_policy(algo, vecnorm, info, role="policy")
         eps = run_episodes(info, model, settings.eval_episodes, eval_seed, deterministic=True)
         returns = np.array([e.total_return for e in eps])
@@ -333,9 +335,10 @@ def train_adversarial(
             "normalized_score": reference.normalize(float(returns.mean())),
             "evaluation_interactions": counted["evaluation"],
             "seconds": round(time.perf_counter() - start, 1),
-            **extra,
         }
-        curve.append(point)
+        curve.append(point)  # the same keys in every point: DVC plots needs uniform rows
+        if stats:
+            reward_curve.append({"post_demo_interactions": int(steps), **stats})
         if log is not None:
             log(
                 f"  {steps:>9d} steps {point['seconds']:7.0f} s  "
@@ -380,5 +383,6 @@ def train_adversarial(
         "train_seconds": round(time.perf_counter() - start, 1),
         "final_curve_score": curve[-1]["normalized_score"],
         "best_curve_score": max(p["normalized_score"] for p in curve),
+        "reward_model_curve": reward_curve,  # discriminator loss/accuracy or FEM feature gap
     }
     return model, {"metrics": metrics, "curve": curve}

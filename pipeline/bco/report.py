@@ -259,7 +259,7 @@ def plot_rows(results: dict[str, DomainResults]) -> dict[str, list[dict[str, Any
                                  "normalized_score": m.normalized_score,
                                  "stderr": m.stderr_score, "seeds": 1})  # fmt: skip
             for p in m.curve:
-                by_interactions.append({"domain": r.domain, "method": name,
+                by_interactions.append({"domain": r.domain, "method": name, "demos": demos,
                                         "post_demo_interactions": p["post_demo_interactions"],
                                         "normalized_score": p["normalized_score"]})  # fmt: skip
         for run in r.bco_alpha:
