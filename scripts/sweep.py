@@ -2,7 +2,7 @@
 
     python scripts/sweep.py queue mountaincar --seeds 0-4 --demos 1,4,7,10 --methods bco0,bc
     dvc queue start -j 2            # two workers; `dvc queue status` to follow
-    python scripts/sweep.py collect mountaincar
+    python scripts/sweep.py collect mountaincar cartpole
     bco report --out-dir reports    # mean and standard error over seeds, figures
 
 Each queued experiment sets one seed and `demos.used` with `-S` and reproduces only the named
@@ -84,14 +84,14 @@ def _experiments() -> list[dict[str, Any]]:
     return revs
 
 
-def collect(domain: str) -> Path:
+def collect(domain: str, experiments: list[dict[str, Any]]) -> Path:
     out = REPO / "data" / "sweeps" / f"{domain}.json"
     rows: dict[tuple[str, int, int], dict[str, Any]] = {}
     if out.is_file():
         for r in json.loads(out.read_text())["runs"]:
             rows[(r["method"], r["seed"], r["demos"])] = r
     found = 0
-    for rev in _experiments():
+    for rev in experiments:
         name = rev["name"]
         if not name.startswith(f"{PREFIX}-{domain}-"):
             continue
@@ -123,7 +123,8 @@ def collect(domain: str) -> Path:
             }
             found += 1
     if not found:
-        sys.exit(f"error: no finished sweep experiments for {domain} (see `dvc queue status`)")
+        print(f"warning: no finished sweep experiments for {domain} (see `dvc queue status`)")
+        return out
     out.parent.mkdir(parents=True, exist_ok=True)
     ordered = [rows[k] for k in sorted(rows)]
     tmp = out.with_suffix(".tmp")
@@ -142,12 +143,14 @@ def main() -> None:
     q.add_argument("--demos", default="10", help="demo counts, e.g. 1,4,7,10")
     q.add_argument("--methods", default="bco0,bc", help=f"of {','.join(METHODS)}")
     c = sub.add_parser("collect", help="aggregate finished experiments into data/sweeps/")
-    c.add_argument("domain")
+    c.add_argument("domains", nargs="+")
     args = parser.parse_args()
     if args.command == "queue":
         queue(args.domain, _range(args.seeds), _range(args.demos), args.methods.split(","))
     else:
-        collect(args.domain)
+        experiments = _experiments()  # one `dvc exp show` (slow: minutes) for every domain
+        for domain in args.domains:
+            collect(domain, experiments)
 
 
 if __name__ == "__main__":
