@@ -183,7 +183,8 @@ stages:
         --eval-episodes ${item.adversarial.eval_episodes}
         --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
         --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
-        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --reward-sign ${item.adversarial.reward_sign} --reward-features ${item.adversarial.reward_features}
+        --seed ${item.adversarial.seed}
         --expert-summary data/experts/${key}/expert.json
         --out data/${key}/gail/policy.safetensors --metrics-out data/${key}/metrics/gail.json
       params:
@@ -232,7 +233,8 @@ stages:
         --eval-episodes ${item.adversarial.eval_episodes}
         --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
         --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
-        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --reward-sign ${item.adversarial.reward_sign} --reward-features ${item.adversarial.reward_features}
+        --seed ${item.adversarial.seed}
         --expert-summary data/experts/${key}/expert.json
         --out data/${key}/gaifo/policy.safetensors --metrics-out data/${key}/metrics/gaifo.json
       params:
@@ -281,7 +283,8 @@ stages:
         --eval-episodes ${item.adversarial.eval_episodes}
         --disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}
         --disc-epochs ${item.adversarial.disc_epochs} --fem-decay ${item.adversarial.fem_decay}
-        --reward-sign ${item.adversarial.reward_sign} --seed ${item.adversarial.seed}
+        --reward-sign ${item.adversarial.reward_sign} --reward-features ${item.adversarial.reward_features}
+        --seed ${item.adversarial.seed}
         --expert-summary data/experts/${key}/expert.json
         --out data/${key}/fem/policy.safetensors --metrics-out data/${key}/metrics/fem.json
       params:

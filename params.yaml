@@ -57,6 +57,7 @@ domains:
       disc_epochs: 1             # discriminator passes over each rollout
       fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
       reward_sign: positive        # falling ends the episode: reward surviving
+      reward_features: all       # observation indices the reward model sees
       seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [10]
@@ -117,6 +118,7 @@ domains:
       disc_epochs: 1             # discriminator passes over each rollout
       fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
       reward_sign: negative        # reaching the flag ends the episode: reward ending
+      reward_features: all       # observation indices the reward model sees
       seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [1, 4, 7, 10]
@@ -193,6 +195,7 @@ domains:
       disc_epochs: 1             # discriminator passes over each rollout
       fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
       reward_sign: positive        # fixed 50-step episodes: the sign does not matter
+      reward_features: all       # observation indices the reward model sees
       seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [1, 5, 10, 15]
@@ -262,6 +265,7 @@ domains:
       disc_epochs: 1             # discriminator passes over each rollout
       fem_decay: 0.9             # FEM: running mean of the policy's feature expectations
       reward_sign: positive        # falling ends the episode: reward surviving
+      reward_features: all       # observation indices the reward model sees
       seed: 0
     bco_alpha:                 # `bco improve`, one run per alpha x demo count
       demo_counts: [10]          # paper: 5, 10, 15, 20 (each run takes minutes here)

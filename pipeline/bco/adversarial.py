@@ -57,6 +57,9 @@ class AdversarialSettings:
     # (CartPole, Ant falling); "negative" (log D) pays for ending, right where termination is
     # the goal (MountainCar). Fixed-length tasks (Reacher) do not care.
     reward_sign: str = "positive"
+    # Observation indices the reward model sees (None: all). Features the discriminator can
+    # separate on without them mattering for the task (Ant's contact forces) can be left out.
+    reward_features: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -95,13 +98,16 @@ class _Inputs:
     The normalisation is fixed from the demonstrator's states, so the reward does not drift
     with the agent's own visitation."""
 
-    def __init__(self, info: EnvInfo, expert: Transitions3, use: str) -> None:
+    def __init__(
+        self, info: EnvInfo, expert: Transitions3, use: str, indices: tuple[int, ...] | None = None
+    ) -> None:
         self.info, self.use = info, use
-        self.mean = expert.obs.mean(axis=0)
-        self.std = np.maximum(expert.obs.std(axis=0), 1e-3)
+        self.idx = list(indices) if indices is not None else list(range(info.obs_dim))
+        self.mean = expert.obs[:, self.idx].mean(axis=0)
+        self.std = np.maximum(expert.obs[:, self.idx].std(axis=0), 1e-3)
 
     def state(self, obs: np.ndarray) -> np.ndarray:
-        return np.clip((obs - self.mean) / self.std, -_CLIP, _CLIP)
+        return np.clip((obs[:, self.idx] - self.mean) / self.std, -_CLIP, _CLIP)
 
     def action(self, actions: np.ndarray) -> np.ndarray:
         space = self.info.action_space
@@ -245,7 +251,7 @@ def expert_transitions(method: str, demos: Demos, true: DemoActions | None) -> T
 
 def make_reward_model(s: AdversarialSettings, info: EnvInfo, expert: Transitions3) -> RewardModel:
     use = "state_action" if NEEDS_ACTIONS[s.method] else "state_transition"
-    inputs = _Inputs(info, expert, use)
+    inputs = _Inputs(info, expert, use, s.reward_features)
     positive = s.reward_sign == "positive"
     if s.method == "fem":
         return LinearFeatureReward(inputs, expert, s.fem_decay, positive)

@@ -7,6 +7,7 @@ exit status 2 (set BCO_DEBUG=1 for the traceback).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -642,6 +643,9 @@ def imitate(
         str,
         typer.Option(help="positive: reward surviving (termination = failure); negative: ending."),
     ] = "positive",
+    reward_features: Annotated[
+        str, typer.Option(help="Observation indices the reward sees, e.g. 0-26; 'all'.")
+    ] = "all",
     expert_summary: Annotated[
         Path | None,
         typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
@@ -672,6 +676,9 @@ def imitate(
     d = artifacts.read_demos(demos)
     if episodes:
         d = d.first_episodes(episodes, str(demos))
+    if reward_features.strip().lower() != "all":
+        indices = parse_indices(reward_features, d.env.obs_dim)
+        settings = dataclasses.replace(settings, reward_features=indices)
     slug = domain_slug(d.env.env_id)
     hyper = _generator_block(generator or f"params.yaml:domains.{slug}.expert.hyperparams")
     true = None
