@@ -133,3 +133,16 @@ def test_same_seed_same_policy_bytes(cartpole_run, tmp_path):
         paths.append(tmp_path / f"p{i}.safetensors")
         artifacts.write_model(paths[-1], model)
     assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+def test_reward_features_hide_the_other_observation_entries():
+    rng = np.random.default_rng(2)
+    expert, agent = _batch(rng, 256, 1.0), _batch(rng, 256, -1.0)
+    inputs = _Inputs(INFO, expert, "state_transition", indices=(0, 2))
+    disc = Discriminator(inputs, (8,), 1e-2, 2, 64, seed=0)
+    assert disc.net[0].in_features == 4  # (s, s') on two features each
+    disc.update(expert, agent)
+    noisy = Transitions3(agent.obs.copy(), agent.actions, agent.next_obs.copy())
+    noisy.obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
+    noisy.next_obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
+    assert np.array_equal(disc.reward(noisy), disc.reward(agent))
