@@ -78,6 +78,11 @@ def _experiments() -> list[dict[str, Any]]:
     revs = []
     for commit in json.loads(shown):
         for exp in commit.get("experiments") or []:
+            # A queued or running experiment shows its workspace's metrics, i.e. the baseline's
+            # for stages it has not reached yet: only finished ones count.
+            state = (exp.get("executor") or {}).get("state")
+            if state not in (None, "success"):
+                continue
             for rev in exp.get("revs") or []:
                 if rev.get("name") and rev.get("data"):
                     revs.append(rev)
