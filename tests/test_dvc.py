@@ -43,6 +43,7 @@ TINY = {
             "disc_epochs": 1,
             "fem_decay": 0.9,
             "reward_sign": "positive",
+            "reward_features": "all",
             "seed": 0,
         },
         "bco_alpha": {
