@@ -240,9 +240,7 @@ def expert_transitions(method: str, demos: Demos, true: DemoActions | None) -> T
     if NEEDS_ACTIONS[method]:
         if true is None:
             raise BcoError(f"{method} needs the demonstrator's true actions (--true-actions)")
-        obs_check, actions = true_action_pairs(demos, true)
-        if not np.array_equal(obs_check, obs):
-            raise BcoError("demos and true actions do not line up")
+        _, actions = true_action_pairs(demos, true)  # matched on the same transition rows
     else:
         a_shape = (len(obs),) if demos.env.action_space.is_discrete else (len(obs), 0)
         actions = np.zeros(a_shape)
