@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from bco import artifacts
+from bco.adversarial import NEEDS_ACTIONS
 from bco.errors import BcoError
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).
@@ -42,7 +43,8 @@ METHODS: dict[str, tuple[str, str, str | None]] = {
     "fem": ("FEM", "fem_evaluate.json", "fem.json"),
     "gaifo": ("GAIfO", "gaifo_evaluate.json", "gaifo.json"),
 }
-USES_ACTIONS = {"bco0": False, "bc": True, "gail": True, "fem": True, "gaifo": False}
+# Which methods read the demonstrator's true actions; the adversarial ones say so themselves.
+USES_ACTIONS = {"bco0": False, "bc": True, **NEEDS_ACTIONS}
 # The paper's claim checked against our curves: GAIL and FEM need at least this many times
 # BCO(0)'s interactions to reach BCO(0)'s performance.
 PAPER_INTERACTION_RATIO = 40
