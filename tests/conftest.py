@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 import torch
 
-from bco import artifacts
-from bco.demos import record_demos
+from bco import io
 from bco.envs import EnvSpec
-from bco.explore import explore
 from bco.models import Architecture, TrainConfig
+from bco.stages.demos import DemoSettings, record_demos
+from bco.stages.explore import ExploreSettings, explore
 
 torch.set_num_threads(1)
 
@@ -35,8 +35,8 @@ class CartPoleRun:
 @pytest.fixture(scope="session")
 def cartpole_run(tmp_path_factory) -> CartPoleRun:
     folder = tmp_path_factory.mktemp("cartpole")
-    expert = artifacts.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
-    demos, actions = record_demos(expert, episodes=3, seed=100, max_transitions=200)
+    expert = io.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
+    demos, actions = record_demos(expert, DemoSettings(episodes=3, seed=100, max_transitions=200))
     run = CartPoleRun(
         folder=folder,
         exploration=folder / "exploration.parquet",
@@ -44,9 +44,11 @@ def cartpole_run(tmp_path_factory) -> CartPoleRun:
         withheld=folder / "demo_actions.withheld.parquet",
         expert_summary=CARTPOLE_EXPERT / "expert.json",
     )
-    artifacts.write_demos(run.demos, demos)
-    artifacts.write_demo_actions(run.withheld, actions)
-    artifacts.write_transitions(run.exploration, explore(EnvSpec("CartPole-v1"), 1000, seed=0))
+    io.write_demos(run.demos, demos)
+    io.write_demo_actions(run.withheld, actions)
+    io.write_transitions(
+        run.exploration, explore(EnvSpec("CartPole-v1"), ExploreSettings(1000, seed=0))
+    )
     return run
 
 

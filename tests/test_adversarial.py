@@ -9,20 +9,12 @@ import numpy as np
 import pytest
 import yaml
 
-from bco import artifacts
-from bco.adversarial import (
-    AdversarialSettings,
-    Discriminator,
-    LinearFeatureReward,
-    Transitions3,
-    _Inputs,
-    expert_transitions,
-    train_adversarial,
-)
+from bco import io
+from bco.baselines.adversarial import AdversarialSettings, expert_transitions, train_adversarial
+from bco.baselines.rewards import Discriminator, LinearFeatureReward, RewardBatch, RewardInputs
 from bco.envs import EnvSpec
 from bco.errors import BcoError
-from bco.evaluate import evaluate
-from bco.expert import ExpertReference
+from bco.stages.evaluate import EvaluateSettings, evaluate
 
 from .conftest import REPO
 
@@ -32,16 +24,16 @@ CARTPOLE_TRPO = yaml.safe_load((REPO / "params.yaml").read_text())["domains"]["c
 INFO = EnvSpec("CartPole-v1").describe()
 
 
-def _batch(rng: np.random.Generator, n: int, centre: float) -> Transitions3:
+def _batch(rng: np.random.Generator, n: int, centre: float) -> RewardBatch:
     obs = rng.normal(centre, 0.3, size=(n, 4))
-    return Transitions3(obs, rng.integers(0, 2, size=n), obs + rng.normal(0, 0.05, size=(n, 4)))
+    return RewardBatch(obs, rng.integers(0, 2, size=n), obs + rng.normal(0, 0.05, size=(n, 4)))
 
 
 def test_discriminator_rewards_demonstrator_like_inputs_with_either_sign():
     rng = np.random.default_rng(0)
     expert, agent = _batch(rng, 512, 1.0), _batch(rng, 512, -1.0)
     for positive in (True, False):
-        inputs = _Inputs(INFO, expert, "state_transition")
+        inputs = RewardInputs(INFO, expert, "state_transition")
         disc = Discriminator(inputs, (32,), 1e-2, 20, 128, seed=0, positive=positive)
         stats = disc.update(expert, agent)
         r_expert, r_agent = disc.reward(expert), disc.reward(agent)
@@ -53,7 +45,7 @@ def test_discriminator_rewards_demonstrator_like_inputs_with_either_sign():
 def test_fem_weights_point_from_policy_to_demonstrator_features():
     rng = np.random.default_rng(1)
     expert, agent = _batch(rng, 400, 0.5), _batch(rng, 400, -0.5)
-    fem = LinearFeatureReward(_Inputs(INFO, expert, "state_action"), expert, decay=0.9)
+    fem = LinearFeatureReward(RewardInputs(INFO, expert, "state_action"), expert, decay=0.9)
     stats = fem.update(expert, agent)
     assert stats["feature_gap"] > 0
     assert np.linalg.norm(fem.w) == pytest.approx(1.0)
@@ -62,7 +54,7 @@ def test_fem_weights_point_from_policy_to_demonstrator_features():
 
 
 def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
-    demos = artifacts.read_demos(cartpole_run.demos)
+    demos = io.read_demos(cartpole_run.demos)
     sprime = expert_transitions("gaifo", demos, None)
     assert len(sprime) > 0 and np.array_equal(sprime.obs[1:3], demos.obs[1:3])
     with pytest.raises(BcoError, match="true actions"):
@@ -73,14 +65,16 @@ def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
 
 def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
     """From a policy that falls at once (seed 1: return about 9), GAIL reaches the expert."""
-    demos = artifacts.read_demos(cartpole_run.demos)
-    true = artifacts.read_demo_actions(cartpole_run.withheld)
-    reference = ExpertReference.load(cartpole_run.expert_summary)
+    demos = io.read_demos(cartpole_run.demos)
+    true = io.read_demo_actions(cartpole_run.withheld)
+    reference = io.read_reference(cartpole_run.expert_summary)
     settings = AdversarialSettings(
         method="gail", timesteps=30_000, eval_every=10_000, eval_episodes=5, seed=1
     )
-    model, result = train_adversarial(settings, demos, true, CARTPOLE_TRPO, reference)
-    curve, metrics = result["curve"], result["metrics"]
+    model, result = train_adversarial(
+        settings, demos, true, hyperparams=CARTPOLE_TRPO, reference=reference
+    )
+    curve, metrics = result.curve, result.metrics
     assert curve[0]["post_demo_interactions"] == 0 and curve[0]["normalized_score"] < 0.1
     steps = [p["post_demo_interactions"] for p in curve]
     assert steps == sorted(steps) and steps[-1] == metrics["post_demo_interactions"]
@@ -88,8 +82,8 @@ def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
     assert metrics["post_demo_interactions"] == -(-30_000 // rollout) * rollout
     assert metrics["pre_demo_interactions"] == 0 and metrics["uses_true_actions"]
     assert metrics["evaluation_interactions"] == curve[-1]["evaluation_interactions"] > 0
-    _, final = evaluate(model, 20, 1_000_000, reference)
-    assert final["normalized_score"] >= 0.9, final
+    _, final = evaluate(model, EvaluateSettings(20, 1_000_000), reference)
+    assert final.normalized_score >= 0.9, final
 
 
 def test_imitate_cli_writes_policy_metrics_and_curve(cli, cartpole_run, tmp_path):
@@ -105,7 +99,7 @@ def test_imitate_cli_writes_policy_metrics_and_curve(cli, cartpole_run, tmp_path
     curve = json.loads((folder / "metrics" / "gaifo.curve.json").read_text())["curve"]
     assert metrics["baseline"] == "gaifo" and not metrics["uses_true_actions"]
     assert [p["post_demo_interactions"] for p in curve] == [0, 1024]
-    policy = artifacts.read_model(folder / "gaifo" / "policy.safetensors")
+    policy = io.read_model(folder / "gaifo" / "policy.safetensors")
     assert policy.role == "policy" and policy.env.env_id == "CartPole-v1"
 
     r = cli("imitate", "gail", *args)
@@ -121,28 +115,30 @@ def test_imitate_cli_writes_policy_metrics_and_curve(cli, cartpole_run, tmp_path
 
 def test_same_seed_same_policy_bytes(cartpole_run, tmp_path):
     """DVC's cache is honest only if a rerun gives the same outputs."""
-    demos = artifacts.read_demos(cartpole_run.demos)
-    true = artifacts.read_demo_actions(cartpole_run.withheld)
-    reference = ExpertReference.load(cartpole_run.expert_summary)
+    demos = io.read_demos(cartpole_run.demos)
+    true = io.read_demo_actions(cartpole_run.withheld)
+    reference = io.read_reference(cartpole_run.expert_summary)
     settings = AdversarialSettings(
         method="gail", timesteps=2048, eval_every=1024, eval_episodes=2, seed=3
     )
     paths = []
     for i in range(2):
-        model, _ = train_adversarial(settings, demos, true, CARTPOLE_TRPO, reference)
+        model, _ = train_adversarial(
+            settings, demos, true, hyperparams=CARTPOLE_TRPO, reference=reference
+        )
         paths.append(tmp_path / f"p{i}.safetensors")
-        artifacts.write_model(paths[-1], model)
+        io.write_model(paths[-1], model)
     assert paths[0].read_bytes() == paths[1].read_bytes()
 
 
 def test_reward_features_hide_the_other_observation_entries():
     rng = np.random.default_rng(2)
     expert, agent = _batch(rng, 256, 1.0), _batch(rng, 256, -1.0)
-    inputs = _Inputs(INFO, expert, "state_transition", indices=(0, 2))
+    inputs = RewardInputs(INFO, expert, "state_transition", indices=(0, 2))
     disc = Discriminator(inputs, (8,), 1e-2, 2, 64, seed=0)
     assert disc.net[0].in_features == 4  # (s, s') on two features each
     disc.update(expert, agent)
-    noisy = Transitions3(agent.obs.copy(), agent.actions, agent.next_obs.copy())
+    noisy = RewardBatch(agent.obs.copy(), agent.actions, agent.next_obs.copy())
     noisy.obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
     noisy.next_obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
     assert np.array_equal(disc.reward(noisy), disc.reward(agent))

@@ -9,18 +9,18 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from bco import artifacts
+from bco import io
 from bco.envs import EnvSpec
 from bco.errors import BcoError
-from bco.explore import explore
 from bco.models import INPUT_TRANSITION, Architecture, Model
+from bco.stages.explore import ExploreSettings, explore
 
 
 def test_transitions_round_trip(tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), 300, seed=3)
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(300, seed=3))
     path = tmp_path / "t.parquet"
-    artifacts.write_transitions(path, t)
-    back = artifacts.read_transitions(path)
+    io.write_transitions(path, t)
+    back = io.read_transitions(path)
     assert len(back) == 300
     for name in ("obs", "actions", "next_obs", "rewards", "terminated", "truncated"):
         np.testing.assert_array_equal(getattr(back, name), getattr(t, name))
@@ -34,17 +34,17 @@ def test_transitions_round_trip(tmp_path):
 
 
 def test_continuous_actions_round_trip(tmp_path):
-    t = explore(EnvSpec("Pendulum-v1"), 250, seed=1)
+    t = explore(EnvSpec("Pendulum-v1"), ExploreSettings(250, seed=1))
     path = tmp_path / "p.parquet"
-    artifacts.write_transitions(path, t)
-    back = artifacts.read_transitions(path)
+    io.write_transitions(path, t)
+    back = io.read_transitions(path)
     assert back.actions.shape == (250, 1)
     np.testing.assert_array_equal(back.actions, t.actions)
 
 
 def test_demos_round_trip(cartpole_run):
-    d = artifacts.read_demos(cartpole_run.demos)
-    a = artifacts.read_demo_actions(cartpole_run.withheld)
+    d = io.read_demos(cartpole_run.demos)
+    a = io.read_demo_actions(cartpole_run.withheld)
     rows_t, _ = d.transition_rows()
     assert len(rows_t) == len(a.actions)  # one action per demonstrated transition
     assert d.n_episodes == 3
@@ -68,13 +68,13 @@ def test_model_round_trip(tmp_path):
         info={"note": "x"},
     )
     path = tmp_path / "m.safetensors"
-    artifacts.write_model(path, m)
-    back = artifacts.read_model(path, role="inverse_model")
+    io.write_model(path, m)
+    back = io.read_model(path, role="inverse_model")
     x = rng.normal(size=(5, 8)).astype(np.float32)
     np.testing.assert_array_equal(back.forward(x), m.forward(x))
     assert back.info == {"note": "x"}
     with pytest.raises(BcoError, match="expected a policy"):
-        artifacts.read_model(path, role="policy")
+        io.read_model(path, role="policy")
 
 
 def test_pickle_is_refused_without_running(tmp_path):
@@ -87,13 +87,13 @@ def test_pickle_is_refused_without_running(tmp_path):
     path = tmp_path / "model.safetensors"
     path.write_bytes(pickle.dumps(Evil()))
     with pytest.raises(BcoError, match="not a bco model"):
-        artifacts.read_model(path)
+        io.read_model(path)
     assert not marker.exists()
 
 
 def test_failed_write_leaves_no_partial_file(tmp_path):
     path = tmp_path / "out.json"
-    with pytest.raises(RuntimeError), artifacts.atomic_path(path) as tmp:
+    with pytest.raises(RuntimeError), io.atomic_path(path) as tmp:
         tmp.write_text("half")
         raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
@@ -103,10 +103,10 @@ def test_failed_write_leaves_no_partial_file(tmp_path):
 
 
 def test_nan_in_transitions_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), 200, seed=0)
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(200, seed=0))
     t.obs[17, 2] = np.nan
     bad = tmp_path / "nan.parquet"
-    artifacts.write_transitions(bad, t)
+    io.write_transitions(bad, t)
     r = cli("fit-inverse-model", "--transitions", str(bad), "--out", str(tmp_path / "m.st"))
     assert r.code == 2
     assert r.err.count("\n") == 1 and "NaN" in r.err and "row 17" in r.err
@@ -131,7 +131,7 @@ def test_foreign_parquet_refused(cli, tmp_path):
 
 
 def test_wrong_observation_size_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), 200, seed=0)
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(200, seed=0))
     # A file that claims CartPole (4-dim) but holds 3-dim states.
     table = pq.read_table(_write(tmp_path / "ok.parquet", t))
     idx = table.schema.get_field_index("observation.state")
@@ -144,7 +144,7 @@ def test_wrong_observation_size_refused(cli, tmp_path):
 
 
 def _write(path, t):
-    artifacts.write_transitions(path, t)
+    io.write_transitions(path, t)
     return path
 
 
@@ -160,7 +160,9 @@ def test_unknown_environment_refused(cli, tmp_path):
 
 
 def test_model_for_other_env_refused(cli, cartpole_run, tmp_path):
-    pend = _write(tmp_path / "pend.parquet", explore(EnvSpec("Pendulum-v1"), 200, seed=0))
+    pend = _write(
+        tmp_path / "pend.parquet", explore(EnvSpec("Pendulum-v1"), ExploreSettings(200, seed=0))
+    )
     model = tmp_path / "pend_idm.safetensors"
     r = cli(
         "fit-inverse-model",

@@ -5,21 +5,21 @@ from __future__ import annotations
 import json
 import shutil
 
-from bco import artifacts
-from bco.inverse_model import fit_inverse_model
+from bco import io
+from bco.stages.inverse_model import fit_inverse_model
 
 from .conftest import FAST_TRAIN, LINEAR
 
 
 def test_audit_reports_confidence_episodes_and_accuracy(cli, cartpole_run, tmp_path):
-    exploration = artifacts.read_transitions(cartpole_run.exploration)
+    exploration = io.read_transitions(cartpole_run.exploration)
     # A deliberately poor inverse model: the cart position alone carries no trace of this step's
     # push (the position update uses the old velocity), so some inferences are wrong.
-    idm, _ = fit_inverse_model(exploration, (0,), LINEAR, FAST_TRAIN, seed=0)
+    idm, _ = fit_inverse_model(exploration, (0,), arch=LINEAR, config=FAST_TRAIN, seed=0)
     folder = tmp_path / "run"
     folder.mkdir()
     shutil.copy(cartpole_run.withheld, folder / "demo_actions.withheld.parquet")
-    artifacts.write_model(folder / "idm.safetensors", idm)
+    io.write_model(folder / "idm.safetensors", idm)
     assert cli(
         "infer-demo-actions", "--demos", str(cartpole_run.demos),
         "--model", str(folder / "idm.safetensors"), "--out", str(folder / "sub/inferred.parquet"),
@@ -31,7 +31,7 @@ def test_audit_reports_confidence_episodes_and_accuracy(cli, cartpole_run, tmp_p
     assert r.code == 0, r.err
     report = json.loads((tmp_path / "a.json").read_text())
     assert (tmp_path / "a.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    scored = artifacts.read_inferred(folder / "sub/inferred.parquet")
+    scored = io.read_inferred(folder / "sub/inferred.parquet")
     assert report["transitions"] == len(scored.actions)
     assert sum(e["transitions"] for e in report["episodes"]) == report["transitions"]
     confidences = [row["confidence"] for row in report["least_confident"]]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from bco import artifacts
+from bco import io
 
 COMMANDS = [
     "explore",
@@ -37,7 +37,7 @@ def test_explore_in_an_empty_folder(cli, tmp_path, monkeypatch):
     r = cli("explore", "--steps", "5000")
     assert r.code == 0, r.err
     assert "wrote data/cartpole/exploration.parquet" in r.out
-    t = artifacts.read_transitions(tmp_path / "data" / "cartpole" / "exploration.parquet")
+    t = io.read_transitions(tmp_path / "data" / "cartpole" / "exploration.parquet")
     assert len(t) == 5000 and t.env.env_id == "CartPole-v1"
     assert sorted(p.name for p in (tmp_path / "data" / "cartpole").iterdir()) == [
         "exploration.parquet"

@@ -8,15 +8,20 @@ import json
 import numpy as np
 import pytest
 
-from bco import artifacts
-from bco.demos import record_demos
+from bco import io
 from bco.envs import EnvSpec
-from bco.expert import ExpertReference
-from bco.explore import explore
-from bco.improve import STOP_ITERATIONS, STOP_TARGET, ImproveSettings, improve
-from bco.inverse_model import fit_inverse_model
 from bco.models import Architecture, TrainConfig
 from bco.rollout import ContinuingRollout
+from bco.stages.demos import DemoSettings, record_demos
+from bco.stages.explore import ExploreSettings, explore
+from bco.stages.improve import (
+    STOP_ITERATIONS,
+    STOP_TARGET,
+    ImproveSettings,
+    ImproveTraining,
+    improve,
+)
+from bco.stages.inverse_model import fit_inverse_model
 
 from .conftest import FAST_TRAIN, LINEAR, REPO
 
@@ -25,24 +30,27 @@ REFIT = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3
 
 @pytest.fixture(scope="module")
 def cartpole_bco0(cartpole_run):
-    exploration = artifacts.read_transitions(cartpole_run.exploration)
-    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), LINEAR, FAST_TRAIN, seed=0)
-    demos = artifacts.read_demos(cartpole_run.demos)
-    return exploration, idm, demos, ExpertReference.load(cartpole_run.expert_summary)
+    exploration = io.read_transitions(cartpole_run.exploration)
+    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    demos = io.read_demos(cartpole_run.demos)
+    return exploration, idm, demos, io.read_reference(cartpole_run.expert_summary)
 
 
 def test_every_post_demo_interaction_is_counted(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
     settings = ImproveSettings(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2)
-    result = improve(exploration, idm, demos, reference, settings, LINEAR, FAST_TRAIN, REFIT)
+    result = improve(
+        exploration, idm, demos, reference=reference, settings=settings,
+        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+    )  # fmt: skip
     m = 10  # alpha * |I_pre| = 0.01 * 1000
-    assert [r["iteration"] for r in result.rows] == [0, 1, 2, 3]
-    assert [r["post_demo_interactions"] for r in result.rows] == [0, m, 2 * m, 3 * m]
-    assert [r["idm_samples"] for r in result.rows] == [1000 + i * m for i in range(4)]
+    assert [r.iteration for r in result.rows] == [0, 1, 2, 3]
+    assert [r.post_demo_interactions for r in result.rows] == [0, m, 2 * m, 3 * m]
+    assert [r.idm_samples for r in result.rows] == [1000 + i * m for i in range(4)]
     assert result.pre_demo_interactions == 1000
     assert result.post_demo_interactions == 3 * m
     assert result.stop_reason == STOP_ITERATIONS
-    evaluation = [r["evaluation_interactions"] for r in result.rows]
+    evaluation = [r.evaluation_interactions for r in result.rows]
     assert all(b > a for a, b in itertools.pairwise(evaluation))  # counted apart
     assert [a.bco_iteration for a in result.inferred] == [0, 1, 2, 3]
 
@@ -50,7 +58,10 @@ def test_every_post_demo_interaction_is_counted(cartpole_bco0):
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
     settings = ImproveSettings(alpha=0.01, target_score=0.9, eval_episodes=3)
-    result = improve(exploration, idm, demos, reference, settings, LINEAR, FAST_TRAIN, REFIT)
+    result = improve(
+        exploration, idm, demos, reference=reference, settings=settings,
+        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+    )  # fmt: skip
     assert result.stop_reason == STOP_TARGET
     assert result.post_demo_interactions == 0 and len(result.rows) == 1
 
@@ -59,7 +70,10 @@ def test_interaction_continues_across_iterations(cartpole_bco0):
     """Small budgets must not restart the episode each time: 3 x 40 steps == 120 steps."""
     exploration, idm, demos, reference = cartpole_bco0
     settings = ImproveSettings(alpha=0.01, max_iterations=1, patience=100, eval_episodes=1)
-    policy = improve(exploration, idm, demos, reference, settings, LINEAR, FAST_TRAIN, REFIT)
+    policy = improve(
+        exploration, idm, demos, reference=reference, settings=settings,
+        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+    )  # fmt: skip
     one = ContinuingRollout(demos.env, seed=7).run(policy.best_policy, 120, "x", True)
     parts = ContinuingRollout(demos.env, seed=7)
     pieces = [parts.run(policy.best_policy, 40, "x", True) for _ in range(3)]
@@ -71,23 +85,26 @@ def test_bco_alpha_improves_mountaincar_inference():
     """Post-demo interaction of the imitation policy visits the expert's states, where random
     exploration never went: the inferred actions get closer to the withheld true ones."""
     spec = EnvSpec("MountainCar-v0")
-    expert = artifacts.read_model(REPO / "data/experts/mountaincar/policy.safetensors")
-    demos, true = record_demos(expert, episodes=5, seed=100, max_transitions=200)
-    exploration = explore(spec, 2000, seed=0)
+    expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors")
+    demos, true = record_demos(expert, DemoSettings(episodes=5, seed=100, max_transitions=200))
+    exploration = explore(spec, ExploreSettings(2000, seed=0))
     arch = Architecture((8, 8), "leaky_relu")
     train = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=300, patience=20)
-    idm, _ = fit_inverse_model(exploration, (0, 1), arch, train, seed=0)
-    reference = ExpertReference.load(REPO / "data/experts/mountaincar/expert.json")
+    idm, _ = fit_inverse_model(exploration, (0, 1), arch=arch, config=train, seed=0)
+    reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
     settings = ImproveSettings(alpha=0.01, max_iterations=12, patience=100, eval_episodes=2)
-    result = improve(exploration, idm, demos, reference, settings, arch, train, REFIT)
+    result = improve(
+        exploration, idm, demos, reference=reference, settings=settings,
+        training=ImproveTraining(arch, train, REFIT), model_hash=io.model_sha256,
+    )  # fmt: skip
     accuracy = [float(np.mean(a.actions == true.actions)) for a in result.inferred]
     assert accuracy[-1] > accuracy[0] + 0.02, accuracy
 
 
 def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
-    exploration = artifacts.read_transitions(cartpole_run.exploration)
-    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), LINEAR, FAST_TRAIN, seed=0)
-    artifacts.write_model(tmp_path / "idm.safetensors", idm)
+    exploration = io.read_transitions(cartpole_run.exploration)
+    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    io.write_model(tmp_path / "idm.safetensors", idm)
     out, metrics = tmp_path / "run", tmp_path / "metrics.json"
     args = [
         "improve", "--alpha", "0.01", "--exploration", str(cartpole_run.exploration),
@@ -99,12 +116,12 @@ def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
     r = cli(*args)
     assert r.code == 0, r.err
     m = json.loads(metrics.read_text())
-    assert m["iterations"] == len(artifacts.read_iterations(out / "iterations.parquet")) - 1
+    assert m["iterations"] == len(io.read_iterations(out / "iterations.parquet")) - 1
     assert m["pre_demo_interactions"] == 1000 and m["episodes"] == 3
     assert m["post_demo_interactions"] == 10 * m["iterations"]
     assert sorted(p.name for p in (out / "inferred").iterdir())[0] == "iteration-000.parquet"
     for name in ("policy_best", "policy_final", "inverse_model_final"):
-        artifacts.read_model(out / f"{name}.safetensors")
+        io.read_model(out / f"{name}.safetensors")
 
     r = cli(*args[:-4], "--demo-episodes", "9", "--out", str(tmp_path / "x"))
     assert r.code == 2 and "asked for 9 demo trajectories, the file has 3" in r.err

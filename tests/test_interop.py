@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pyarrow.parquet as pq
 
-from bco import artifacts
+from bco import io
 
 
 def test_imitation_layout_one_row_per_trajectory(cli, cartpole_run, tmp_path):
@@ -17,7 +17,7 @@ def test_imitation_layout_one_row_per_trajectory(cli, cartpole_run, tmp_path):
     table = pq.read_table(out)
     # imitation.data.huggingface_utils.trajectories_to_dict: obs, acts, infos, terminal, rews
     assert table.column_names == ["obs", "acts", "infos", "terminal", "rews"]
-    t = artifacts.read_transitions(cartpole_run.exploration)
+    t = io.read_transitions(cartpole_run.exploration)
     episodes = list(dict.fromkeys(t.episode_index.tolist()))
     assert table.num_rows == len(episodes)
     rows = table.to_pylist()
@@ -40,7 +40,7 @@ def test_minari_dataset_loads_with_minari(cli, cartpole_run, tmp_path, monkeypat
     assert r.code == 0, r.err
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(root))
     dataset = minari.load_dataset("bco/cartpole-test-v0")
-    t = artifacts.read_transitions(cartpole_run.exploration)
+    t = io.read_transitions(cartpole_run.exploration)
     assert dataset.total_steps == len(t)
     first = next(dataset.iterate_episodes())
     mine = t.episode_index == t.episode_index[0]

@@ -8,35 +8,36 @@ import json
 import numpy as np
 import pytest
 
-from bco import artifacts
-from bco.audit import score_inferred_actions
-from bco.clone import behavioral_clone
+from bco import io
+from bco.analysis.audit import score_inferred_actions
 from bco.envs import EnvSpec
-from bco.evaluate import evaluate
-from bco.expert import ExpertReference
-from bco.explore import explore
-from bco.infer import infer_demo_actions
-from bco.inverse_model import fit_inverse_model
 from bco.models import Architecture
+from bco.stages.clone import behavioral_clone
+from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.stages.explore import ExploreSettings, explore
+from bco.stages.infer import infer_demo_actions
+from bco.stages.inverse_model import fit_inverse_model
 
 from .conftest import FAST_TRAIN, LINEAR
 
 
 @pytest.fixture(scope="module")
 def cartpole_bco0(cartpole_run):
-    transitions = artifacts.read_transitions(cartpole_run.exploration)
-    idm, idm_metrics = fit_inverse_model(transitions, (0, 1, 2, 3), LINEAR, FAST_TRAIN, seed=0)
-    demos = artifacts.read_demos(cartpole_run.demos)
+    transitions = io.read_transitions(cartpole_run.exploration)
+    idm, idm_metrics = fit_inverse_model(
+        transitions, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0
+    )
+    demos = io.read_demos(cartpole_run.demos)
     inferred = infer_demo_actions(demos, idm, model_sha256="test")
     policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, LINEAR, FAST_TRAIN, seed=0
+        demos.env, inferred.obs, inferred.actions, arch=LINEAR, config=FAST_TRAIN, seed=0
     )
     return idm, idm_metrics, inferred, policy
 
 
 def test_inverse_model_infers_cartpole_demo_actions(cartpole_bco0, cartpole_run):
     _, idm_metrics, inferred, _ = cartpole_bco0
-    score = score_inferred_actions(inferred, artifacts.read_demo_actions(cartpole_run.withheld))
+    score = score_inferred_actions(inferred, io.read_demo_actions(cartpole_run.withheld))
     assert score["transitions"] == 600
     assert score["accuracy"] >= 0.95, score
     assert idm_metrics["val_accuracy"] >= 0.95
@@ -48,30 +49,32 @@ def test_inverse_model_infers_cartpole_demo_actions(cartpole_bco0, cartpole_run)
 
 def test_bco0_cartpole_matches_expert_and_beats_random(cartpole_bco0, cartpole_run):
     *_, policy = cartpole_bco0
-    reference = ExpertReference.load(cartpole_run.expert_summary)
-    _, metrics = evaluate(policy, episodes=20, seed=123, reference=reference)
-    assert metrics["normalized_score"] >= 0.95, metrics
-    assert metrics["mean_return"] > reference.random_return + 100
+    reference = io.read_reference(cartpole_run.expert_summary)
+    _, metrics = evaluate(policy, EvaluateSettings(20, 123), reference)
+    assert metrics.normalized_score >= 0.95, metrics
+    assert metrics.mean_return > reference.random_return + 100
 
 
 def test_untrained_guessing_scores_near_zero(cartpole_run):
     """The score is not a constant: a policy that learned nothing useful lands near random."""
-    demos = artifacts.read_demos(cartpole_run.demos)
+    demos = io.read_demos(cartpole_run.demos)
     rows, _ = demos.transition_rows()
     rng = np.random.default_rng(0)
     shuffled = rng.integers(0, 2, size=len(rows))  # labels unrelated to the states
-    policy, _ = behavioral_clone(demos.env, demos.obs[rows], shuffled, LINEAR, FAST_TRAIN, seed=0)
-    reference = ExpertReference.load(cartpole_run.expert_summary)
-    _, metrics = evaluate(policy, episodes=20, seed=5, reference=reference)
-    assert metrics["normalized_score"] < 0.5
+    policy, _ = behavioral_clone(
+        demos.env, demos.obs[rows], shuffled, arch=LINEAR, config=FAST_TRAIN, seed=0
+    )
+    reference = io.read_reference(cartpole_run.expert_summary)
+    _, metrics = evaluate(policy, EvaluateSettings(20, 5), reference)
+    assert metrics.normalized_score < 0.5
 
 
 def test_gaussian_inverse_model_learns_pendulum():
     """Continuous actions: Pendulum's torque is recoverable from (s, s'); the IDM finds it."""
-    data = explore(EnvSpec("Pendulum-v1"), 4000, seed=0)
+    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=0))
     arch = Architecture((64, 64), "leaky_relu")
-    model, metrics = fit_inverse_model(data, (0, 1, 2), arch, FAST_TRAIN, seed=0)
-    held_out = explore(EnvSpec("Pendulum-v1"), 500, seed=99)
+    model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=0)
+    held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(500, seed=99))
     pred = model.act(model.features(held_out.obs, held_out.next_obs))
     rmse = float(np.sqrt(((pred - held_out.actions) ** 2).mean()))
     baseline = float(held_out.actions.std())  # predicting the mean action
@@ -81,8 +84,8 @@ def test_gaussian_inverse_model_learns_pendulum():
 
 def test_inverse_model_never_sees_task_features(cartpole_run):
     """Only the declared agent-specific indices reach the model: others can be anything."""
-    t = artifacts.read_transitions(cartpole_run.exploration)
-    model, _ = fit_inverse_model(t, (1, 3), LINEAR, FAST_TRAIN, seed=0)
+    t = io.read_transitions(cartpole_run.exploration)
+    model, _ = fit_inverse_model(t, (1, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
     assert model.input_indices == (1, 3)
     assert model.layers[0][0].shape[1] == 4  # (s^a, s^a' - s^a) for two features
     scrambled_obs, scrambled_next = t.obs.copy(), t.next_obs.copy()
@@ -128,7 +131,7 @@ def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
     assert r.code == 0, r.err
     m = json.loads(metrics.read_text())
     assert m["baseline"] == "bc" and m["pre_demo_interactions"] == m["post_demo_interactions"] == 0
-    policy = artifacts.read_model(out, role="policy")
-    reference = ExpertReference.load(cartpole_run.expert_summary)
-    _, scores = evaluate(policy, episodes=20, seed=5, reference=reference)
-    assert scores["normalized_score"] >= 0.95
+    policy = io.read_model(out, role="policy")
+    reference = io.read_reference(cartpole_run.expert_summary)
+    _, scores = evaluate(policy, EvaluateSettings(20, 5), reference)
+    assert scores.normalized_score >= 0.95

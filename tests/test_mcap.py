@@ -7,7 +7,7 @@ import json
 import numpy as np
 from mcap.reader import make_reader
 
-from bco import artifacts
+from bco import io
 
 
 def _summary(path):
@@ -33,8 +33,8 @@ def test_demos_round_trip_through_mcap(cli, cartpole_run, tmp_path):
     )
     assert r.code == 0, r.err
     before, after = (
-        artifacts.read_demos(cartpole_run.demos),
-        artifacts.read_demos(tmp_path / "d.parquet"),
+        io.read_demos(cartpole_run.demos),
+        io.read_demos(tmp_path / "d.parquet"),
     )
     np.testing.assert_array_equal(before.obs, after.obs)
     np.testing.assert_array_equal(before.episode_index, after.episode_index)
@@ -48,13 +48,13 @@ def test_episodes_split_by_time_gaps_without_an_episode_field(cli, cartpole_run,
     mcap = tmp_path / "exploration.mcap"
     assert cli("export", str(cartpole_run.exploration), "--out", str(mcap)).code == 0
     counts, _, _ = _summary(mcap)
-    n = len(artifacts.read_transitions(cartpole_run.exploration))
+    n = len(io.read_transitions(cartpole_run.exploration))
     assert counts == {"/state": n, "/action": n, "/reward": n}
     r = cli("demos", "import", str(mcap), "--env", "CartPole-v1", "--episode-field", "",
             "--split-gap", "0.03", "--out", str(tmp_path / "d.parquet"))  # fmt: skip
     assert r.code == 0, r.err
-    original = artifacts.read_transitions(cartpole_run.exploration)
-    imported = artifacts.read_demos(tmp_path / "d.parquet")
+    original = io.read_transitions(cartpole_run.exploration)
+    imported = io.read_demos(tmp_path / "d.parquet")
     assert imported.n_episodes == len(np.unique(original.episode_index))
     np.testing.assert_array_equal(imported.obs, original.obs)
 
@@ -68,7 +68,7 @@ def test_evaluation_episodes_as_mcap(cli, cartpole_run, tmp_path):
             "--out", str(tmp_path / "r.parquet"), "--metrics-out", str(tmp_path / "m.json"),
             "--mcap-out", str(mcap))  # fmt: skip
     assert r.code == 0, r.err
-    lengths = artifacts.read_returns(tmp_path / "r.parquet").lengths
+    lengths = io.read_returns(tmp_path / "r.parquet").lengths
     counts, schemas, messages = _summary(mcap)
     assert counts == {"/state": int(lengths.sum()) + 2, "/action": int(lengths.sum()),
                       "/reward": int(lengths.sum())}  # fmt: skip

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import yaml
 
-from bco import artifacts, config
-from bco.demos import record_demos
+from bco import config, io
 from bco.envs import parse_indices
-from bco.explore import explore
-from bco.inverse_model import fit_inverse_model
 from bco.models import Architecture, TrainConfig
+from bco.stages.demos import DemoSettings, record_demos
+from bco.stages.explore import ExploreSettings, explore
+from bco.stages.inverse_model import fit_inverse_model
 
 from .conftest import REPO
 
@@ -28,10 +28,10 @@ def reacher():
     params = config.domain(yaml.safe_load((REPO / "params.yaml").read_text()), "reacher")
     spec = config.env_spec(params)
     indices = parse_indices(params["inverse_model"]["agent_features"], 10)
-    exploration = explore(spec, 5000, seed=0)
+    exploration = explore(spec, ExploreSettings(5000, seed=0))
     arch = Architecture((100, 100), "leaky_relu")
     train = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30)
-    model, metrics = fit_inverse_model(exploration, indices, arch, train, seed=0)
+    model, metrics = fit_inverse_model(exploration, indices, arch=arch, config=train, seed=0)
     return params, indices, model, metrics
 
 
@@ -46,7 +46,7 @@ def test_params_declare_only_the_arms_features(reacher):
 
 def test_inverse_model_output_ignores_the_target(reacher):
     _, _, model, _ = reacher
-    t = explore(model.env.spec, 300, seed=7)
+    t = explore(model.env.spec, ExploreSettings(300, seed=7))
     obs, next_obs = t.obs.copy(), t.next_obs.copy()
     rng = np.random.default_rng(3)
     for a in (obs, next_obs):
@@ -60,8 +60,8 @@ def test_inverse_model_output_ignores_the_target(reacher):
 def test_inverse_model_recovers_expert_torques(reacher):
     """Trained on random torques only, it labels the expert's demos far better than guessing."""
     _, _, model, _ = reacher
-    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
-    demos, true = record_demos(expert, episodes=10, seed=100, max_transitions=50)
+    expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    demos, true = record_demos(expert, DemoSettings(episodes=10, seed=100, max_transitions=50))
     rows_t, rows_t1 = demos.transition_rows()
     pred = model.act(model.features(demos.obs[rows_t], demos.obs[rows_t1]))
     # The expert's torques are small (std about 0.07 of a [-1, 1] range), so the test is whether
@@ -77,7 +77,7 @@ def test_reacher_rollouts_ignore_worker_count():
     """Lock-step batches are fixed per task, so continuous rollouts repeat for any --workers."""
     from bco.rollout import run_episodes
 
-    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     one = run_episodes(expert.env, expert, 25, seed=3, workers=1)
     two = run_episodes(expert.env, expert, 25, seed=3, workers=2)
     for a, b in zip(one, two, strict=True):
@@ -93,17 +93,17 @@ def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path)
     for targets it never saw, and `--model` applies it to them as a shared file."""
     model = reacher[2]
     idm = tmp_path / "shared_idm.safetensors"
-    artifacts.write_model(idm, model)
-    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    io.write_model(idm, model)
+    expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     targets: dict[int, set] = {}
     for seed in (100, 7000):  # two demo sets, each episode with its own random target
-        demos, true = record_demos(expert, episodes=10, seed=seed, max_transitions=50)
-        artifacts.write_demos(tmp_path / f"demos{seed}.parquet", demos)
+        demos, true = record_demos(expert, DemoSettings(episodes=10, seed=seed, max_transitions=50))
+        io.write_demos(tmp_path / f"demos{seed}.parquet", demos)
         out = tmp_path / f"inferred{seed}.parquet"
         r = cli("infer-demo-actions", "--demos", str(tmp_path / f"demos{seed}.parquet"),
                 "--model", str(idm), "--agent-features", "0-3,6-7", "--out", str(out))  # fmt: skip
         assert r.code == 0, r.err
-        inferred = artifacts.read_inferred(out).actions
+        inferred = io.read_inferred(out).actions
         corr = [np.corrcoef(inferred[:, i], true.actions[:, i])[0, 1] for i in range(2)]
         assert min(corr) > 0.75, (seed, corr)
         starts = demos.obs[demos.frame_index == 0][:, 4:6]
@@ -114,11 +114,11 @@ def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path)
 def test_shared_model_mismatches_are_refused_with_what_differs(cli, reacher, tmp_path):
     _, _, model, _ = reacher
     idm = tmp_path / "idm.safetensors"
-    artifacts.write_model(idm, model)
-    expert = artifacts.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
-    demos, _ = record_demos(expert, episodes=1, seed=100, max_transitions=10)
+    io.write_model(idm, model)
+    expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
+    demos, _ = record_demos(expert, DemoSettings(episodes=1, seed=100, max_transitions=10))
     path = tmp_path / "demos.parquet"
-    artifacts.write_demos(path, demos)
+    io.write_demos(path, demos)
 
     r = cli("infer-demo-actions", "--demos", str(path), "--model", str(idm),
             "--agent-features", "all", "--out", str(tmp_path / "x.parquet"))  # fmt: skip
@@ -126,13 +126,13 @@ def test_shared_model_mismatches_are_refused_with_what_differs(cli, reacher, tmp
 
     other = dataclasses.replace(demos, env=dataclasses.replace(
         demos.env, env_kwargs={"reward_control_weight": 0.5}))  # fmt: skip
-    artifacts.write_demos(tmp_path / "other.parquet", other)
+    io.write_demos(tmp_path / "other.parquet", other)
     r = cli("infer-demo-actions", "--demos", str(tmp_path / "other.parquet"), "--model", str(idm),
             "--out", str(tmp_path / "x.parquet"))  # fmt: skip
     assert r.code == 2 and "environment kwargs {} vs {'reward_control_weight': 0.5}" in r.err
 
     broken = dataclasses.replace(model, input_std=np.zeros_like(model.input_std))
-    artifacts.write_model(tmp_path / "broken.safetensors", broken)
+    io.write_model(tmp_path / "broken.safetensors", broken)
     broken_path = tmp_path / "broken.safetensors"
     r = cli("infer-demo-actions", "--demos", str(path), "--model", str(broken_path),
             "--out", str(tmp_path / "x.parquet"))  # fmt: skip

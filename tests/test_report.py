@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from bco.report import aggregate_sweep, interactions_to_reach
+from bco.analysis.report import aggregate_sweep, interactions_to_reach
+from bco.io.results import read_sweep
 
 
 def _write(path: Path, data: object) -> None:
@@ -48,7 +49,7 @@ def metrics_tree(tmp_path) -> Path:
 
 
 def test_sweep_aggregates_mean_and_standard_error(metrics_tree):
-    rows = aggregate_sweep(metrics_tree / "data" / "sweeps" / "mountaincar.json")
+    rows = aggregate_sweep(read_sweep(metrics_tree / "data" / "sweeps" / "mountaincar.json"))
     one = next(r for r in rows if r["demos"] == 1)
     assert one["seeds"] == 3 and one["mean"] == pytest.approx(0.4)
     assert one["stderr"] == pytest.approx(0.2 / 3**0.5)  # sample std 0.2 over 3 seeds

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import yaml
 
-from bco import artifacts
-from bco.demos import record_demos
+from bco import io
+from bco.stages.demos import DemoSettings, record_demos
 
 from .conftest import REPO
 from .test_dvc import TINY, _pipeline_for
@@ -81,15 +81,13 @@ def test_share_an_inverse_model_between_clones(tmp_path, cli):
     assert str(src) in (user / "imported.safetensors.dvc").read_text()
 
     # And `--model` applies the shared model to demos recorded elsewhere.
-    model = artifacts.read_model(user / "imported.safetensors", role="inverse_model")
+    model = io.read_model(user / "imported.safetensors", role="inverse_model")
     assert model.env.env_id == "CartPole-v1"
-    expert = artifacts.read_model(REPO / "data/experts/cartpole/policy.safetensors")
-    demos, _ = record_demos(expert, episodes=1, seed=5, max_transitions=50)
-    artifacts.write_demos(user / "demos.parquet", demos)
+    expert = io.read_model(REPO / "data/experts/cartpole/policy.safetensors")
+    demos, _ = record_demos(expert, DemoSettings(episodes=1, seed=5, max_transitions=50))
+    io.write_demos(user / "demos.parquet", demos)
     shared = user / "imported.safetensors"
     r = cli("infer-demo-actions", "--demos", str(user / "demos.parquet"), "--model", str(shared),
             "--out", str(user / "inferred.parquet"))  # fmt: skip
     assert r.code == 0, r.err
-    assert artifacts.read_inferred(user / "inferred.parquet").model_sha256 == artifacts.file_sha256(
-        shared
-    )
+    assert io.read_inferred(user / "inferred.parquet").model_sha256 == io.file_sha256(shared)

@@ -7,7 +7,6 @@ so a new environment needs no new code here.
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -149,11 +148,6 @@ def parse_env_kwargs(text: str | None) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise BcoError("--env-kwargs must be a JSON object, such as '{\"max_episode_steps\": 200}'")
     return value
-
-
-def domain_slug(env_id: str) -> str:
-    """Folder name for an environment's artifacts: 'CartPole-v1' -> 'cartpole'."""
-    return re.sub(r"-v\d+$", "", env_id.split("/")[-1]).lower()
 
 
 def parse_indices(text: str | None, obs_dim: int) -> tuple[int, ...]:

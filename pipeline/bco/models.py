@@ -26,11 +26,19 @@ ACTIVATIONS = ("leaky_relu", "relu", "tanh")
 INPUT_STATE = "state"
 INPUT_TRANSITION = "transition"
 
+ROLE_INVERSE_MODEL = "inverse_model"
+ROLE_POLICY = "policy"
+ROLE_EXPERT = "expert"
+
 
 @dataclass(frozen=True)
 class Architecture:
-    hidden: tuple[int, ...] = ()  # () is a linear model
+    """An MLP's shape: hidden layer sizes and their activation."""
+
+    hidden: tuple[int, ...] = ()
+    """Hidden layer sizes; () is a linear model."""
     activation: str = "leaky_relu"
+    """leaky_relu, relu or tanh."""
 
     def __post_init__(self) -> None:
         if self.activation not in ACTIVATIONS:
@@ -50,7 +58,7 @@ class Architecture:
 class Model:
     """A trained model: weights as numpy arrays plus everything needed to check and apply it."""
 
-    role: str  # "inverse_model", "policy" or "expert"
+    role: str  # ROLE_INVERSE_MODEL, ROLE_POLICY or ROLE_EXPERT
     env: EnvInfo
     architecture: Architecture
     input_kind: str
@@ -128,10 +136,6 @@ class Model:
         """The most likely action: argmax of the softmax, or the Gaussian mean clipped to bounds."""
         return self.greedy(self.forward(features))
 
-    def sample(self, features: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """An action drawn from the model's distribution (for stochastic rollouts)."""
-        return self.draw(self.forward(features), rng)
-
 
 @dataclass(frozen=True)
 class _ForwardPlan:
@@ -171,12 +175,16 @@ _NUMPY_ACTIVATIONS = {"leaky_relu": _leaky_relu, "relu": _relu, "tanh": np.tanh}
 class TrainConfig:
     """Maximum-likelihood training with Adam and early stopping on a held-out split."""
 
-    learning_rate: float = 1e-3
+    learning_rate: float = 1e-2
+    """Adam's learning rate."""
     batch_size: int = 64
-    max_epochs: int = 1000
-    patience: int = 20  # epochs without a new best validation loss before stopping
+    """Minibatch size."""
+    max_epochs: int = 500
+    """Upper bound on training epochs."""
+    patience: int = 20
+    """Stop after this many epochs without a better validation loss."""
     val_fraction: float = 0.3
-    weight_decay: float = 0.0
+    """Share of the data held out for early stopping (the paper's 70/30 split)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.val_fraction < 1.0:
@@ -185,3 +193,20 @@ class TrainConfig:
             raise BcoError("batch size, max epochs and patience must be positive")
         if self.learning_rate <= 0:
             raise BcoError(f"learning rate must be positive, got {self.learning_rate}")
+
+
+def check_model_fits(model: Model, env: EnvInfo, data_name: str, what: str) -> None:
+    """Refuse to apply a model to data from another environment, with what differs."""
+    diffs = []
+    if model.env.env_id != env.env_id:
+        diffs.append(f"environment {model.env.env_id} vs {env.env_id}")
+    if model.env.env_kwargs != env.env_kwargs:
+        diffs.append(f"environment kwargs {model.env.env_kwargs} vs {env.env_kwargs}")
+    if model.env.obs_dim != env.obs_dim:
+        diffs.append(f"observation size {model.env.obs_dim} vs {env.obs_dim}")
+    if model.env.action_space != env.action_space:
+        diffs.append(
+            f"action space {model.env.action_space.to_dict()} vs {env.action_space.to_dict()}"
+        )
+    if diffs:
+        raise BcoError(f"the {what} does not fit {data_name}: " + "; ".join(diffs))

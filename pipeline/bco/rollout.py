@@ -11,37 +11,18 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from bco.artifacts import Transitions
+from bco import seeds
 from bco.envs import EnvInfo, EnvSpec, random_actions
 from bco.models import Model
-
-ProgressFn = Callable[[int], None]  # called with the number of units just completed
+from bco.types import Episode, ProgressFn, Transitions
 
 SHARD_STEPS = 2000
 EPISODES_PER_TASK = 10
-
-
-@dataclass
-class Episode:
-    seed: int
-    obs: np.ndarray  # (T + 1, obs_dim): every visited state, the final one included
-    actions: np.ndarray  # (T,) or (T, act_dim)
-    rewards: np.ndarray  # (T,)
-    terminated: bool
-    truncated: bool
-
-    @property
-    def length(self) -> int:
-        return len(self.rewards)
-
-    @property
-    def total_return(self) -> float:
-        return float(self.rewards.sum(dtype=np.float64))
 
 
 _ENV_CACHE: dict[str, list[gym.Env]] = {}
@@ -82,7 +63,7 @@ def _play(
     info: EnvInfo,
     model: Model | None,
     deterministic: bool,
-    seeds: list[int],
+    episode_seeds: list[int],
     max_steps: int | None,
 ) -> list[Episode]:
     """One episode per seed, from reset(seed), cut after max_steps if given (then truncated).
@@ -90,18 +71,18 @@ def _play(
     The episodes run in lock-step on one environment each, so a policy's forward pass is one
     batched numpy call per step for all of them rather than one call per episode and step.
     """
-    envs = _envs_for(info.spec, len(seeds))
-    rngs = [np.random.default_rng([seed, 0xB0C]) for seed in seeds]
+    envs = _envs_for(info.spec, len(episode_seeds))
+    rngs = [seeds.episode_rng(seed) for seed in episode_seeds]
     randoms = [_RandomActions(info, rng) for rng in rngs] if model is None else []
     discrete = info.action_space.is_discrete
     states: list[list[np.ndarray]] = []
-    for env, seed in zip(envs, seeds, strict=True):
+    for env, seed in zip(envs, episode_seeds, strict=True):
         obs, _ = env.reset(seed=seed)
         states.append([np.asarray(obs, dtype=np.float32)])
-    actions: list[list] = [[] for _ in seeds]
-    rewards: list[list[float]] = [[] for _ in seeds]
-    ended: list[tuple[bool, bool]] = [(False, False)] * len(seeds)
-    active = list(range(len(seeds)))
+    actions: list[list] = [[] for _ in episode_seeds]
+    rewards: list[list[float]] = [[] for _ in episode_seeds]
+    ended: list[tuple[bool, bool]] = [(False, False)] * len(episode_seeds)
+    active = list(range(len(episode_seeds)))
     while active:
         if model is None:
             chosen = [randoms[i].next() for i in active]
@@ -125,7 +106,7 @@ def _play(
                 still.append(i)
         active = still
     episodes = []
-    for i, seed in enumerate(seeds):
+    for i, seed in enumerate(episode_seeds):
         if discrete:
             act_arr = np.asarray(actions[i], dtype=np.int64)
         else:
@@ -141,14 +122,15 @@ def _play(
 # --------------------------------------------------------------------------- tasks
 
 
-def _steps_task(args: tuple[EnvInfo, Model | None, bool, int, int]) -> list[Episode]:
-    info, model, deterministic, shard_seed, steps = args
+def _random_steps_task(args: tuple[EnvInfo, int, int]) -> list[Episode]:
+    info, shard_seed, steps = args
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
         # Sequential: each episode may use only the steps that the previous ones left.
-        [ep] = _play(info, model, deterministic, [shard_seed * 100_003 + k], max_steps=remaining)
+        episode_seed = seeds.shard_episode_seed(shard_seed, k)
+        [ep] = _play(info, None, False, [episode_seed], max_steps=remaining)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -158,11 +140,17 @@ def _steps_task(args: tuple[EnvInfo, Model | None, bool, int, int]) -> list[Epis
 def _episodes_task(
     args: tuple[EnvInfo, Model | None, bool, list[int], int | None],
 ) -> list[Episode]:
-    info, model, deterministic, seeds, max_steps = args
-    return _play(info, model, deterministic, seeds, max_steps)
+    info, model, deterministic, episode_seeds, max_steps = args
+    return _play(info, model, deterministic, episode_seeds, max_steps)
 
 
-def _map(fn, tasks: list, workers: int, progress: ProgressFn | None, units: Iterable[int]):
+def _map(
+    fn: Callable[[Any], list[Episode]],
+    tasks: list[Any],
+    workers: int,
+    progress: ProgressFn | None,
+    units: Iterable[int],
+) -> list[list[Episode]]:
     """Run tasks in order-preserving fashion on `workers` processes, reporting progress."""
     units = list(units)
     results = []
@@ -186,29 +174,24 @@ def resolve_workers(workers: int) -> int:
     return workers if workers > 0 else max(1, os.cpu_count() or 1)
 
 
-def collect_steps(
+def random_steps(
     info: EnvInfo,
-    model: Model | None,
     steps: int,
     seed: int,
     *,
     label: str,
-    deterministic: bool = False,
     workers: int = 1,
     progress: ProgressFn | None = None,
-    first_episode: int = 0,
 ) -> Transitions:
-    """Exactly `steps` interactions of a policy (None: uniform random), as transitions."""
+    """Exactly `steps` interactions of a uniformly random policy, as transitions."""
     shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
     if steps % SHARD_STEPS:
         shard_sizes.append(steps % SHARD_STEPS)
-    seeds = np.random.SeedSequence(seed).generate_state(len(shard_sizes), dtype=np.uint32)
-    tasks = [
-        (info, model, deterministic, int(s), n) for s, n in zip(seeds, shard_sizes, strict=True)
-    ]
-    shards = _map(_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
+    shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
+    tasks = [(info, s, n) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
+    shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
     episodes = [ep for shard in shards for ep in shard]
-    return episodes_to_transitions(info, episodes, label, first_episode)
+    return episodes_to_transitions(info, episodes, label)
 
 
 def run_episodes(
@@ -223,8 +206,10 @@ def run_episodes(
     progress: ProgressFn | None = None,
 ) -> list[Episode]:
     """`episodes` whole episodes, episode i started from reset(seed + i)."""
-    seeds = [seed + i for i in range(episodes)]
-    chunks = [seeds[i : i + EPISODES_PER_TASK] for i in range(0, episodes, EPISODES_PER_TASK)]
+    episode_seeds = [seed + i for i in range(episodes)]
+    chunks = [
+        episode_seeds[i : i + EPISODES_PER_TASK] for i in range(0, episodes, EPISODES_PER_TASK)
+    ]
     tasks = [(info, model, deterministic, c, max_steps) for c in chunks]
     results = _map(_episodes_task, tasks, resolve_workers(workers), progress, map(len, chunks))
     return [ep for chunk in results for ep in chunk]
@@ -242,7 +227,7 @@ class ContinuingRollout:
         self.info = info
         self.seed = seed
         self.env = info.spec.make()
-        self.rng = np.random.default_rng([seed, 0xB0C])
+        self.rng = seeds.episode_rng(seed)
         self.episode = -1
         self._start_episode()
 
@@ -289,13 +274,10 @@ class ContinuingRollout:
         )
 
 
-def episodes_to_transitions(
-    info: EnvInfo, episodes: list[Episode], label: str, first_episode: int = 0
-) -> Transitions:
+def episodes_to_transitions(info: EnvInfo, episodes: list[Episode], label: str) -> Transitions:
+    """Episodes as transition rows, numbered 0, 1, ... in order, all labelled `label`."""
     n = sum(ep.length for ep in episodes)
-    ep_index = np.concatenate(
-        [np.full(ep.length, first_episode + i, np.int64) for i, ep in enumerate(episodes)]
-    )
+    ep_index = np.concatenate([np.full(ep.length, i, np.int64) for i, ep in enumerate(episodes)])
     frame_index = np.concatenate([np.arange(ep.length, dtype=np.int64) for ep in episodes])
     terminated = np.zeros(n, bool)
     truncated = np.zeros(n, bool)

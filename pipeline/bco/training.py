@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -14,11 +14,15 @@ from torch import nn
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
+from bco.types import EpochFn
 
 # One thread unless told otherwise: these MLPs are too small to gain from more, extra threads
 # fight the rollout workers for cores, and a fixed count keeps float sums, and so the bytes of
 # every model, the same on machines with different numbers of cores.
 torch.set_num_threads(int(os.environ.get("BCO_TORCH_THREADS", "1")))
+
+# Adam without weight decay, as the paper; recorded in every model's training settings.
+ADAM_WEIGHT_DECAY = 0.0
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "leaky_relu": nn.LeakyReLU,
@@ -64,11 +68,12 @@ class _TorchMlp(nn.Module):
 def train_max_likelihood(
     inputs: np.ndarray,
     targets: np.ndarray,
+    *,
     action_space: ActionSpace,
     arch: Architecture,
     config: TrainConfig,
     seed: int,
-    progress: Any = None,
+    progress: EpochFn | None = None,
     init: Model | None = None,
 ) -> TrainResult:
     """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
@@ -78,14 +83,7 @@ def train_max_likelihood(
     "improve the model"), and the result is never worse on validation than where it started.
     """
     inputs = np.asarray(inputs, dtype=np.float32)
-    n = len(inputs)
-    n_val = round(n * config.val_fraction)
-    if n < 10 or n_val < 1 or n - n_val < 1:
-        raise BcoError(f"too little data to train and validate: {n} samples (need at least 10)")
-    rng = np.random.default_rng(seed)
-    perm = rng.permutation(n)
-    val_idx, train_idx = perm[:n_val], perm[n_val:]
-
+    train_idx, val_idx = _split(len(inputs), config.val_fraction, seed)
     if init is not None:
         mean, std = init.input_mean, init.input_std
     else:
@@ -93,29 +91,74 @@ def train_max_likelihood(
         std = inputs[train_idx].std(axis=0)
         std = np.where(std < 1e-6, 1.0, std).astype(np.float32)  # constant features pass through
     x = torch.from_numpy((inputs - mean) / std)
-    discrete = action_space.is_discrete
-    if discrete:
+    y = _targets(targets, action_space, len(inputs))
+
+    torch.manual_seed(seed)
+    model = _TorchMlp(x.shape[1], action_space.dim, arch, gaussian=not action_space.is_discrete)
+    if init is not None:
+        _load_weights(model, init)
+    x_tr, y_tr = x[train_idx], y[train_idx]
+    x_va, y_va = x[val_idx], y[val_idx]
+    epochs, best_epoch, best_loss = _fit(model, x_tr, y_tr, x_va, y_va, config, seed,
+                                         progress, start_from_model=init is not None)  # fmt: skip
+    final = _final_metrics(model, x_tr, y_tr, x_va, y_va, action_space.is_discrete)
+    metrics: dict[str, Any] = {
+        "train_samples": len(train_idx), "val_samples": len(val_idx), "epochs_run": epochs,
+        "best_epoch": best_epoch + 1, "val_loss": best_loss, **final,
+    }  # fmt: skip
+    layers = [
+        (lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy())
+        for lin in model.linears()
+    ]
+    log_std = None if model.log_std is None else model.log_std.detach().numpy().copy()
+    if log_std is not None:
+        metrics["std"] = [float(s) for s in np.exp(log_std)]
+    return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
+
+
+def _split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(train rows, validation rows): a seeded permutation, its first share validates."""
+    n_val = round(n * val_fraction)
+    if n < 10 or n_val < 1 or n - n_val < 1:
+        raise BcoError(f"too little data to train and validate: {n} samples (need at least 10)")
+    perm = np.random.default_rng(seed).permutation(n)
+    return perm[n_val:], perm[:n_val]
+
+
+def _targets(targets: np.ndarray, action_space: ActionSpace, n: int) -> torch.Tensor:
+    """Class indices (discrete) or action vectors (continuous), checked against the space."""
+    if action_space.is_discrete:
         y = torch.from_numpy(np.asarray(targets, dtype=np.int64))
         if int(y.min()) < 0 or int(y.max()) >= action_space.n:
             raise BcoError(f"actions outside 0..{action_space.n - 1} in the training data")
-    else:
-        y = torch.from_numpy(np.asarray(targets, dtype=np.float32).reshape(n, -1))
-        if y.shape[1] != action_space.dim:
-            raise BcoError(f"actions have {y.shape[1]} dims, the action space {action_space.dim}")
+        return y
+    y = torch.from_numpy(np.asarray(targets, dtype=np.float32).reshape(n, -1))
+    if y.shape[1] != action_space.dim:
+        raise BcoError(f"actions have {y.shape[1]} dims, the action space {action_space.dim}")
+    return y
 
-    torch.manual_seed(seed)
-    model = _TorchMlp(x.shape[1], action_space.dim, arch, gaussian=not discrete)
-    if init is not None:
-        _load_weights(model, init)
+
+def _fit(
+    model: _TorchMlp,
+    x_tr: torch.Tensor,
+    y_tr: torch.Tensor,
+    x_va: torch.Tensor,
+    y_va: torch.Tensor,
+    config: TrainConfig,
+    seed: int,
+    progress: EpochFn | None,
+    *,
+    start_from_model: bool,
+) -> tuple[int, int, float]:
+    """Adam epochs until patience runs out; loads the best weights; (epochs, best, best loss).
+
+    Starting from a given model, its own validation loss is the one to beat (best epoch -1)."""
     opt = torch.optim.Adam(
-        model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+        model.parameters(), lr=config.learning_rate, weight_decay=ADAM_WEIGHT_DECAY
     )
     gen = torch.Generator().manual_seed(seed)
-    x_tr, y_tr = x[train_idx], y[train_idx]
-    x_va, y_va = x[val_idx], y[val_idx]
-
     best_loss, best_epoch, best_state = math.inf, -1, None
-    if init is not None:
+    if start_from_model:
         with torch.no_grad():
             best_loss = float(model.nll(x_va, y_va).mean())
         best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
@@ -143,33 +186,28 @@ def train_max_likelihood(
             progress(epoch, val_loss)
         if epoch - best_epoch >= config.patience:
             break
-
     assert best_state is not None
     model.load_state_dict(best_state)
     model.eval()
+    return epoch + 1, best_epoch, best_loss
+
+
+def _final_metrics(
+    model: _TorchMlp,
+    x_tr: torch.Tensor,
+    y_tr: torch.Tensor,
+    x_va: torch.Tensor,
+    y_va: torch.Tensor,
+    discrete: bool,
+) -> dict[str, float]:
     with torch.no_grad():
-        train_loss = float(model.nll(x_tr, y_tr).mean())
-        metrics: dict[str, Any] = {
-            "train_samples": len(train_idx),
-            "val_samples": len(val_idx),
-            "epochs_run": epoch + 1,
-            "best_epoch": best_epoch + 1,
-            "train_loss": train_loss,
-            "val_loss": best_loss,
-        }
+        metrics = {"train_loss": float(model.nll(x_tr, y_tr).mean())}
         if discrete:
             metrics["train_accuracy"] = _accuracy(model, x_tr, y_tr)
             metrics["val_accuracy"] = _accuracy(model, x_va, y_va)
         else:
             metrics["val_rmse"] = float(((model.net(x_va) - y_va) ** 2).mean().sqrt())
-    layers = [
-        (lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy())
-        for lin in model.linears()
-    ]
-    log_std = None if model.log_std is None else model.log_std.detach().numpy().copy()
-    if log_std is not None:
-        metrics["std"] = [float(s) for s in np.exp(log_std)]
-    return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
+    return metrics
 
 
 def _load_weights(net: _TorchMlp, model: Model) -> None:
@@ -209,23 +247,27 @@ def library_versions() -> dict[str, Any]:
 
 
 def fit_model(
+    inputs: np.ndarray,
+    targets: np.ndarray,
+    *,
     role: str,
     env: EnvInfo,
     input_kind: str,
     input_indices: tuple[int, ...],
-    inputs: np.ndarray,
-    targets: np.ndarray,
     arch: Architecture,
     config: TrainConfig,
     seed: int,
     data_sha256: str = "",
-    progress: Any = None,
+    progress: EpochFn | None = None,
     init: Model | None = None,
 ) -> tuple[Model, dict[str, Any]]:
-    """Train a model and package it with its provenance (data hash, settings, versions)."""
+    """Train a model and package it with its provenance (data hash, settings, versions).
+
+    Returns the model and its training metrics (with the architecture and seed)."""
     result = train_max_likelihood(
-        inputs, targets, env.action_space, arch, config, seed, progress, init
-    )
+        inputs, targets, action_space=env.action_space, arch=arch, config=config, seed=seed,
+        progress=progress, init=init,
+    )  # fmt: skip
     model = Model(
         role=role,
         env=env,
@@ -238,7 +280,7 @@ def fit_model(
         log_std=result.log_std,
         info={
             "training_data_sha256": data_sha256,
-            "training": dict(config.__dict__),
+            "training": {**asdict(config), "weight_decay": ADAM_WEIGHT_DECAY},
             "metrics": result.metrics,
             **library_versions(),
         },

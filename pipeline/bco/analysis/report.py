@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-from bco import artifacts
-from bco.adversarial import NEEDS_ACTIONS
-from bco.errors import BcoError
+from bco import methods
+from bco.methods import EVALUATED
+from bco.types import DomainMetrics
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).
 PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
@@ -35,16 +34,6 @@ PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
 }
 PAPER_PRE_DEMO = {"mountaincar": 2000, "reacher": 5000, "ant": 500_000}
 PAPER_ORDER = ["cartpole", "mountaincar", "reacher", "ant"]
-# Method name -> (label, metrics file of its final evaluation, training metrics file or None).
-METHODS: dict[str, tuple[str, str, str | None]] = {
-    "bco0": ("BCO(0)", "evaluate.json", None),
-    "bc": ("BC", "bc_evaluate.json", "bc.json"),
-    "gail": ("GAIL", "gail_evaluate.json", "gail.json"),
-    "fem": ("FEM", "fem_evaluate.json", "fem.json"),
-    "gaifo": ("GAIfO", "gaifo_evaluate.json", "gaifo.json"),
-}
-# Which methods read the demonstrator's true actions; the adversarial ones say so themselves.
-USES_ACTIONS = {"bco0": False, "bc": True, **NEEDS_ACTIONS}
 # The paper's claim checked against our curves: GAIL and FEM need at least this many times
 # BCO(0)'s interactions to reach BCO(0)'s performance.
 PAPER_INTERACTION_RATIO = 40
@@ -81,73 +70,72 @@ def _ranked(names: list[str]) -> list[str]:
     return sorted(names, key=lambda n: (rank.get(n, len(rank)), n))
 
 
-def _read_optional(path: Path) -> dict[str, Any] | None:
-    return artifacts.read_json(path, "metrics") if path.is_file() else None
-
-
-def collect(data: Path, demos_used: dict[str, int] | None = None) -> dict[str, DomainResults]:
-    """Every domain under `data` that has a BCO(0) evaluation, with whatever else was run.
+def collect(
+    tree: dict[str, DomainMetrics], demos_used: dict[str, int] | None = None
+) -> dict[str, DomainResults]:
+    """Every domain that has a BCO(0) evaluation, with whatever else was run.
 
     `demos_used` (params.yaml's `demos.used` per domain) is BCO(0)'s demo count, which its
     metrics do not record."""
-    alpha_runs = load_bco_alpha_runs(data)
     out: dict[str, DomainResults] = {}
-    for folder in sorted(p for p in data.iterdir() if (p / "metrics" / "evaluate.json").is_file()):
-        metrics = folder / "metrics"
-        bco0 = artifacts.read_json(metrics / "evaluate.json", "metrics")
+    for name, dm in tree.items():
+        bco0 = dm.files.get(methods.BCO0.evaluation_metrics)
+        if bco0 is None:
+            continue
         span = bco0["expert_return"] - bco0["random_return"]
-        methods: dict[str, MethodResult] = {}
-        for name, (_, eval_file, train_file) in METHODS.items():
-            ev = _read_optional(metrics / eval_file)
-            if ev is None or ev.get("normalized_score") is None:
-                continue
-            train = _read_optional(metrics / train_file) if train_file else None
-            curve_file = metrics / f"{name}.curve.json"
-            curve = (
-                artifacts.read_json(curve_file, "curve")["curve"] if curve_file.is_file() else []
-            )
-            if name == "bco0":
-                idm = _read_optional(metrics / "inverse_model.json") or {}
-                pre, post = int(idm.get("transitions", 0)), 0
-                demos = (demos_used or {}).get(folder.name)
-            else:
-                train = train or {}
-                pre = int(train.get("pre_demo_interactions", 0))
-                post = int(train.get("post_demo_interactions", 0))
-                demos = train.get("demo_episodes")
-            methods[name] = MethodResult(
-                method=name,
-                normalized_score=float(ev["normalized_score"]),
-                stderr_score=float(ev["stderr_return"]) / span,
-                episodes=int(ev["episodes"]),
-                demo_episodes=demos,
-                pre_demo_interactions=pre,
-                post_demo_interactions=post,
-                evaluation_interactions=int((train or {}).get("evaluation_interactions", 0)),
-                curve=curve,
-            )
-        out[folder.name] = DomainResults(
-            domain=folder.name,
+        results = {}
+        for method in EVALUATED.values():
+            result = _method_result(dm, method, span, (demos_used or {}).get(name))
+            if result is not None:
+                results[method.name] = result
+        out[name] = DomainResults(
+            domain=name,
             env_id=bco0["env_id"],
             expert_return=float(bco0["expert_return"]),
             random_return=float(bco0["random_return"]),
-            methods=methods,
-            bco_alpha=alpha_runs.get(folder.name, []),
-            sweep=aggregate_sweep(data / "sweeps" / f"{folder.name}.json"),
+            methods=results,
+            bco_alpha=dm.bco_alpha,
+            sweep=aggregate_sweep(dm.sweep_runs),
         )
     return {name: out[name] for name in _ranked(list(out))}
 
 
-def aggregate_sweep(path: Path) -> list[dict[str, Any]]:
-    """Mean and standard error over seeds of each (method, demo count) in a sweep file."""
-    if not path.is_file():
-        return []
-    runs = artifacts.read_json(path, "sweep").get("runs", [])
+def _method_result(
+    dm: DomainMetrics, method: methods.Method, span: float, bco0_demos: int | None
+) -> MethodResult | None:
+    ev = dm.files.get(method.evaluation_metrics)
+    if ev is None or ev.get("normalized_score") is None:
+        return None
+    train = dm.files.get(method.training_metrics or "") or {}
+    curve = (dm.files.get(f"{method.name}.curve.json") or {}).get("curve", [])
+    if method is methods.BCO0:
+        pre, post, demos = int(train.get("transitions", 0)), 0, bco0_demos
+        evaluation = 0
+    else:
+        pre = int(train.get("pre_demo_interactions", 0))
+        post = int(train.get("post_demo_interactions", 0))
+        demos = train.get("demo_episodes")
+        evaluation = int(train.get("evaluation_interactions", 0))
+    return MethodResult(
+        method=method.name,
+        normalized_score=float(ev["normalized_score"]),
+        stderr_score=float(ev["stderr_return"]) / span,
+        episodes=int(ev["episodes"]),
+        demo_episodes=demos,
+        pre_demo_interactions=pre,
+        post_demo_interactions=post,
+        evaluation_interactions=evaluation,
+        curve=curve,
+    )
+
+
+def aggregate_sweep(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Mean and standard error over seeds of each (method, demo count) in a sweep's runs."""
     groups: dict[tuple[str, int], list[float]] = {}
     for r in runs:
         groups.setdefault((r["method"], int(r["demos"])), []).append(float(r["normalized_score"]))
     rows = []
-    order = {name: i for i, name in enumerate(METHODS)}
+    order = {name: i for i, name in enumerate(EVALUATED)}
     for (method, demos), scores in sorted(
         groups.items(), key=lambda kv: (order.get(kv[0][0], len(order)), kv[0])
     ):
@@ -176,9 +164,10 @@ def results_markdown(results: dict[str, DomainResults]) -> str:
     ]
     for r in results.values():
         for name, m in r.methods.items():
+            method = EVALUATED[name]
             out.append(
                 f"| {r.env_id} | {r.expert_return:.2f} | {r.random_return:.2f} "
-                f"| {METHODS[name][0]} | {'yes' if USES_ACTIONS[name] else 'no'} "
+                f"| {method.label} | {'yes' if method.uses_true_actions else 'no'} "
                 f"| **{m.normalized_score:.3f}** ± {m.stderr_score:.3f} | {m.episodes} "
                 f"| {m.demo_episodes if m.demo_episodes is not None else '-'} "
                 f"| {m.pre_demo_interactions:,} | {m.post_demo_interactions:,} "
@@ -203,7 +192,7 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
         bco0 = r.methods.get("bco0")
         if bco0 is None:
             continue
-        for name in ("gail", "fem", "gaifo"):
+        for name in methods.ADVERSARIAL:
             m = r.methods.get(name)
             if m is None or not m.curve:
                 continue
@@ -215,7 +204,7 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
             best = max(p["normalized_score"] for p in m.curve)
             out.append(
                 f"| {r.env_id} | {bco0.normalized_score:.3f} | {bco0.pre_demo_interactions:,} "
-                f"| {METHODS[name][0]} | {when} | {ratio} | {best:.3f} "
+                f"| {EVALUATED[name].label} | {when} | {ratio} | {best:.3f} "
                 f"| {m.curve[0]['normalized_score']:.3f} |"
             )
     out.append(
@@ -236,7 +225,7 @@ def sweep_markdown(results: dict[str, DomainResults]) -> str:
     for r in results.values():
         for row in r.sweep:
             out.append(
-                f"| {r.env_id} | {METHODS.get(row['method'], (row['method'],))[0]} "
+                f"| {r.env_id} | {methods.label(row['method'])} "
                 f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f}"
                 + (f" ± {row['stderr']:.3f} |" if row["seeds"] > 1 else " (one seed) |")
             )
@@ -278,20 +267,11 @@ def bco0_demo_count(r: DomainResults) -> int | None:
     return bco0.demo_episodes if bco0 is not None else None
 
 
-def load_bco_alpha_runs(data: Path) -> dict[str, list[dict[str, Any]]]:
-    """Every BCO(alpha) metrics file under data/<domain>/metrics/bco_alpha/, by domain."""
-    runs: dict[str, list[dict[str, Any]]] = {}
-    for path in sorted(data.glob("*/metrics/bco_alpha/*.json")):
-        if path.name.endswith(".iterations.json"):
-            continue
-        runs.setdefault(path.parents[2].name, []).append(artifacts.read_json(path, "metrics"))
-    return {name: runs[name] for name in _ranked(list(runs))}
-
-
-def table1_markdown(data: Path) -> str:
+def table1_markdown(tree: dict[str, DomainMetrics]) -> str:
     """Table 1 with our measurements beside the paper's, one table per domain."""
     out: list[str] = []
-    for domain, runs in load_bco_alpha_runs(data).items():
+    for domain in _ranked([name for name, dm in tree.items() if dm.bco_alpha]):
+        runs = tree[domain].bco_alpha
         alphas = sorted({float(r["alpha"]) for r in runs})
         pre = runs[0]["pre_demo_interactions"]
         paper = PAPER_TABLE1.get(domain, {})
@@ -330,14 +310,15 @@ README_START = "<!-- bco report: start -->"
 README_END = "<!-- bco report: end -->"
 
 
-def replace_between_markers(path: Path, text: str) -> None:
-    """Put `text` between the report markers of a markdown file (e.g. the README)."""
-    if not path.is_file():
-        raise BcoError(f"{path}: file not found")
-    body = path.read_text()
-    start, end = body.find(README_START), body.find(README_END)
-    if start < 0 or end < start:
-        raise BcoError(f"{path}: add the lines {README_START} and {README_END} where the tables go")
-    new = body[: start + len(README_START)] + "\n" + text.strip() + "\n" + body[end:]
-    with artifacts.atomic_path(path) as tmp:
-        tmp.write_text(new)
+def report_markdown(results: dict[str, DomainResults], table1: str) -> str:
+    """The whole report: every method, the interaction claim, sweeps and Table 1."""
+    sections = []
+    if results:
+        sections += ["## Every method, default params\n", results_markdown(results)]
+        sections += ["## Interactions to reach BCO(0)'s score\n", interaction_markdown(results)]
+        sweep = sweep_markdown(results)
+        if sweep:
+            sections += ["## Seed sweeps\n", sweep]
+    if table1:
+        sections += ["## BCO(alpha): Table 1\n", table1]
+    return "\n".join(sections)

@@ -4,29 +4,40 @@ from __future__ import annotations
 
 from typing import Any
 
-from bco.artifacts import Transitions
-from bco.models import INPUT_TRANSITION, Architecture, Model, TrainConfig, transition_features
-from bco.training import fit_model
+from bco.models import (
+    INPUT_TRANSITION,
+    ROLE_INVERSE_MODEL,
+    Architecture,
+    Model,
+    TrainConfig,
+    transition_features,
+)
+from bco.types import EpochFn, Transitions
 
 
 def fit_inverse_model(
     transitions: Transitions,
     agent_indices: tuple[int, ...],
+    *,
     arch: Architecture,
     config: TrainConfig,
     seed: int,
     data_sha256: str = "",
-    progress: Any = None,
+    progress: EpochFn | None = None,
     init: Model | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Maximum likelihood on the agent-specific part of the states only (task features unseen).
 
     `init` continues training an existing inverse model on (more) data instead of starting anew.
+    Returns the model and its training metrics.
     """
     idx = list(agent_indices)
     x = transition_features(transitions.obs, transitions.next_obs, idx)
+    from bco.training import fit_model  # torch: imported only by the commands that train
+
     model, metrics = fit_model(
-        "inverse_model", transitions.env, INPUT_TRANSITION, tuple(idx), x, transitions.actions,
-        arch, config, seed, data_sha256, progress, init,
+        x, transitions.actions, role=ROLE_INVERSE_MODEL, env=transitions.env,
+        input_kind=INPUT_TRANSITION, input_indices=tuple(idx), arch=arch, config=config,
+        seed=seed, data_sha256=data_sha256, progress=progress, init=init,
     )  # fmt: skip
     return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}

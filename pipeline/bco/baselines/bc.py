@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from bco.artifacts import DemoActions, Demos
-from bco.clone import behavioral_clone
 from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
+from bco.stages.clone import behavioral_clone
+from bco.types import DemoActions, Demos, EpochFn
 
 
 def true_action_pairs(demos: Demos, true: DemoActions) -> tuple[np.ndarray, np.ndarray]:
@@ -25,17 +25,19 @@ def true_action_pairs(demos: Demos, true: DemoActions) -> tuple[np.ndarray, np.n
 def behavioral_cloning_baseline(
     demos: Demos,
     true: DemoActions,
+    *,
     arch: Architecture,
     config: TrainConfig,
     seed: int,
     data_sha256: str = "",
-    progress: Any = None,
+    progress: EpochFn | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """BC on the true actions; its metrics carry its interaction counts (none)."""
     states, actions = true_action_pairs(demos, true)
     model, metrics = behavioral_clone(
-        demos.env, states, actions, arch, config, seed, data_sha256, progress
-    )
+        demos.env, states, actions, arch=arch, config=config, seed=seed,
+        data_sha256=data_sha256, progress=progress,
+    )  # fmt: skip
     model.info["baseline"] = "bc"
     metrics.update(
         baseline="bc",

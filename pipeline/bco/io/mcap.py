@@ -3,8 +3,7 @@
 Out: one topic per stream (/state, /action, /reward), JSON messages described by jsonschema
 schemas, log times in nanoseconds from the environment's time step, episodes back to back on one
 clock. In: state-only demonstrations from any JSON-encoded topic, the state built from named
-fields and split into episodes by an episode field or by gaps in time. Like `artifacts`, this
-module only reads and writes files; it writes atomically.
+fields and split into episodes by an episode field or by gaps in time. It writes atomically.
 """
 
 from __future__ import annotations
@@ -18,9 +17,12 @@ from typing import Any
 import numpy as np
 
 from bco import __version__
-from bco.artifacts import Demos, atomic_path, check_finite, require_file
 from bco.envs import EnvInfo
 from bco.errors import BcoError
+from bco.io import tables
+from bco.io.files import atomic_path, require_file
+from bco.io.tables import check_finite
+from bco.types import Demos, Episode
 
 STATE_TOPIC, ACTION_TOPIC, REWARD_TOPIC = "/state", "/action", "/reward"
 
@@ -40,22 +42,20 @@ class Stream:
 
 def stream_of(path: Path | str) -> Stream:
     """What a bco parquet file has to log: states, and actions and rewards where it has them."""
-    from bco import artifacts
-
-    schema = artifacts.schema_of(path)
-    if schema == artifacts.EXPLORATION:
-        t = artifacts.read_transitions(path)
+    schema = tables.schema_of(path)
+    if schema == tables.EXPLORATION:
+        t = tables.read_transitions(path)
         return Stream(t.env, t.episode_index, t.frame_index, t.obs, t.actions, t.rewards)
-    if schema == artifacts.DEMOS:
-        d = artifacts.read_demos(path)
+    if schema == tables.DEMOS:
+        d = tables.read_demos(path)
         return Stream(d.env, d.episode_index, d.frame_index, d.obs)
-    if schema == artifacts.INFERRED:
-        x = artifacts.read_inferred(path)
+    if schema == tables.INFERRED:
+        x = tables.read_inferred(path)
         return Stream(x.env, x.episode_index, x.frame_index, x.obs, x.actions)
     raise BcoError(f"{path}: a {schema} file has no states to export; use transitions or demos")
 
 
-def episodes_stream(env: EnvInfo, episodes: Sequence[Any]) -> Stream:
+def episodes_stream(env: EnvInfo, episodes: Sequence[Episode]) -> Stream:
     """Rollout episodes (every visited state; actions and rewards where one was taken)."""
     ep = np.concatenate([np.full(e.length + 1, i) for i, e in enumerate(episodes)])
     frame = np.concatenate([np.arange(e.length + 1) for e in episodes])

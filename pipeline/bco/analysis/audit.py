@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from bco.artifacts import DemoActions, InferredActions
 from bco.errors import BcoError
+from bco.types import DemoActions, InferredActions
 
 
 def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict[str, Any]:
@@ -124,3 +124,40 @@ def _aligned_truth(inferred: InferredActions, true: DemoActions) -> np.ndarray:
 def _plain(action: Any) -> Any:
     value = np.asarray(action)
     return value.item() if value.ndim == 0 else [round(float(x), 6) for x in value]
+
+
+def audit_tables(report: dict[str, Any], title: str) -> list[Any]:
+    """The audit report as rich tables: summary, least confident transitions, per episode."""
+    from rich.table import Table
+
+    summary = Table(title=title)
+    for column in ("transitions", "mean confidence", "5% quantile", "median", "score"):
+        summary.add_column(column)
+    conf = report["confidence"]
+    score = report.get("score", {})
+    if "accuracy" in score:
+        shown = f"accuracy {score['accuracy']:.1%}"
+    elif "mae" in score:
+        shown = "MAE per dim " + ", ".join(f"{v:.4f}" for v in score["mae_per_dim"])
+    else:
+        shown = "no true actions"
+    summary.add_row(
+        str(report["transitions"]),
+        f"{conf['mean']:.3f}",
+        f"{conf['quantiles']['0.05']:.3f}",
+        f"{conf['quantiles']['0.5']:.3f}",
+        shown,
+    )
+    lows = Table(title=f"{len(report['least_confident'])} least confident transitions")
+    keys = ["episode_index", "frame_index", "inferred_action", "confidence"]
+    keys += ["true_action"] if report["true_actions"] else []
+    for k in keys:
+        lows.add_column(k)
+    for row in report["least_confident"]:
+        lows.add_row(*(f"{row[k]:.3f}" if k == "confidence" else str(row[k]) for k in keys))
+    per_episode = Table(title="per episode")
+    for k in list(report["episodes"][0]) if report["episodes"] else []:
+        per_episode.add_column(k)
+    for row in report["episodes"]:
+        per_episode.add_row(*(f"{v:.3f}" if isinstance(v, float) else str(v) for v in row.values()))
+    return [summary, lows, per_episode]

@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from bco.artifacts import Demos, InferredActions, check_model_fits
 from bco.errors import BcoError
-from bco.models import INPUT_TRANSITION, Model, softmax
+from bco.models import INPUT_TRANSITION, ROLE_INVERSE_MODEL, Model, check_model_fits, softmax
+from bco.types import Demos, InferredActions
 
 # Continuous confidence: probability that the true action lies within this fraction of the
 # action range around the inferred mean, under the model's Gaussian.
@@ -20,12 +20,20 @@ CONFIDENCE_BAND = 0.05
 
 
 def infer_demo_actions(
-    demos: Demos, model: Model, model_sha256: str, iteration: int = 0, demos_path: str = "demos"
+    demos: Demos,
+    model: Model,
+    *,
+    model_sha256: str,
+    iteration: int = 0,
+    demos_name: str = "demos",
 ) -> InferredActions:
-    """Label each (s_t, s_t+1) pair of the demos with argmax / mean of the inverse model."""
-    if model.role != "inverse_model" or model.input_kind != INPUT_TRANSITION:
+    """Label each (s_t, s_t+1) pair of the demos with argmax / mean of the inverse model.
+
+    `model_sha256` identifies the model in the audit file; `demos_name` names the demos in
+    a refusal."""
+    if model.role != ROLE_INVERSE_MODEL or model.input_kind != INPUT_TRANSITION:
         raise BcoError(f"expected an inverse model, got a {model.role}")
-    check_model_fits(model, demos.env, demos_path, "inverse model")
+    check_model_fits(model, demos.env, demos_name, "inverse model")
     rows_t, rows_t1 = demos.transition_rows()
     obs, next_obs = demos.obs[rows_t], demos.obs[rows_t1]
     out = model.forward(model.features(obs, next_obs))

@@ -16,9 +16,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from bco import artifacts
 from bco.envs import EnvInfo
 from bco.errors import BcoError
+from bco.io import tables
+from bco.io.files import atomic_path
 
 
 @dataclass
@@ -33,9 +34,9 @@ class Trajectory:
 def trajectories_of(path: Path | str) -> tuple[EnvInfo, list[Trajectory]]:
     """Trajectories of a transitions file (true actions, rewards) or an audit file (inferred
     actions; rewards unknown)."""
-    schema = artifacts.schema_of(path)
-    if schema == artifacts.EXPLORATION:
-        t = artifacts.read_transitions(path)
+    schema = tables.schema_of(path)
+    if schema == tables.EXPLORATION:
+        t = tables.read_transitions(path)
         rows_of = _episode_rows(t.episode_index)
         return t.env, [
             Trajectory(
@@ -47,8 +48,8 @@ def trajectories_of(path: Path | str) -> tuple[EnvInfo, list[Trajectory]]:
             )
             for r in rows_of
         ]
-    if schema == artifacts.INFERRED:
-        x = artifacts.read_inferred(path)
+    if schema == tables.INFERRED:
+        x = tables.read_inferred(path)
         return x.env, [
             Trajectory(
                 obs=np.concatenate([x.obs[r], x.next_obs[r[-1:]]]),
@@ -85,7 +86,7 @@ def write_imitation(path: Path | str, trajectories: list[Trajectory]) -> None:
     }
     if all(t.rews is not None for t in trajectories):
         columns["rews"] = [t.rews.tolist() for t in trajectories]  # type: ignore[union-attr]
-    with artifacts.atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:
         pq.write_table(pa.table(columns), tmp, compression="zstd")
 
 

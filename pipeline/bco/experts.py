@@ -8,64 +8,58 @@ by `bco expert train` rather than by `dvc repro`: training takes minutes to hour
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bco import artifacts
+from bco import seeds
 from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
-from bco.models import INPUT_STATE, Architecture, Model
+from bco.models import INPUT_STATE, ROLE_EXPERT, Architecture, Model
 from bco.rollout import run_episodes
+from bco.types import LogFn
 
-POLICY_FILE = "policy.safetensors"
-SUMMARY_FILE = "expert.json"
+# The export check feeds the policy observations sampled from the space, kept within +-this:
+# unbounded spaces would otherwise sample values no policy ever sees.
+_CHECK_BOUND = 10.0
 
 # Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
 _ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
 
 
 @dataclass(frozen=True)
-class ExpertReference:
-    """The returns that normalise scores: expert = 1, random = 0."""
+class ExpertSettings:
+    """How an expert is trained (the TRPO settings themselves are an rl-zoo3 block)."""
 
-    expert_return: float
-    random_return: float
-
-    @classmethod
-    def load(cls, path: Path | str) -> ExpertReference:
-        data = artifacts.read_json(path, "expert summary")
-        try:
-            return cls(float(data["expert_return"]), float(data["random_return"]))
-        except KeyError as exc:
-            raise BcoError(f"{path}: expert summary lacks {exc}") from None
-
-    def normalize(self, value: float) -> float:
-        span = self.expert_return - self.random_return
-        if abs(span) < 1e-9:
-            raise BcoError("expert and random returns are equal: the score cannot be normalised")
-        return (value - self.random_return) / span
+    seed: int = 0
+    """Training seed; expert and random returns are measured on seeds derived from it."""
+    eval_episodes: int = 100
+    """Episodes for the expert's and the random policy's returns."""
+    stop_at_return: float | None = None
+    """Stop once the mean training return of the last 100 episodes reaches this."""
+    checkpoint_every: int = 0
+    """Export the current actor every N steps (0: never)."""
 
 
 def train_expert(
     spec: EnvSpec,
     hyperparams: dict[str, Any],
-    seed: int,
-    eval_episodes: int = 100,
-    log: Any = print,
-    stop_at_return: float | None = None,
-    checkpoint: Path | None = None,
-    checkpoint_every: int = 0,
+    settings: ExpertSettings,
+    *,
+    log: LogFn = print,
+    on_checkpoint: Callable[[Model], None] | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Train TRPO with the given rl-zoo3 block; return the exported policy and its summary.
 
     Training ends after `n_timesteps`, or earlier once the mean training return of the last 100
     episodes reaches `stop_at_return` (a deterministic rule, unlike a wall-clock budget). Every
-    `checkpoint_every` steps the current actor is exported to `checkpoint`, so a long run that
-    has to be cut off still leaves a usable policy.
+    `checkpoint_every` steps the current actor is exported and handed to `on_checkpoint`, so a
+    long run that has to be cut off still leaves a usable policy.
     """
+    seed, eval_episodes = settings.seed, settings.eval_episodes
+    stop_at_return, checkpoint_every = settings.stop_at_return, settings.checkpoint_every
     from stable_baselines3.common.callbacks import BaseCallback
 
     info = spec.describe()
@@ -94,9 +88,9 @@ def train_expert(
             if stop_at_return is not None and len(buf) >= 20 and mean >= stop_at_return:
                 Curve.reached = True
             due = self.num_timesteps - Curve.last_checkpoint >= checkpoint_every > 0
-            if checkpoint is not None and due:
+            if on_checkpoint is not None and due:
                 Curve.last_checkpoint = self.num_timesteps
-                artifacts.write_model(checkpoint, export_policy(self.model, vecnorm, info))
+                on_checkpoint(export_policy(self.model, vecnorm, info))
 
         def _on_step(self) -> bool:
             return not Curve.reached
@@ -107,8 +101,12 @@ def train_expert(
 
     model = export_policy(algo, vecnorm, info)
     _check_export(algo, vecnorm, model)
-    expert_eps = run_episodes(info, model, eval_episodes, seed=10_000 + seed, deterministic=True)
-    random_eps = run_episodes(info, None, eval_episodes, seed=20_000 + seed, deterministic=False)
+    expert_eps = run_episodes(
+        info, model, eval_episodes, seeds.EXPERT_EVALUATION_OFFSET + seed, deterministic=True
+    )
+    random_eps = run_episodes(
+        info, None, eval_episodes, seeds.RANDOM_EVALUATION_OFFSET + seed, deterministic=False
+    )
     exp_r = np.array([e.total_return for e in expert_eps])
     rnd_r = np.array([e.total_return for e in random_eps])
     summary = {
@@ -172,7 +170,7 @@ def _policy_kwargs(value: Any) -> dict[str, Any]:
     return out
 
 
-def export_policy(algo: Any, vecnorm: Any, info: EnvInfo, role: str = "expert") -> Model:
+def export_policy(algo: Any, vecnorm: Any, info: EnvInfo, role: str = ROLE_EXPERT) -> Model:
     """Copy an SB3 MlpPolicy actor (and VecNormalize's statistics) into a bco Model."""
     from torch import nn
 
@@ -215,7 +213,7 @@ def _check_export(algo: Any, vecnorm: Any, model: Model) -> None:
     env = model.env.spec.make()
     obs = np.stack([env.observation_space.sample() for _ in range(256)]).astype(np.float32)
     env.close()
-    obs = np.clip(obs, -10, 10)
+    obs = np.clip(obs, -_CHECK_BOUND, _CHECK_BOUND)
     sb3_in = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
     expected, _ = algo.predict(sb3_in, deterministic=True)
     ours = model.act(model.features(obs))
@@ -228,8 +226,3 @@ def _check_export(algo: Any, vecnorm: Any, model: Model) -> None:
         agree = float(ok)
     if not ok:
         raise BcoError(f"exported expert disagrees with SB3 (agreement {agree:.3f})")
-
-
-def save_expert(out_dir: Path, model: Model, summary: dict[str, Any]) -> None:
-    artifacts.write_model(out_dir / POLICY_FILE, model)
-    artifacts.write_json(out_dir / SUMMARY_FILE, summary)

@@ -1,20 +1,19 @@
-"""Figures (PNG, written atomically). matplotlib is imported only here, and only when drawing."""
+"""Figures as matplotlib objects (`bco.io.write_png` saves them). matplotlib is imported only
+here, and only when drawing."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
-from bco import artifacts
+from bco import methods
+from bco.methods import EVALUATED
+
+Figure = Any  # matplotlib.figure.Figure, imported lazily
 
 
-def audit_figure(report: dict[str, Any], path: Path) -> None:
+def audit_figure(report: dict[str, Any]) -> Figure:
     """Confidence histogram and per-episode confidence (and accuracy or error, if known)."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only, no display
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
     hist = report["confidence"]["histogram"]
     edges, counts = hist["edges"], hist["counts"]
@@ -32,26 +31,16 @@ def audit_figure(report: dict[str, Any], path: Path) -> None:
     right.set_xlabel("demo episode")
     right.legend()
     right.set_title("per episode")
-    fig.tight_layout()
-    with artifacts.atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
+    return fig
 
 
 def _pyplot() -> Any:
     import matplotlib
 
-    matplotlib.use("Agg")
+    matplotlib.use("Agg")  # files only, no display
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _save(fig: Any, path: Path) -> None:
-    fig.tight_layout()
-    with artifacts.atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    _pyplot().close(fig)
 
 
 def _grid(n: int) -> tuple[Any, list[Any]]:
@@ -65,13 +54,9 @@ def _grid(n: int) -> tuple[Any, list[Any]]:
     return fig, flat[:n]
 
 
-_COLOURS = {"bco0": "black", "bc": "tab:grey", "gail": "tab:red", "fem": "tab:green",
-            "gaifo": "tab:purple"}  # fmt: skip
-
-
-def interactions_figure(results: dict[str, Any], path: Path) -> None:
+def interactions_figure(results: dict[str, Any]) -> Figure:
     """The paper's Figure 3: score against post-demonstration interactions, per domain."""
-    from bco.report import METHODS, bco0_demo_count
+    from bco.analysis.report import bco0_demo_count
 
     fig, axes = _grid(len(results))
     for ax, r in zip(axes, results.values(), strict=True):
@@ -82,13 +67,13 @@ def interactions_figure(results: dict[str, Any], path: Path) -> None:
         if "bc" in r.methods:
             ax.axhline(r.methods["bc"].normalized_score, color="tab:grey", ls="--",
                        label="BC (true actions, no interaction)")  # fmt: skip
-        for name in ("gail", "fem", "gaifo"):
+        for name, method in methods.ADVERSARIAL.items():
             m = r.methods.get(name)
             points = [p for p in (m.curve if m else []) if p["post_demo_interactions"] > 0]
             if points:
                 ax.plot([p["post_demo_interactions"] for p in points],
-                        [p["normalized_score"] for p in points], "-", color=_COLOURS[name],
-                        label=METHODS[name][0])  # fmt: skip
+                        [p["normalized_score"] for p in points], "-", color=method.colour,
+                        label=method.label)  # fmt: skip
         demos = bco0_demo_count(r)
         markers = iter("o^sDv")
         for run in sorted(r.bco_alpha, key=lambda x: x["alpha"]):
@@ -102,33 +87,31 @@ def interactions_figure(results: dict[str, Any], path: Path) -> None:
         ax.set_ylabel("normalized score (random 0, expert 1)")
         ax.set_title(f"{r.env_id}, {demos if demos else '?'} demos")
         ax.legend(fontsize=7, loc="best")
-    _save(fig, path)
+    return fig
 
 
-def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path) -> None:
+def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str]) -> Figure:
     """The paper's Figure 4: score against the number of demonstrations, every method."""
-    from bco.report import METHODS
-
     domains = list(env_ids)
     fig, axes = _grid(len(domains))
     for ax, domain in zip(axes, domains, strict=True):
-        for offset, name in enumerate(METHODS):
+        for offset, (name, method) in enumerate(EVALUATED.items()):
             pts = sorted((r for r in rows if r["domain"] == domain and r["method"] == name),
                          key=lambda r: r["demos"])  # fmt: skip
             if not pts:
                 continue
             seeds = sorted({p["seeds"] for p in pts})
             many = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
-            label = f"{METHODS[name][0]} ({many} seed{'s' if seeds[-1] > 1 else ''})"
+            label = f"{method.label} ({many} seed{'s' if seeds[-1] > 1 else ''})"
             # methods side by side at each demo count, so equal scores do not hide each other
-            shift = 1 + 0.015 * (offset - len(METHODS) // 2)
+            shift = 1 + 0.015 * (offset - len(EVALUATED) // 2)
             ax.errorbar(
                 [p["demos"] * shift for p in pts],
                 [p["normalized_score"] for p in pts],
                 yerr=[p["stderr"] for p in pts],
                 marker="o",
                 capsize=3,
-                color=_COLOURS[name],
+                color=method.colour,
                 label=label,
             )
         ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
@@ -141,14 +124,14 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str], path: Path
         ax.set_ylabel("normalized score")
         ax.set_title(env_ids[domain])
         ax.legend(fontsize=7, loc="best")
-    _save(fig, path)
+    return fig
 
 
-def alpha_figure(results: dict[str, Any], path: Path) -> None:
+def alpha_figure(results: dict[str, Any]) -> Figure | None:
     """The paper's Figure 5: BCO(alpha) across alpha and demo counts, beside BCO(0)."""
     with_runs = {k: r for k, r in results.items() if r.bco_alpha}
     if not with_runs:
-        return
+        return None
     fig, axes = _grid(len(with_runs))
     for ax, r in zip(axes, with_runs.values(), strict=True):
         demos = sorted({int(x["demo_episodes"]) for x in r.bco_alpha})
@@ -168,4 +151,4 @@ def alpha_figure(results: dict[str, Any], path: Path) -> None:
         ax.set_ylabel("normalized score")
         ax.set_title(f"{r.env_id}: BCO(alpha), one seed per cell")
         ax.legend(fontsize=7, loc="best")
-    _save(fig, path)
+    return fig

@@ -1,0 +1,1 @@
+"""Analysis of finished runs: audits of inferred actions, the report, and its figures."""

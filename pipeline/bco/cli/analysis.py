@@ -1,0 +1,151 @@
+"""Commands that look at finished runs: `score-inference`, `audit` and `report`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bco import config, io, layout
+from bco.cli.app import app
+from bco.cli.common import wrote
+from bco.cli.ui import info
+from bco.errors import BcoError
+
+
+@app.command("score-inference")
+def score_inference(
+    inferred: Annotated[Path, typer.Option(help="Inferred actions (the audit file).")] = layout.DATA
+    / "cartpole"
+    / layout.INFERRED,
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(help="Withheld true actions [default: beside, demo_actions.withheld.parquet]"),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/inference.json]")
+    ] = None,
+) -> None:
+    """Audit: compare inferred actions with the withheld true ones (never used for learning)."""
+    from bco.analysis.audit import score_inferred_actions
+
+    true_actions = true_actions or inferred.parent / layout.WITHHELD_ACTIONS
+    metrics = score_inferred_actions(io.read_inferred(inferred), io.read_demo_actions(true_actions))
+    out = out or layout.metrics_file(inferred.parent, "inference")
+    io.write_json(out, metrics)
+    if "accuracy" in metrics:
+        info(f"inferred actions match the true ones in {metrics['accuracy']:.1%} of transitions")
+    else:
+        info(f"inferred actions: mean absolute error {metrics['mae']:.4f}")
+    wrote(out)
+
+
+@app.command()
+def audit(
+    inferred: Annotated[Path, typer.Argument(help="An inferred-actions (audit) parquet file.")],
+    true_actions: Annotated[
+        Path | None,
+        typer.Option(
+            help="Withheld true actions [default: the nearest demo_actions.withheld.parquet "
+            "in the file's folder or above it]"
+        ),
+    ] = None,
+    without_true_actions: Annotated[
+        bool, typer.Option("--without-true-actions", help="Do not look for true actions.")
+    ] = False,
+    least: Annotated[int, typer.Option(help="How many least confident transitions to list.")] = 10,
+    out: Annotated[
+        Path | None, typer.Option(help="JSON report [default: audits/<path of the file>.json]")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="PNG figure [default: beside the JSON report]")
+    ] = None,
+) -> None:
+    """Audit inferred demo actions: confidence, least confident transitions, per-episode summary,
+    and accuracy or error against the withheld true actions where they exist.
+
+    Example: bco audit data/mountaincar/bco_alpha/a0.01-d10/inferred/iteration-039.parquet
+    """
+    from rich.console import Console
+
+    from bco.analysis.audit import audit_inferred_actions, audit_tables
+    from bco.analysis.plots import audit_figure
+
+    x = io.read_inferred(inferred)
+    if true_actions is None and not without_true_actions:
+        true_actions = io.nearest(inferred.parent, layout.WITHHELD_ACTIONS)
+    truth = io.read_demo_actions(true_actions) if true_actions else None
+    report = audit_inferred_actions(x, truth, least)
+    report["inferred_file"] = str(inferred)
+    report["true_actions_file"] = str(true_actions) if true_actions else None
+    console = Console()  # the report is this command's output: stdout, unlike progress messages
+    for table in audit_tables(report, f"{inferred} ({x.env.env_id}, iteration {x.bco_iteration})"):
+        console.print(table)
+    out = out or layout.audit_report(inferred)
+    plot = plot or out.with_suffix(".png")
+    io.write_json(out, report)
+    io.write_png(plot, audit_figure(report))
+    wrote(out, plot)
+
+
+@app.command()
+def report(
+    data: Annotated[Path, typer.Option(help="Folder holding data/<domain>/metrics.")] = layout.DATA,
+    params: Annotated[
+        Path, typer.Option(help="Params file, for each domain's demo count.")
+    ] = layout.PARAMS,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(help="Write results.md, figures/*.png and plots/*.json here (e.g. reports)."),
+    ] = None,
+    readme: Annotated[
+        Path | None,
+        typer.Option(help="Also put the tables between the report markers of this markdown file."),
+    ] = None,
+) -> None:
+    """Results from the metrics: every method's score and interactions, the paper's claims,
+    seed sweeps and Table 1 as markdown; with --out-dir also the figures and DVC plot data."""
+    from bco.analysis import report as rep
+    from bco.io.results import read_metrics_tree, replace_between_markers
+
+    demos_used = config.demos_used(config.load_params(params)) if params.is_file() else {}
+    tree = read_metrics_tree(data)
+    results = rep.collect(tree, demos_used)
+    table1 = rep.table1_markdown(tree)
+    if not results and not table1:
+        raise BcoError(f"{data}: no metrics found (run `dvc repro` first)")
+    text = rep.report_markdown(results, table1)
+    typer.echo(text)
+    if readme is not None:
+        replace_between_markers(readme, text, rep.README_START, rep.README_END)
+        wrote(readme)
+    if out_dir is not None:
+        wrote(*_write_report(out_dir, text, results))
+
+
+def _write_report(out_dir: Path, text: str, results: dict) -> list[Path]:
+    """results.md, the DVC plot tables and the figures; returns what it wrote."""
+    from bco.analysis import plots
+    from bco.analysis.report import plot_rows
+
+    written = [out_dir / "results.md"]
+    io.write_text(written[0], text + "\n")
+    rows = plot_rows(results)
+    for name, table in rows.items():
+        written.append(out_dir / "plots" / f"{name}.json")
+        io.write_json(written[-1], table)
+    if not results:
+        return written
+    figures = out_dir / "figures"
+    env_ids = {k: r.env_id for k, r in results.items()}
+    drawn = {
+        "interactions": plots.interactions_figure(results),
+        "demos": plots.demos_figure(rows["by_demos"], env_ids),
+        "bco_alpha": plots.alpha_figure(results),
+    }
+    for name, fig in drawn.items():
+        if fig is not None:
+            written.append(figures / f"{name}.png")
+            io.write_png(written[-1], fig)
+    return written

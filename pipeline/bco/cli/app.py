@@ -1,0 +1,33 @@
+"""The typer application and its command groups; the command modules register on them."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from bco import __version__
+
+app = typer.Typer(
+    name="bco",
+    help="Behavioral Cloning from Observation: imitation from state-only demonstrations.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+expert_app = typer.Typer(help="Train and inspect the experts that produce demonstrations.")
+app.add_typer(expert_app, name="expert")
+demos_app = typer.Typer(
+    help="Record expert demos (no subcommand), or import state-only demos (`import`).",
+    invoke_without_command=True,
+)
+app.add_typer(demos_app, name="demos")
+
+
+@app.callback(invoke_without_command=True)
+def _root(
+    version: Annotated[bool, typer.Option("--version", help="Print the version.")] = False,
+) -> None:
+    if version:
+        typer.echo(f"bco {__version__}")
+        raise typer.Exit()

@@ -1,0 +1,96 @@
+"""What every command shares: the option declarations (defaults and help taken from the settings
+dataclasses, so each default is declared once), parsing helpers and the `wrote` lines."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import functools
+import inspect
+import itertools
+import textwrap
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from bco.errors import BcoError
+from bco.models import Architecture, TrainConfig
+
+
+@functools.cache
+def _field_docs(cls: type) -> dict[str, str]:
+    """The attribute docstrings of a dataclass (the string literal under each field)."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for field, doc in itertools.pairwise(body):
+        if (
+            isinstance(field, ast.AnnAssign)
+            and isinstance(field.target, ast.Name)
+            and isinstance(doc, ast.Expr)
+            and isinstance(doc.value, ast.Constant)
+            and isinstance(doc.value.value, str)
+        ):
+            docs[field.target.id] = " ".join(doc.value.value.split())
+    return docs
+
+
+def doc(cls: type, name: str) -> str:
+    """The help text of a settings field: its docstring in the dataclass."""
+    if name not in {f.name for f in dataclasses.fields(cls)}:
+        raise AttributeError(f"{cls.__name__} has no field {name!r}")
+    return _field_docs(cls)[name]
+
+
+def option(cls: type, name: str, *flags: str, **extra: Any) -> Any:
+    """A typer option documented by a settings field's docstring."""
+    return typer.Option(*flags, help=doc(cls, name), **extra)
+
+
+EnvOpt = Annotated[str, typer.Option("--env", help="Gymnasium environment id.")]
+EnvKwargsOpt = Annotated[
+    str, typer.Option("--env-kwargs", help="Extra gymnasium.make kwargs as a JSON object.")
+]
+SeedOpt = Annotated[int, typer.Option(help="Random seed; same seed and inputs, same bytes.")]
+WorkersOpt = Annotated[int, typer.Option(help="Worker processes for rollouts; 0 = one per core.")]
+HiddenOpt = Annotated[
+    str, typer.Option(help="Hidden layer sizes, comma-separated; 'linear' for a linear model.")
+]
+ActivationOpt = Annotated[str, typer.Option(help="leaky_relu, relu or tanh.")]
+LrOpt = Annotated[float, option(TrainConfig, "learning_rate", "--lr")]
+BatchOpt = Annotated[int, option(TrainConfig, "batch_size")]
+EpochsOpt = Annotated[int, option(TrainConfig, "max_epochs")]
+PatienceOpt = Annotated[int, option(TrainConfig, "patience")]
+ValOpt = Annotated[float, option(TrainConfig, "val_fraction")]
+DemoEpisodesOpt = Annotated[
+    int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
+]
+
+DEFAULT_HIDDEN = Architecture().describe()  # "linear"
+DEFAULT_ACTIVATION = Architecture().activation
+TRAIN = TrainConfig()
+
+
+def architecture(hidden: str, activation: str) -> Architecture:
+    """An Architecture from --hidden (sizes like 8,8, or 'linear') and --activation."""
+    text = hidden.strip().lower()
+    if text in ("", "linear", "none"):
+        return Architecture((), activation)
+    try:
+        sizes = tuple(int(h) for h in text.split(","))
+    except ValueError:
+        raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
+    return Architecture(sizes, activation)
+
+
+def train_config(lr: float, batch: int, epochs: int, patience: int, val: float) -> TrainConfig:
+    return TrainConfig(
+        learning_rate=lr, batch_size=batch, max_epochs=epochs, patience=patience, val_fraction=val
+    )
+
+
+def wrote(*paths: Path) -> None:
+    """Print the paths a command wrote (stdout: the command's result)."""
+    for p in paths:
+        typer.echo(f"wrote {p}")

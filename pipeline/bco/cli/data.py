@@ -1,0 +1,163 @@
+"""Commands that bring demonstrations in and data out: `demos` (record from an expert),
+`demos import` (state-only demos from MCAP) and `export` (MCAP, imitation, Minari)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bco import io, layout
+from bco.cli.app import app, demos_app
+from bco.cli.common import EnvKwargsOpt, EnvOpt, SeedOpt, WorkersOpt, option, wrote
+from bco.cli.ui import info, progress_bar
+from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
+from bco.errors import BcoError
+from bco.models import ROLE_EXPERT
+from bco.stages.demos import DemoSettings
+
+EXPORT_FORMATS = ("mcap", "imitation", "minari")
+
+
+@demos_app.callback(invoke_without_command=True)
+def demos(
+    ctx: typer.Context,
+    expert: Annotated[
+        Path | None,
+        typer.Option(help="Expert policy [default: data/experts/<domain>/policy.safetensors]"),
+    ] = None,
+    env: Annotated[
+        str, typer.Option(help="Environment, to find the default expert.")
+    ] = DEFAULT_ENV_ID,
+    episodes: Annotated[int, option(DemoSettings, "episodes")] = DemoSettings.episodes,
+    max_transitions: Annotated[
+        int | None, option(DemoSettings, "max_transitions")
+    ] = DemoSettings.max_transitions,
+    seed: SeedOpt = DemoSettings.seed,
+    workers: WorkersOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
+    ] = None,
+    actions_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"
+        ),
+    ] = None,
+) -> None:
+    """Record expert trajectories as state-only demos; true actions go to a withheld file.
+
+    `bco demos import FILE.mcap` reads state-only demos recorded elsewhere instead.
+    """
+    if ctx.invoked_subcommand is not None:
+        return
+    from bco.stages.demos import record_demos
+
+    expert_path = expert or layout.expert_policy(env)
+    model = io.read_model(expert_path, role=ROLE_EXPERT)
+    out = out or layout.domain_folder(model.env.env_id) / layout.DEMOS
+    actions_out = actions_out or out.parent / layout.WITHHELD_ACTIONS
+    settings = DemoSettings(episodes, max_transitions, seed)
+    with progress_bar("demos", episodes) as advance:
+        d, a = record_demos(model, settings, workers=workers, progress=advance)
+    d.meta["expert_sha256"] = io.file_sha256(expert_path)
+    io.write_demos(out, d)
+    io.write_demo_actions(actions_out, a)
+    info(
+        f"{d.n_episodes} demonstrations, {len(a.actions)} transitions, "
+        f"expert mean return {d.meta['expert_mean_return']:.1f}"
+    )
+    wrote(out, actions_out)
+
+
+@demos_app.command("import")
+def demos_import(
+    mcap_file: Annotated[Path, typer.Argument(help="MCAP file with JSON-encoded messages.")],
+    env: EnvOpt = DEFAULT_ENV_ID,
+    env_kwargs: EnvKwargsOpt = "",
+    topic: Annotated[str, typer.Option(help="Topic whose messages hold the states.")] = "/state",
+    fields: Annotated[
+        str,
+        typer.Option(
+            help="Comma-separated message fields that form the state, in order "
+            "(numbers or lists; dotted paths for nested fields)."
+        ),
+    ] = "state",
+    episode_field: Annotated[
+        str, typer.Option(help="Field numbering the episodes; '' to split by --split-gap.")
+    ] = "episode",
+    split_gap: Annotated[
+        float, typer.Option(help="Without an episode field: a new episode after this many seconds.")
+    ] = 0.0,
+    out: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
+    ] = None,
+) -> None:
+    """Import state-only demonstrations from MCAP into the demos parquet (no actions needed).
+
+    Example: bco demos import run.mcap --env Reacher-v5 --topic /arm --fields joints,target
+    """
+    from bco.io.mcap import read_demos_mcap
+
+    info_env = EnvSpec(env, parse_env_kwargs(env_kwargs)).describe()
+    names = [f.strip() for f in fields.split(",") if f.strip()]
+    if not episode_field and split_gap <= 0:
+        raise BcoError("without --episode-field, give --split-gap (seconds) to split episodes")
+    d = read_demos_mcap(mcap_file, info_env, topic, names, episode_field or None, split_gap or None)
+    out = out or layout.domain_folder(env) / layout.DEMOS
+    io.write_demos(out, d)
+    info(f"{d.n_episodes} demonstrations, {len(d.obs)} states from {mcap_file}:{topic}")
+    wrote(out)
+
+
+@app.command("export")
+def export(
+    source: Annotated[
+        Path,
+        typer.Argument(help="Exploration transitions, demos, or inferred-actions (audit) parquet."),
+    ],
+    to: Annotated[str, typer.Option("--to", help="mcap, imitation or minari.")] = "mcap",
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Output: the .mcap or .parquet file, or Minari's datasets folder "
+            "[default: beside the source; minari: ~/.minari/datasets]"
+        ),
+    ] = None,
+    dataset_id: Annotated[
+        str | None, typer.Option(help="Minari dataset id [default: bco/<domain>-<file>-v0]")
+    ] = None,
+) -> None:
+    """Export for other tools: MCAP (Foxglove), `imitation` trajectories, a Minari dataset.
+
+    MCAP takes any of the three files (demos: states only); imitation and Minari need actions,
+    so they take exploration transitions or an audit file (demo states + inferred actions).
+    """
+    if to not in EXPORT_FORMATS:
+        raise BcoError(f"--to must be mcap, imitation or minari, not {to!r}")
+    if to == "mcap":
+        from bco.io.mcap import stream_of, write_mcap
+
+        stream = stream_of(source)
+        out = out or source.with_suffix(".mcap")
+        write_mcap(out, stream, str(source))
+        info(f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)")
+        wrote(out)
+        return
+    from bco.io.interop import trajectories_of, write_imitation, write_minari
+
+    env, trajectories = trajectories_of(source)
+    if to == "imitation":
+        out = out or source.with_name(source.stem + ".imitation.parquet")
+        write_imitation(out, trajectories)
+    else:
+        slug = layout.domain_slug(env.env_id)
+        name = dataset_id or f"bco/{slug}-{source.stem.replace('_', '-')}-v0"
+        root = out or Path(
+            os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")
+        )
+        out = write_minari(root, name, env, trajectories)
+    info(f"{len(trajectories)} trajectories of {env.env_id} as {to}")
+    wrote(out)

@@ -1,0 +1,168 @@
+"""`bco improve`: BCO(alpha) from BCO(0)'s artifacts, writing the run folder and its metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bco import io, layout
+from bco.cli.app import app
+from bco.cli.common import (
+    DEFAULT_ACTIVATION,
+    DEFAULT_HIDDEN,
+    TRAIN,
+    ActivationOpt,
+    BatchOpt,
+    DemoEpisodesOpt,
+    EpochsOpt,
+    HiddenOpt,
+    LrOpt,
+    PatienceOpt,
+    SeedOpt,
+    ValOpt,
+    WorkersOpt,
+    architecture,
+    option,
+    train_config,
+    wrote,
+)
+from bco.cli.ui import info, progress_bar
+from bco.models import ROLE_INVERSE_MODEL
+from bco.stages.improve import ImproveResult, ImproveSettings, ImproveSummary, ImproveTraining
+from bco.types import IterationRecord
+
+S = ImproveSettings
+
+
+@app.command()
+def improve(
+    alpha: Annotated[float, option(S, "alpha")] = S.alpha,
+    exploration: Annotated[
+        Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
+    ] = layout.DATA / "cartpole" / layout.EXPLORATION,
+    inverse_model: Annotated[
+        Path | None, typer.Option(help="BCO(0)'s inverse model [default: beside --exploration]")
+    ] = None,
+    demos: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
+    ] = None,
+    demo_episodes: DemoEpisodesOpt = 0,
+    expert_summary: Annotated[
+        Path | None,
+        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+    ] = None,
+    max_iterations: Annotated[int, option(S, "max_iterations")] = S.max_iterations,
+    patience: Annotated[int, option(S, "patience")] = S.patience,
+    max_post_interactions: Annotated[
+        int, typer.Option(help="Post-demo interaction budget; 0 = none.")
+    ] = 0,
+    target_score: Annotated[
+        float, typer.Option(help="Stop once an iteration scores this (normalized); 0 = never.")
+    ] = 0.0,
+    eval_episodes: Annotated[int, option(S, "eval_episodes")] = S.eval_episodes,
+    final_episodes: Annotated[int, option(S, "final_episodes")] = S.final_episodes,
+    final_seed: Annotated[int, option(S, "final_seed")] = S.final_seed,
+    hidden: HiddenOpt = DEFAULT_HIDDEN,
+    activation: ActivationOpt = DEFAULT_ACTIVATION,
+    lr: LrOpt = TRAIN.learning_rate,
+    batch_size: BatchOpt = TRAIN.batch_size,
+    max_epochs: EpochsOpt = TRAIN.max_epochs,
+    policy_patience: PatienceOpt = TRAIN.patience,
+    val_fraction: ValOpt = TRAIN.val_fraction,
+    idm_lr: Annotated[
+        float, typer.Option(help="Adam learning rate of the IDM refits.")
+    ] = TRAIN.learning_rate,
+    idm_batch_size: Annotated[
+        int, typer.Option(help="Minibatch size of the IDM refits.")
+    ] = TRAIN.batch_size,
+    refit_max_epochs: Annotated[int, option(S, "refit_max_epochs")] = S.refit_max_epochs,
+    refit_patience: Annotated[int, option(S, "refit_patience")] = S.refit_patience,
+    seed: SeedOpt = S.seed,
+    workers: WorkersOpt = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"),
+    ] = None,
+    metrics_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
+        ),
+    ] = None,
+) -> None:
+    """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
+
+    Writes iterations.parquet, the audit file of every iteration under inferred/, policy_best,
+    policy_final and the last inverse model into the run folder; a metrics JSON; and the
+    iteration table again as <metrics>.iterations.json for `dvc plots`.
+    Example: bco improve --alpha 0.004 --exploration data/mountaincar/exploration.parquet
+    """
+    from bco.stages.improve import run_bco_alpha
+
+    folder = exploration.parent
+    t = io.read_transitions(exploration)
+    idm = io.read_model(inverse_model or folder / layout.INVERSE_MODEL, role=ROLE_INVERSE_MODEL)
+    d = io.read_demos(demos or folder / layout.DEMOS)
+    d = d.first_episodes(demo_episodes) if demo_episodes else d
+    reference = io.read_reference(expert_summary or layout.expert_summary(d.env.env_id))
+    settings = ImproveSettings(
+        alpha=alpha, max_iterations=max_iterations, patience=patience,
+        max_post_interactions=max_post_interactions or None, target_score=target_score or None,
+        eval_episodes=eval_episodes, final_episodes=final_episodes, final_seed=final_seed,
+        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience, seed=seed,
+    )  # fmt: skip
+    training = ImproveTraining(
+        policy_arch=architecture(hidden, activation),
+        policy=train_config(lr, batch_size, max_epochs, policy_patience, val_fraction),
+        idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val_fraction),
+    )
+    with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
+
+        def report(row: IterationRecord) -> None:
+            advance(1)
+            info(
+                f"iteration {row.iteration:>3}: {row.post_demo_interactions:>8} post-demo "
+                f"interactions, score {row.normalized_score:.3f}, "
+                f"{row.changed_share:.1%} of inferred actions changed"
+            )
+
+        result, summary = run_bco_alpha(
+            t, idm, d, reference=reference, settings=settings, training=training,
+            model_hash=io.model_sha256, workers=workers, on_iteration=report,
+        )  # fmt: skip
+    out = out or layout.bco_alpha_run(folder, alpha, d.n_episodes)
+    metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
+    written = _write_run(out, metrics_out, result, summary)
+    info(
+        f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
+        f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
+        f"post-demo interactions; normalized score {summary.normalized_score:.3f} over "
+        f"{final_episodes} episodes"
+    )
+    wrote(*written)
+
+
+def _write_run(
+    out: Path, metrics_out: Path, result: ImproveResult, summary: ImproveSummary
+) -> tuple[Path, Path, Path]:
+    """The run folder (iterations, every iteration's audit file, the models), the iteration
+    table for DVC plots and the metrics; returns (run folder, metrics, plot data)."""
+    env = result.final_policy.env
+    with io.atomic_dir(out) as tmp:
+        run_meta = {
+            "alpha": summary.alpha,
+            "demo_episodes": summary.demo_episodes,
+            "stop_reason": summary.stop_reason,
+        }
+        io.write_iterations(tmp / layout.ITERATIONS, env, result.rows, run_meta)
+        for audit in result.inferred:
+            io.write_inferred(layout.iteration_audit(tmp, audit.bco_iteration), audit)
+        io.write_model(tmp / layout.POLICY_BEST, result.best_policy)
+        io.write_model(tmp / layout.POLICY_FINAL, result.final_policy)
+        io.write_model(tmp / layout.INVERSE_MODEL_FINAL, result.final_inverse_model)
+    plots_out = layout.iterations_plot_file(metrics_out)
+    io.write_json(plots_out, [row.to_dict() for row in result.rows])
+    io.write_json(metrics_out, summary.to_dict())
+    return out, metrics_out, plots_out

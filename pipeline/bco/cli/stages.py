@@ -1,0 +1,248 @@
+"""The BCO(0) stage commands: explore, fit-inverse-model, infer-demo-actions, behavioral-clone,
+evaluate. Each reads its inputs, calls its stage core, writes its outputs and prints them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bco import io, layout
+from bco.cli.app import app
+from bco.cli.common import (
+    DEFAULT_ACTIVATION,
+    DEFAULT_HIDDEN,
+    TRAIN,
+    ActivationOpt,
+    BatchOpt,
+    DemoEpisodesOpt,
+    EnvKwargsOpt,
+    EnvOpt,
+    EpochsOpt,
+    HiddenOpt,
+    LrOpt,
+    PatienceOpt,
+    SeedOpt,
+    ValOpt,
+    WorkersOpt,
+    architecture,
+    option,
+    train_config,
+    wrote,
+)
+from bco.cli.ui import info, progress_bar
+from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
+from bco.errors import BcoError
+from bco.models import ROLE_INVERSE_MODEL
+from bco.stages.evaluate import EvaluateSettings
+from bco.stages.explore import ExploreSettings
+
+CARTPOLE = layout.DATA / layout.domain_slug(DEFAULT_ENV_ID)
+
+
+@app.command()
+def explore(
+    env: EnvOpt = DEFAULT_ENV_ID,
+    env_kwargs: EnvKwargsOpt = "",
+    steps: Annotated[int, option(ExploreSettings, "steps")] = ExploreSettings.steps,
+    seed: SeedOpt = ExploreSettings.seed,
+    workers: WorkersOpt = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]"),
+    ] = None,
+) -> None:
+    """Run a uniformly random policy for --steps interactions (the pre-demonstration data).
+
+    Example: bco explore --steps 5000
+    """
+    from bco.stages.explore import explore as run
+
+    spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
+    out = out or layout.domain_folder(env) / layout.EXPLORATION
+    with progress_bar(f"explore {env}", steps) as advance:
+        transitions = run(spec, ExploreSettings(steps, seed), workers=workers, progress=advance)
+    io.write_transitions(out, transitions)
+    info(f"{len(transitions)} transitions in {transitions.n_episodes} episodes of {env}")
+    wrote(out)
+
+
+@app.command("fit-inverse-model")
+def fit_inverse_model(
+    transitions: Annotated[Path, typer.Option(help="Exploration transitions (parquet).")] = CARTPOLE
+    / layout.EXPLORATION,
+    agent_features: Annotated[
+        str, typer.Option(help="Agent-specific observation indices (0,1,6-7) or 'all'.")
+    ] = "all",
+    hidden: HiddenOpt = DEFAULT_HIDDEN,
+    activation: ActivationOpt = DEFAULT_ACTIVATION,
+    lr: LrOpt = TRAIN.learning_rate,
+    batch_size: BatchOpt = TRAIN.batch_size,
+    max_epochs: EpochsOpt = TRAIN.max_epochs,
+    patience: PatienceOpt = TRAIN.patience,
+    val_fraction: ValOpt = TRAIN.val_fraction,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
+    ] = None,
+    metrics_out: Annotated[
+        Path | None,
+        typer.Option(help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"),
+    ] = None,
+) -> None:
+    """Fit the agent-specific inverse dynamics model M(a | s_t, s_t+1) on exploration data."""
+    from bco.stages.inverse_model import fit_inverse_model as fit
+
+    data = io.read_transitions(transitions)
+    indices = parse_indices(agent_features, data.env.obs_dim)
+    arch = architecture(hidden, activation)
+    cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    with progress_bar("fit inverse model", max_epochs) as advance:
+        model, metrics = fit(
+            data, indices, arch=arch, config=cfg, seed=seed,
+            data_sha256=io.file_sha256(transitions), progress=lambda *_: advance(1),
+        )  # fmt: skip
+    out = out or transitions.parent / layout.INVERSE_MODEL
+    metrics_out = metrics_out or layout.metrics_file(transitions.parent, "inverse_model")
+    io.write_model(out, model)
+    io.write_json(metrics_out, metrics)
+    acc = metrics.get("val_accuracy")
+    extra = f", validation accuracy {acc:.3f}" if acc is not None else ""
+    info(f"inverse model {arch.describe()}: validation loss {metrics['val_loss']:.4f}{extra}")
+    wrote(out, metrics_out)
+
+
+@app.command("infer-demo-actions")
+def infer_demo_actions(
+    demos: Annotated[Path, typer.Option(help="State-only demos (parquet).")] = CARTPOLE
+    / layout.DEMOS,
+    model: Annotated[
+        Path | None,
+        typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
+    ] = None,
+    iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
+    episodes: DemoEpisodesOpt = 0,
+    agent_features: Annotated[
+        str | None,
+        typer.Option(help="Expected agent-specific indices; refuse a model that uses others."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]"),
+    ] = None,
+) -> None:
+    """Infer the demonstrator's missing actions with the inverse model (writes the audit file).
+
+    --model may be an inverse model trained elsewhere (shared, `dvc get`); its metadata is checked
+    against the demos (environment and kwargs, observation size, action space, agent-specific
+    indices, normalisation) and a mismatch is refused, saying what differs.
+    """
+    from bco.stages.infer import infer_demo_actions as infer
+
+    model = model or demos.parent / layout.INVERSE_MODEL
+    d = io.read_demos(demos)
+    if episodes:
+        d = d.first_episodes(episodes, str(demos))
+    m = io.read_model(model, role=ROLE_INVERSE_MODEL)
+    if agent_features is not None:
+        expected = parse_indices(agent_features, d.env.obs_dim)
+        if expected != m.input_indices:
+            raise BcoError(
+                f"{model}: the inverse model sees features {list(m.input_indices)}, "
+                f"not the expected {list(expected)}"
+            )
+    result = infer(
+        d, m, model_sha256=io.file_sha256(model), iteration=iteration, demos_name=str(demos)
+    )
+    out = out or demos.parent / layout.INFERRED
+    io.write_inferred(out, result)
+    info(f"{len(result.actions)} actions inferred, mean confidence {result.confidence.mean():.3f}")
+    wrote(out)
+
+
+@app.command("behavioral-clone")
+def behavioral_clone(
+    inferred: Annotated[
+        Path, typer.Option(help="Inferred demo actions (the audit file).")
+    ] = CARTPOLE / layout.INFERRED,
+    hidden: HiddenOpt = DEFAULT_HIDDEN,
+    activation: ActivationOpt = DEFAULT_ACTIVATION,
+    lr: LrOpt = TRAIN.learning_rate,
+    batch_size: BatchOpt = TRAIN.batch_size,
+    max_epochs: EpochsOpt = TRAIN.max_epochs,
+    patience: PatienceOpt = TRAIN.patience,
+    val_fraction: ValOpt = TRAIN.val_fraction,
+    seed: SeedOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/policy.json]")
+    ] = None,
+) -> None:
+    """Clone the policy pi(a | s) from the demo states and their inferred actions."""
+    from bco.stages.clone import behavioral_clone as clone
+
+    x = io.read_inferred(inferred)
+    arch = architecture(hidden, activation)
+    cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    with progress_bar("behavioral cloning", max_epochs) as advance:
+        model, metrics = clone(
+            x.env, x.obs, x.actions, arch=arch, config=cfg, seed=seed,
+            data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
+        )  # fmt: skip
+    out = out or inferred.parent / layout.POLICY
+    metrics_out = metrics_out or layout.metrics_file(inferred.parent, "policy")
+    io.write_model(out, model)
+    io.write_json(metrics_out, metrics)
+    info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")
+    wrote(out, metrics_out)
+
+
+@app.command()
+def evaluate(
+    policy: Annotated[Path, typer.Option(help="Policy to evaluate (safetensors).")] = CARTPOLE
+    / layout.POLICY,
+    episodes: Annotated[int, option(EvaluateSettings, "episodes")] = EvaluateSettings.episodes,
+    seed: Annotated[int, option(EvaluateSettings, "seed")] = EvaluateSettings.seed,
+    expert_summary: Annotated[
+        Path | None,
+        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+    ] = None,
+    stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
+    workers: WorkersOpt = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Per-episode returns [default: beside, returns.parquet]")
+    ] = None,
+    metrics_out: Annotated[
+        Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/evaluate.json]")
+    ] = None,
+    mcap_out: Annotated[
+        Path | None, typer.Option(help="Also log the episodes as MCAP (state, action, reward).")
+    ] = None,
+) -> None:
+    """Average return over many episodes and the score normalised to random = 0, expert = 1."""
+    from bco.stages.evaluate import evaluate as run
+
+    model = io.read_model(policy)
+    reference = io.read_reference(expert_summary or layout.expert_summary(model.env.env_id))
+    settings = EvaluateSettings(episodes, seed, deterministic=not stochastic)
+    with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
+        table, result = run(model, settings, reference, workers=workers, progress=advance)
+    metrics = {**result.to_dict(), "policy_sha256": io.file_sha256(policy)}
+    out = out or policy.parent / layout.RETURNS
+    metrics_out = metrics_out or layout.metrics_file(policy.parent, "evaluate")
+    io.write_returns(out, table)
+    io.write_json(metrics_out, metrics)
+    if mcap_out is not None:
+        from bco.io.mcap import episodes_stream, write_mcap
+
+        write_mcap(mcap_out, episodes_stream(model.env, table.episodes), f"bco evaluate {policy}")
+        wrote(mcap_out)
+    info(
+        f"mean return {result.mean_return:.2f} +/- {result.stderr_return:.2f} over "
+        f"{episodes} episodes; normalized score {result.normalized_score:.3f}"
+    )
+    wrote(out, metrics_out)

@@ -1,0 +1,67 @@
+"""The only code that touches files: bco's parquet tables, safetensors models, JSON, MCAP and
+the exports. Commands read through it, call a core, and write through it.
+
+The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models` (safetensors),
+`experts` (an expert's policy and summary), `results` (metrics for the report), `mcap` and
+`interop` (MCAP, Minari, imitation). The names below are the ones commands and tests use most.
+"""
+
+from bco.io.experts import read_reference, save_expert
+from bco.io.files import (
+    atomic_dir,
+    atomic_path,
+    file_sha256,
+    nearest,
+    read_json,
+    require_file,
+    write_json,
+    write_png,
+    write_text,
+)
+from bco.io.models import model_bytes, model_sha256, read_model, write_model
+from bco.io.tables import (
+    read_demo_actions,
+    read_demos,
+    read_inferred,
+    read_iterations,
+    read_returns,
+    read_transitions,
+    schema_of,
+    write_demo_actions,
+    write_demos,
+    write_inferred,
+    write_iterations,
+    write_returns,
+    write_transitions,
+)
+
+__all__ = [
+    "atomic_dir",
+    "atomic_path",
+    "file_sha256",
+    "model_bytes",
+    "model_sha256",
+    "nearest",
+    "read_demo_actions",
+    "read_demos",
+    "read_inferred",
+    "read_iterations",
+    "read_json",
+    "read_model",
+    "read_reference",
+    "read_returns",
+    "read_transitions",
+    "require_file",
+    "save_expert",
+    "schema_of",
+    "write_demo_actions",
+    "write_demos",
+    "write_inferred",
+    "write_iterations",
+    "write_json",
+    "write_model",
+    "write_png",
+    "write_returns",
+    "write_text",
+    "write_transitions",
+]

@@ -1,0 +1,57 @@
+"""Reading finished runs' metrics for the report: every domain folder's metrics files, its
+BCO(alpha) runs and its seed sweep, as plain data (`DomainMetrics`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from bco import layout
+from bco.errors import BcoError
+from bco.io.files import atomic_path, read_json
+from bco.methods import BCO0
+from bco.types import DomainMetrics
+
+
+def read_metrics_tree(data: Path) -> dict[str, DomainMetrics]:
+    """Every domain folder under `data` with a BCO(0) evaluation, or with BCO(alpha) runs."""
+    out: dict[str, DomainMetrics] = {}
+    if not data.is_dir():
+        return out
+    for folder in sorted(p for p in data.iterdir() if (p / layout.METRICS).is_dir()):
+        metrics = folder / layout.METRICS
+        alpha = [
+            read_json(path, "metrics")
+            for path in sorted(metrics.glob("bco_alpha/*.json"))
+            if not path.name.endswith(".iterations.json")
+        ]
+        if not (metrics / BCO0.evaluation_metrics).is_file() and not alpha:
+            continue
+        files = {p.name: read_json(p, "metrics") for p in sorted(metrics.glob("*.json"))}
+        out[folder.name] = DomainMetrics(
+            domain=folder.name,
+            files=files,
+            bco_alpha=alpha,
+            sweep_runs=read_sweep(data / "sweeps" / f"{folder.name}.json"),
+        )
+    return out
+
+
+def read_sweep(path: Path) -> list[dict[str, Any]]:
+    """The runs of a sweep file (data/sweeps/<domain>.json), none if there is no file."""
+    if not path.is_file():
+        return []
+    return list(read_json(path, "sweep").get("runs", []))
+
+
+def replace_between_markers(path: Path, text: str, start: str, end: str) -> None:
+    """Put `text` between the lines `start` and `end` of a markdown file (e.g. the README)."""
+    if not path.is_file():
+        raise BcoError(f"{path}: file not found")
+    body = path.read_text()
+    first, last = body.find(start), body.find(end)
+    if first < 0 or last < first:
+        raise BcoError(f"{path}: add the lines {start} and {end} where the tables go")
+    new = body[: first + len(start)] + "\n" + text.strip() + "\n" + body[last:]
+    with atomic_path(path) as tmp:
+        tmp.write_text(new)

@@ -1,0 +1,72 @@
+"""Named seed streams: every offset that turns a user's seed into a specific random stream.
+
+All randomness in bco is derived from explicit seeds, so the same seed and params give the same
+artifact bytes. The offsets keep streams apart (the evaluation episodes of an iteration never
+reuse the agent's own episodes, a refit never reuses another iteration's shuffling); they are part
+of what makes a seed reproduce its results, so changing one changes every artifact it touches.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ROLLOUT_SALT = 0xB0C
+"""Mixed into every episode's action generator, apart from the environment's reset seed."""
+
+SHARD_STRIDE = 100_003
+"""Episode k of an exploration shard resets with shard_seed * SHARD_STRIDE + k (a prime)."""
+
+EVALUATION_SEED = 1_000_000
+"""First reset seed of the `evaluate` stage's episodes (and BCO(alpha)'s final evaluation)."""
+
+IMPROVE_EVALUATION_SEED = 2_000_000
+"""First reset seed of the episodes that judge BCO(alpha)'s iterations."""
+
+IMPROVE_ITERATION_STRIDE = 10_000
+"""Each BCO(alpha) iteration is judged on its own episodes, this far apart."""
+
+IMPROVE_ROLLOUT_SEED = 3_000_000
+"""First reset seed of BCO(alpha)'s post-demonstration interaction."""
+
+ADVERSARIAL_EVALUATION_SEED = 2_000_000
+"""First reset seed of the adversarial baselines' learning-curve episodes."""
+
+ADVERSARIAL_SEED_STRIDE = 1_000
+"""Learning-curve episodes of different training seeds start this far apart."""
+
+EXPERT_EVALUATION_OFFSET = 10_000
+"""Expert returns are measured on reset seeds from training seed + this."""
+
+RANDOM_EVALUATION_OFFSET = 20_000
+"""Random-policy returns are measured on reset seeds from training seed + this."""
+
+
+def episode_rng(seed: int) -> np.random.Generator:
+    """The action generator of the episode (or continuing rollout) reset with `seed`."""
+    return np.random.default_rng([seed, ROLLOUT_SALT])
+
+
+def shard_seeds(seed: int, shards: int) -> list[int]:
+    """One seed per exploration shard; they depend only on the shard's position."""
+    states = np.random.SeedSequence(seed).generate_state(shards, dtype=np.uint32)
+    return [int(s) for s in states]
+
+
+def shard_episode_seed(shard_seed: int, k: int) -> int:
+    """The reset seed of the k-th episode of a shard."""
+    return shard_seed * SHARD_STRIDE + k
+
+
+def improve_evaluation_seed(iteration: int) -> int:
+    """First reset seed of the episodes judging BCO(alpha) iteration `iteration`."""
+    return IMPROVE_EVALUATION_SEED + IMPROVE_ITERATION_STRIDE * iteration
+
+
+def refit_seed(seed: int, iteration: int) -> int:
+    """Training seed (split, shuffling, init) of BCO(alpha)'s refits in `iteration`."""
+    return seed + iteration
+
+
+def adversarial_evaluation_seed(seed: int) -> int:
+    """First reset seed of the learning-curve episodes of an adversarial run with `seed`."""
+    return ADVERSARIAL_EVALUATION_SEED + ADVERSARIAL_SEED_STRIDE * seed

@@ -1,0 +1,368 @@
+"""Stage `improve`: BCO(alpha), the post-demonstration improvement loop (Algorithm 1, line 4 on).
+
+Starting from BCO(0)'s pre-demonstration data and inverse model, each iteration runs the current
+policy for M = alpha * |I_pre| interactions, appends them to the inverse model's data, continues
+training the inverse model on all of it, re-infers the demonstrator's actions, continues training
+the policy on them and evaluates it. Iteration 0 is BCO(0) on the same demonstrations.
+
+It is a composition of the single stages' core functions (inverse model, inference, cloning,
+evaluation, rollouts); only the loop, its stopping rules and its bookkeeping live here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from bco import seeds
+from bco.errors import BcoError
+from bco.models import Architecture, Model, TrainConfig
+from bco.rollout import ContinuingRollout
+from bco.stages.clone import behavioral_clone
+from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
+from bco.stages.inverse_model import fit_inverse_model
+from bco.types import (
+    Demos,
+    Evaluation,
+    ExpertReference,
+    InferredActions,
+    IterationRecord,
+    Transitions,
+)
+
+STOP_TARGET = "target score reached"
+STOP_PATIENCE = "no improvement"
+STOP_ITERATIONS = "iteration budget spent"
+STOP_INTERACTIONS = "interaction budget spent"
+
+ModelHash = Callable[[Model], str]
+"""The sha256 a model's file would have (bco.io.model_sha256): audit files name their model."""
+
+
+@dataclass(frozen=True)
+class ImproveSettings:
+    """How long BCO(alpha) runs and how each iteration is judged."""
+
+    alpha: float = 0.004
+    """Post-demo interactions per iteration, as a share of |I_pre|."""
+    max_iterations: int = 50
+    """Iteration budget."""
+    patience: int = 10
+    """Stop after this many iterations without a better score."""
+    max_post_interactions: int | None = None
+    """Post-demo interaction budget (None: none)."""
+    target_score: float | None = None
+    """Stop once an iteration scores this (normalized; None: never)."""
+    eval_episodes: int = 20
+    """Episodes judging each iteration."""
+    final_episodes: int = 100
+    """Episodes of the final evaluation of the best policy (and of BCO(0), for comparison)."""
+    final_seed: int = seeds.EVALUATION_SEED
+    """Seed of the final evaluation."""
+    refit_max_epochs: int = 100
+    """Epoch bound of each refit (IDM and policy): they continue from the previous weights,
+    so they need far fewer epochs than training from scratch."""
+    refit_patience: int = 5
+    """Early-stopping patience of refits."""
+    seed: int = 0
+    """Training seed of iteration 0; iteration i refits with seed + i."""
+
+    def __post_init__(self) -> None:
+        if not self.alpha > 0:
+            raise BcoError(f"--alpha must be positive, got {self.alpha} (alpha 0 is BCO(0))")
+        if self.max_iterations < 1 or self.patience < 1 or self.eval_episodes < 1:
+            raise BcoError("max iterations, patience and evaluation episodes must be positive")
+
+    def interactions_per_iteration(self, pre_demo: int) -> int:
+        """M = alpha * |I_pre|, at least one interaction."""
+        return max(1, round(self.alpha * pre_demo))
+
+
+@dataclass
+class ImproveResult:
+    """Everything one BCO(alpha) run produced, iteration by iteration."""
+
+    rows: list[IterationRecord]
+    inferred: list[InferredActions]  # the audit file of every iteration
+    bco0_policy: Model  # iteration 0: BCO(0) on the same demos
+    best_policy: Model
+    final_policy: Model
+    final_inverse_model: Model
+    best_iteration: int
+    stop_reason: str
+    pre_demo_interactions: int
+    interactions_per_iteration: int
+
+    @property
+    def post_demo_interactions(self) -> int:
+        return self.rows[-1].post_demo_interactions
+
+    @property
+    def post_demo_interactions_to_best(self) -> int:
+        return self.rows[self.best_iteration].post_demo_interactions
+
+
+@dataclass(frozen=True)
+class ImproveTraining:
+    """How BCO(alpha) trains: the policy's architecture, its and the inverse model's settings.
+
+    `policy` trains iteration 0's policy from scratch; refits (the inverse model with `idm`'s
+    learning rate and batch size, and the policy) stop by the settings' refit epochs and patience.
+    """
+
+    policy_arch: Architecture
+    policy: TrainConfig
+    idm: TrainConfig
+
+
+@dataclass
+class _Loop:
+    """The loop's running state."""
+
+    data: Transitions
+    idm: Model
+    policy: Model | None = None
+    rows: list[IterationRecord] = field(default_factory=list)
+    audits: list[InferredActions] = field(default_factory=list)
+    post: int = 0
+    evaluation_steps: int = 0
+    best_score: float = -np.inf
+    best_iteration: int = 0
+    best_policy: Model | None = None
+    since_best: int = 0
+
+
+def improve(
+    exploration: Transitions,
+    inverse_model: Model,
+    demos: Demos,
+    *,
+    reference: ExpertReference,
+    settings: ImproveSettings,
+    training: ImproveTraining,
+    model_hash: ModelHash,
+    workers: int = 1,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+) -> ImproveResult:
+    """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score."""
+    info = demos.env
+    if exploration.env != info:
+        raise BcoError(
+            f"exploration data is for {exploration.env.env_id}, the demos for {info.env_id}"
+        )
+    refit = {"max_epochs": settings.refit_max_epochs, "patience": settings.refit_patience}
+    idm_refit = dataclasses.replace(training.idm, **refit)
+    policy_refit = dataclasses.replace(training.policy, **refit)
+    pre_demo = len(exploration)
+    m = settings.interactions_per_iteration(pre_demo)
+    loop = _Loop(data=exploration, idm=inverse_model)
+    stop_reason = STOP_ITERATIONS
+    # The agent's own interaction carries on across iterations (the environment is not reset
+    # between them), so a small alpha still sees whole episodes over several iterations.
+    agent = ContinuingRollout(info, seed=seeds.IMPROVE_ROLLOUT_SEED)
+    bco0_policy: Model | None = None
+    for iteration in range(settings.max_iterations + 1):
+        idm_loss = float(loop.idm.info.get("metrics", {}).get("val_loss", np.nan))
+        if iteration > 0:
+            assert loop.policy is not None
+            fresh = agent.run(loop.policy, m, label=f"bco-iteration-{iteration}")
+            loop.post += len(fresh)
+            loop.data = loop.data.extend(fresh)
+            loop.idm, idm_metrics = fit_inverse_model(
+                loop.data, loop.idm.input_indices, arch=loop.idm.architecture, config=idm_refit,
+                seed=seeds.refit_seed(settings.seed, iteration), init=loop.idm,
+            )  # fmt: skip
+            idm_loss = float(idm_metrics["val_loss"])
+        record = _iterate(
+            loop, demos, iteration=iteration, idm_loss=idm_loss, reference=reference,
+            settings=settings, training=training, policy_refit=policy_refit,
+            model_hash=model_hash, workers=workers,
+        )  # fmt: skip
+        if iteration == 0:
+            bco0_policy = loop.policy
+        if on_iteration is not None:
+            on_iteration(record)
+        stop = _stop_reason(loop, record, settings, m)
+        if stop is not None:
+            stop_reason = stop
+            break
+    assert loop.policy is not None and loop.best_policy is not None and bco0_policy is not None
+    return ImproveResult(
+        rows=loop.rows, inferred=loop.audits, bco0_policy=bco0_policy,
+        best_policy=loop.best_policy, final_policy=loop.policy, final_inverse_model=loop.idm,
+        best_iteration=loop.best_iteration, stop_reason=stop_reason,
+        pre_demo_interactions=pre_demo, interactions_per_iteration=m,
+    )  # fmt: skip
+
+
+def _iterate(
+    loop: _Loop,
+    demos: Demos,
+    *,
+    iteration: int,
+    idm_loss: float,
+    reference: ExpertReference,
+    settings: ImproveSettings,
+    training: ImproveTraining,
+    policy_refit: TrainConfig,
+    model_hash: ModelHash,
+    workers: int,
+) -> IterationRecord:
+    """Re-infer the demo actions, re-clone the policy, judge it; record the iteration."""
+    inferred = infer_demo_actions(
+        demos, loop.idm, model_sha256=model_hash(loop.idm), iteration=iteration
+    )
+    changed = changed_share(loop.audits[-1], inferred) if loop.audits else 0.0
+    loop.audits.append(inferred)
+    loop.policy, _ = behavioral_clone(
+        demos.env, inferred.obs, inferred.actions, arch=training.policy_arch,
+        config=training.policy if loop.policy is None else policy_refit,
+        seed=seeds.refit_seed(settings.seed, iteration), init=loop.policy,
+    )  # fmt: skip
+    judging = EvaluateSettings(settings.eval_episodes, seeds.improve_evaluation_seed(iteration))
+    returns, judged = evaluate(loop.policy, judging, reference, workers=workers)
+    loop.evaluation_steps += int(returns.lengths.sum())
+    assert judged.normalized_score is not None
+    record = IterationRecord(
+        iteration=iteration,
+        post_demo_interactions=loop.post,
+        idm_samples=len(loop.data),
+        mean_return=judged.mean_return,
+        stderr_return=judged.stderr_return,
+        normalized_score=float(judged.normalized_score),
+        idm_val_loss=idm_loss,
+        changed_share=changed,
+        evaluation_interactions=loop.evaluation_steps,
+    )
+    loop.rows.append(record)
+    return record
+
+
+def _stop_reason(
+    loop: _Loop, record: IterationRecord, settings: ImproveSettings, m: int
+) -> str | None:
+    """Track the best policy; the rule that ends the loop after this iteration, if any."""
+    score = record.normalized_score
+    if score > loop.best_score:
+        loop.best_score, loop.best_iteration, loop.best_policy = (
+            score,
+            record.iteration,
+            loop.policy,
+        )
+        loop.since_best = 0
+    else:
+        loop.since_best += 1
+    if settings.target_score is not None and score >= settings.target_score:
+        return STOP_TARGET
+    if loop.since_best >= settings.patience:
+        return STOP_PATIENCE
+    budget = settings.max_post_interactions
+    if budget is not None and loop.post + m > budget:
+        return STOP_INTERACTIONS
+    return None
+
+
+def changed_share(before: InferredActions, after: InferredActions) -> float:
+    """Share of demo transitions whose inferred action changed since the last iteration.
+
+    Continuous actions count as changed when any dimension moved by more than the confidence
+    band (5% of the action range), the same tolerance the audit file's confidence uses.
+    """
+    if after.env.action_space.is_discrete:
+        return float(np.mean(before.actions != after.actions))
+    space = after.env.action_space
+    band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
+    moved = np.abs(np.asarray(after.actions) - np.asarray(before.actions)) > band
+    return float(moved.any(axis=1).mean())
+
+
+@dataclass(frozen=True)
+class ImproveSummary:
+    """The metrics file of a BCO(alpha) run: interactions, stopping, and the final scores."""
+
+    env_id: str
+    alpha: float
+    demo_episodes: int
+    pre_demo_interactions: int
+    interactions_per_iteration: int
+    post_demo_interactions: int
+    post_demo_interactions_to_best: int
+    evaluation_interactions: int
+    iterations: int
+    best_iteration: int
+    stop_reason: str
+    bco0_normalized_score: float | None
+    bco0_mean_return: float
+    bco0_stderr_return: float
+    best_iteration_score: float
+    final_policy_iteration_score: float
+    episodes: int
+    mean_return: float
+    stderr_return: float
+    expert_return: float | None
+    random_return: float | None
+    normalized_score: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def summarize(
+    result: ImproveResult, *, alpha: float, demos: Demos, best: Evaluation, bco0: Evaluation
+) -> ImproveSummary:
+    """The run's metrics, from its iterations and the final evaluations of the best policy and
+    of BCO(0) on the same demos, under the same protocol."""
+    return ImproveSummary(
+        env_id=demos.env.env_id,
+        alpha=alpha,
+        demo_episodes=demos.n_episodes,
+        pre_demo_interactions=result.pre_demo_interactions,
+        interactions_per_iteration=result.interactions_per_iteration,
+        post_demo_interactions=result.post_demo_interactions,
+        post_demo_interactions_to_best=result.post_demo_interactions_to_best,
+        evaluation_interactions=result.rows[-1].evaluation_interactions,
+        iterations=len(result.rows) - 1,
+        best_iteration=result.best_iteration,
+        stop_reason=result.stop_reason,
+        bco0_normalized_score=bco0.normalized_score,
+        bco0_mean_return=bco0.mean_return,
+        bco0_stderr_return=bco0.stderr_return,
+        best_iteration_score=result.rows[result.best_iteration].normalized_score,
+        final_policy_iteration_score=result.rows[-1].normalized_score,
+        episodes=best.episodes,
+        mean_return=best.mean_return,
+        stderr_return=best.stderr_return,
+        expert_return=best.expert_return,
+        random_return=best.random_return,
+        normalized_score=best.normalized_score,
+    )
+
+
+def run_bco_alpha(
+    exploration: Transitions,
+    inverse_model: Model,
+    demos: Demos,
+    *,
+    reference: ExpertReference,
+    settings: ImproveSettings,
+    training: ImproveTraining,
+    model_hash: ModelHash,
+    workers: int = 1,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+) -> tuple[ImproveResult, ImproveSummary]:
+    """BCO(alpha), then the final evaluation of its best policy and of BCO(0) on the same demos."""
+    result = improve(
+        exploration, inverse_model, demos, reference=reference, settings=settings,
+        training=training, model_hash=model_hash, workers=workers, on_iteration=on_iteration,
+    )  # fmt: skip
+    final = EvaluateSettings(settings.final_episodes, settings.final_seed)
+    _, best = evaluate(result.best_policy, final, reference, workers=workers)
+    # BCO(0) on the same demos, under the same protocol: what BCO(alpha) has to improve on.
+    _, bco0 = evaluate(result.bco0_policy, final, reference, workers=workers)
+    summary = summarize(result, alpha=settings.alpha, demos=demos, best=best, bco0=bco0)
+    return result, summary

@@ -1,0 +1,252 @@
+"""The domain types every part of bco passes around: data sets, rollouts, references, callbacks.
+
+Plain dataclasses over numpy arrays with the behaviour that belongs to the data (appending
+transitions, choosing demo episodes, matching true actions to frames). No file I/O: reading and
+writing them is `bco.io`'s job, so the algorithms never depend on a file format.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from bco.envs import EnvInfo
+from bco.errors import BcoError
+
+ProgressFn = Callable[[int], None]
+"""Called with the number of work units (steps, episodes, epochs) just completed."""
+EpochFn = Callable[[int, float], None]
+"""Called after each training epoch with (epoch, validation loss)."""
+LogFn = Callable[[str], None]
+"""Receives one human-readable progress line."""
+
+Meta = dict[str, Any]
+"""Free-form provenance recorded in an artifact's metadata (seeds, params, hashes)."""
+
+
+@dataclass
+class Transitions:
+    """Agent interactions (s, a, s', r) as gathered by exploration or by running a policy."""
+
+    env: EnvInfo
+    episode_index: np.ndarray
+    frame_index: np.ndarray
+    obs: np.ndarray
+    actions: np.ndarray
+    next_obs: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    policy: list[str]  # which policy produced each row ("random", "bco-iteration-1", ...)
+    meta: Meta = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.obs)
+
+    @property
+    def n_episodes(self) -> int:
+        return len(set(self.episode_index.tolist()))
+
+    def extend(self, more: Transitions) -> Transitions:
+        """These transitions followed by `more` (same environment), episodes kept apart."""
+        if more.env != self.env:
+            raise BcoError(f"cannot append {more.env.env_id} transitions to {self.env.env_id}")
+        offset = int(self.episode_index.max()) + 1 if len(self) else 0
+        return Transitions(
+            env=self.env,
+            episode_index=np.concatenate([self.episode_index, more.episode_index + offset]),
+            frame_index=np.concatenate([self.frame_index, more.frame_index]),
+            obs=np.concatenate([self.obs, more.obs]),
+            actions=np.concatenate([self.actions, more.actions]),
+            next_obs=np.concatenate([self.next_obs, more.next_obs]),
+            rewards=np.concatenate([self.rewards, more.rewards]),
+            terminated=np.concatenate([self.terminated, more.terminated]),
+            truncated=np.concatenate([self.truncated, more.truncated]),
+            policy=[*self.policy, *more.policy],
+            meta=dict(self.meta),
+        )
+
+
+@dataclass
+class Demos:
+    """State-only demonstrations: one row per visited state, episodes in order.
+
+    Transition i of an episode is (frame i, frame i+1). The flags mark an episode's last frame.
+    """
+
+    env: EnvInfo
+    episode_index: np.ndarray
+    frame_index: np.ndarray
+    obs: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    meta: Meta = field(default_factory=dict)
+
+    @property
+    def n_episodes(self) -> int:
+        return len(np.unique(self.episode_index))
+
+    def first_episodes(self, n: int, source: str = "demos") -> Demos:
+        """The first n demonstrated trajectories (in file order), for runs over demo counts."""
+        episodes = list(dict.fromkeys(self.episode_index.tolist()))
+        if not 0 < n <= len(episodes):
+            raise BcoError(
+                f"{source}: asked for {n} demo trajectories, the file has {len(episodes)}"
+            )
+        keep = np.isin(self.episode_index, episodes[:n])
+        return Demos(
+            env=self.env,
+            episode_index=self.episode_index[keep],
+            frame_index=self.frame_index[keep],
+            obs=self.obs[keep],
+            terminated=self.terminated[keep],
+            truncated=self.truncated[keep],
+            meta={**self.meta, "episodes_used": n},
+        )
+
+    def transition_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Row numbers (t, t+1) of every consecutive pair of frames inside one episode."""
+        same = (self.episode_index[1:] == self.episode_index[:-1]) & (
+            self.frame_index[1:] == self.frame_index[:-1] + 1
+        )
+        first = np.flatnonzero(same)
+        return first, first + 1
+
+
+@dataclass
+class DemoActions:
+    """The demonstrator's true actions, withheld from every BCO stage (audits and BC only)."""
+
+    env: EnvInfo
+    episode_index: np.ndarray
+    frame_index: np.ndarray  # the action taken in this frame, leading to frame + 1
+    actions: np.ndarray
+    meta: Meta = field(default_factory=dict)
+
+    def at(self, episode_index: np.ndarray, frame_index: np.ndarray, what: str) -> np.ndarray:
+        """The true action taken in each given (episode, frame); `what` names those rows."""
+        key = {
+            (int(e), int(f)): i
+            for i, (e, f) in enumerate(zip(self.episode_index, self.frame_index, strict=True))
+        }
+        try:
+            rows = [key[(int(e), int(f))] for e, f in zip(episode_index, frame_index, strict=True)]
+        except KeyError as exc:
+            raise BcoError(f"{what} (episode, frame) {exc} has no true action") from None
+        return self.actions[np.array(rows, dtype=np.int64)]
+
+
+@dataclass
+class InferredActions:
+    """The audit file: per demonstrated transition, the action the inverse model inferred."""
+
+    env: EnvInfo
+    episode_index: np.ndarray
+    frame_index: np.ndarray
+    obs: np.ndarray
+    next_obs: np.ndarray
+    actions: np.ndarray
+    probs: np.ndarray | None  # discrete: softmax over actions
+    std: np.ndarray | None  # continuous: the model's standard deviation per dimension
+    confidence: np.ndarray
+    bco_iteration: int
+    model_sha256: str
+    meta: Meta = field(default_factory=dict)
+
+
+@dataclass
+class Episode:
+    """One rollout: every visited state, the actions taken and the rewards received."""
+
+    seed: int
+    obs: np.ndarray  # (T + 1, obs_dim): every visited state, the final one included
+    actions: np.ndarray  # (T,) or (T, act_dim)
+    rewards: np.ndarray  # (T,)
+    terminated: bool
+    truncated: bool
+
+    @property
+    def length(self) -> int:
+        return len(self.rewards)
+
+    @property
+    def total_return(self) -> float:
+        return float(self.rewards.sum(dtype=np.float64))
+
+
+@dataclass
+class EpisodeReturns:
+    """Per-episode returns of an evaluation, and the rollouts themselves (not written)."""
+
+    env: EnvInfo
+    seeds: np.ndarray
+    returns: np.ndarray
+    lengths: np.ndarray
+    meta: Meta = field(default_factory=dict)
+    episodes: list[Episode] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class ExpertReference:
+    """The returns that normalise scores: expert = 1, random = 0."""
+
+    expert_return: float
+    random_return: float
+    env_id: str | None = None  # the environment they were measured on, where known
+
+    def normalize(self, value: float) -> float:
+        span = self.expert_return - self.random_return
+        if abs(span) < 1e-9:
+            raise BcoError("expert and random returns are equal: the score cannot be normalised")
+        return (value - self.random_return) / span
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The summary of one evaluation: mean return, its standard error, the normalised score."""
+
+    env_id: str
+    episodes: int
+    seed: int
+    deterministic: bool
+    mean_return: float
+    stderr_return: float
+    mean_length: float
+    expert_return: float | None = None
+    random_return: float | None = None
+    normalized_score: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The metrics file's content (every field, None where there is no reference)."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One BCO(alpha) iteration (iteration 0 is BCO(0) on the same demos)."""
+
+    iteration: int
+    post_demo_interactions: int
+    idm_samples: int
+    mean_return: float
+    stderr_return: float
+    normalized_score: float
+    idm_val_loss: float
+    changed_share: float
+    evaluation_interactions: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+@dataclass
+class DomainMetrics:
+    """Every metrics file of one domain's folder, as read, for the report."""
+
+    domain: str
+    files: dict[str, dict[str, Any]]  # file name under metrics/ -> content
+    bco_alpha: list[dict[str, Any]]  # metrics/bco_alpha/*.json, one per run
+    sweep_runs: list[dict[str, Any]]  # data/sweeps/<domain>.json "runs"
