@@ -20,5 +20,5 @@ test: $(STAMP)
 	python -m pytest
 
 lint: $(STAMP)
-	ruff check pipeline tests
-	ruff format --check pipeline tests
+	ruff check pipeline tests scripts
+	ruff format --check pipeline tests scripts

@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bco import artifacts, config
+from bco import config, io
 from bco.envs import EnvInfo, random_actions
-from bco.evaluate import evaluate
-from bco.explore import explore
 from bco.models import INPUT_STATE, Architecture, Model
 from bco.rollout import EPISODES_PER_TASK
+from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.stages.explore import ExploreSettings, explore
 
 
 def raw_step_rate(info: EnvInfo, seconds: float) -> float:
@@ -122,14 +122,12 @@ def main(argv: list[str] | None = None) -> int:
 
         steps = int(max(20_000, target))
         start = time.perf_counter()
-        explore(info.spec, steps, seed=0, workers=args.workers)
+        explore(info.spec, ExploreSettings(steps, seed=0), workers=args.workers)
         explore_rate = steps / (time.perf_counter() - start)
 
         trained = Path("data") / name / "policy.safetensors"
         policy = (
-            artifacts.read_model(trained)
-            if trained.is_file()
-            else untrained_policy(info, hidden_of(dom))
+            io.read_model(trained) if trained.is_file() else untrained_policy(info, hidden_of(dom))
         )
         episode_len = info.max_episode_steps or 1000
         # Whole tasks of EPISODES_PER_TASK episodes, at least 10 per worker, so that the last
@@ -138,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         episodes = int(max(10 * per_round, target // episode_len))
         episodes = -(-episodes // per_round) * per_round
         start = time.perf_counter()
-        table, _ = evaluate(policy, episodes, seed=0, reference=None, workers=args.workers)
+        table, _ = evaluate(policy, EvaluateSettings(episodes, seed=0), None, workers=args.workers)
         eval_rate = int(table.lengths.sum()) / (time.perf_counter() - start)
 
         vector_rate = async_vector_rate(info, args.workers, args.seconds)

@@ -21,22 +21,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from bco import methods
+
 REPO = Path(__file__).resolve().parents[1]
 PREFIX = "sweep"
 
-# method -> (evaluation stage, seed params under domains.<d>, final metrics, training metrics)
-METHODS: dict[str, tuple[str, list[str], str, str | None]] = {
-    "bco0": (
-        "evaluate",
-        ["explore.seed", "inverse_model.seed", "policy.seed"],
-        "evaluate.json",
-        "inverse_model.json",
-    ),
-    "bc": ("evaluate-bc", ["policy.seed"], "bc_evaluate.json", "bc.json"),
-    "gail": ("evaluate-gail", ["adversarial.seed"], "gail_evaluate.json", "gail.json"),
-    "fem": ("evaluate-fem", ["adversarial.seed"], "fem_evaluate.json", "fem.json"),
-    "gaifo": ("evaluate-gaifo", ["adversarial.seed"], "gaifo_evaluate.json", "gaifo.json"),
-}
+METHODS = methods.EVALUATED  # name -> evaluation stage, seed params, metrics files
 
 
 def _range(text: str) -> list[int]:
@@ -47,21 +37,21 @@ def _range(text: str) -> list[int]:
     return out
 
 
-def _name(domain: str, methods: list[str], seed: int, demos: int) -> str:
-    return f"{PREFIX}-{domain}-{'+'.join(methods)}-s{seed}-d{demos}"
+def _name(domain: str, names: list[str], seed: int, demos: int) -> str:
+    return f"{PREFIX}-{domain}-{'+'.join(names)}-s{seed}-d{demos}"
 
 
-def queue(domain: str, seeds: list[int], demos: list[int], methods: list[str]) -> None:
-    unknown = [m for m in methods if m not in METHODS]
+def queue(domain: str, seeds: list[int], demos: list[int], names: list[str]) -> None:
+    unknown = [m for m in names if m not in METHODS]
     if unknown:
         sys.exit(f"error: unknown methods {unknown}; choose from {sorted(METHODS)}")
-    targets = [f"{METHODS[m][0]}@{domain}" for m in methods]
-    params = sorted({p for m in methods for p in METHODS[m][1]})
+    targets = [f"{METHODS[m].evaluation_stage}@{domain}" for m in names]
+    params = sorted({p for m in names for p in METHODS[m].seed_params})
     for seed in seeds:
         for n in demos:
             sets = [f"domains.{domain}.{p}={seed}" for p in params]
             sets.append(f"domains.{domain}.demos.used={n}")
-            cmd = ["dvc", "exp", "run", "--queue", "-n", _name(domain, methods, seed, n)]
+            cmd = ["dvc", "exp", "run", "--queue", "-n", _name(domain, names, seed, n)]
             for s in sets:
                 cmd += ["-S", s]
             subprocess.run(cmd + targets, cwd=REPO, check=True)
@@ -100,12 +90,17 @@ def collect(domain: str, experiments: list[dict[str, Any]]) -> Path:
         name = rev["name"]
         if not name.startswith(f"{PREFIX}-{domain}-"):
             continue
-        methods = name.split("-")[2].split("+")
+        names = name.split("-")[2].split("+")
         params = rev["data"]["params"]["params.yaml"]["data"]["domains"][domain]
         metrics = rev["data"].get("metrics") or {}
         demos = int(params["demos"]["used"])
-        for method in methods:
-            _, seed_keys, final_file, train_file = METHODS[method]
+        for method in names:
+            m = METHODS[method]
+            seed_keys, final_file, train_file = (
+                m.seed_params,
+                m.evaluation_metrics,
+                m.training_metrics,
+            )
             final = metrics.get(f"data/{domain}/metrics/{final_file}", {}).get("data")
             if not final or final.get("normalized_score") is None:
                 continue

@@ -13,7 +13,14 @@ from bco import io
 from bco.envs import EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_TRANSITION, Architecture, Model
+from bco.stages.demos import DemoSettings, record_demos
+from bco.stages.evaluate import EvaluateSettings, evaluate
 from bco.stages.explore import ExploreSettings, explore
+from bco.stages.infer import infer_demo_actions
+from bco.stages.inverse_model import fit_inverse_model
+from bco.types import IterationRecord
+
+from .conftest import FAST_TRAIN, LINEAR, REPO
 
 
 def test_transitions_round_trip(tmp_path):
@@ -42,12 +49,47 @@ def test_continuous_actions_round_trip(tmp_path):
     np.testing.assert_array_equal(back.actions, t.actions)
 
 
-def test_demos_round_trip(cartpole_run):
-    d = io.read_demos(cartpole_run.demos)
-    a = io.read_demo_actions(cartpole_run.withheld)
-    rows_t, _ = d.transition_rows()
-    assert len(rows_t) == len(a.actions)  # one action per demonstrated transition
-    assert d.n_episodes == 3
+def _assert_same(back, original, names):
+    for name in names:
+        np.testing.assert_array_equal(getattr(back, name), getattr(original, name), err_msg=name)
+
+
+def test_demos_and_withheld_actions_round_trip(tmp_path):
+    expert = io.read_model(REPO / "data/experts/cartpole/policy.safetensors")
+    demos, actions = record_demos(expert, DemoSettings(episodes=2, seed=3, max_transitions=30))
+    io.write_demos(tmp_path / "d.parquet", demos)
+    io.write_demo_actions(tmp_path / "a.parquet", actions)
+    back = io.read_demos(tmp_path / "d.parquet")
+    _assert_same(back, demos, ["episode_index", "frame_index", "obs", "terminated", "truncated"])
+    assert back.env == demos.env and back.meta["expert_mean_return"] == 500.0
+    true = io.read_demo_actions(tmp_path / "a.parquet")
+    _assert_same(true, actions, ["episode_index", "frame_index", "actions"])
+    assert len(back.transition_rows()[0]) == len(true.actions) == 60  # one action per transition
+    assert back.truncated.sum() == 2 and not back.terminated.any()  # cut at 30, not ended
+
+
+def test_audit_returns_and_iterations_round_trip(cartpole_run, tmp_path):
+    exploration = io.read_transitions(cartpole_run.exploration)
+    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    inferred = infer_demo_actions(io.read_demos(cartpole_run.demos), idm, model_sha256="abc")
+    io.write_inferred(tmp_path / "i.parquet", inferred)
+    back = io.read_inferred(tmp_path / "i.parquet")
+    names = ["episode_index", "frame_index", "obs", "next_obs", "actions", "probs", "confidence"]
+    _assert_same(back, inferred, names)
+    assert back.std is None and (back.model_sha256, back.bco_iteration) == ("abc", 0)
+
+    table, _ = evaluate(_expert(cartpole_run), EvaluateSettings(3, 11), None)
+    io.write_returns(tmp_path / "r.parquet", table)
+    _assert_same(io.read_returns(tmp_path / "r.parquet"), table, ["seeds", "returns", "lengths"])
+
+    rows = [IterationRecord(i, 10 * i, 1000 + 10 * i, 1.5, 0.1, 0.5 + i / 10, -0.2, 0.05, 40 * i)
+            for i in range(3)]  # fmt: skip
+    io.write_iterations(tmp_path / "it.parquet", exploration.env, rows, {"alpha": 0.01})
+    assert io.read_iterations(tmp_path / "it.parquet") == rows
+
+
+def _expert(run):
+    return io.read_model(run.expert_summary.parent / "policy.safetensors")
 
 
 def test_model_round_trip(tmp_path):

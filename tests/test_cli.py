@@ -1,10 +1,21 @@
-"""Every stage is a usable command: help, defaults, printed output paths."""
+"""Every stage is a usable command: help, defaults from the settings, printed output paths."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
+import typer
 
 from bco import io
+from bco.baselines.adversarial import AdversarialSettings
+from bco.cli import app
+from bco.experts import ExpertSettings
+from bco.models import TrainConfig
+from bco.stages.demos import DemoSettings
+from bco.stages.evaluate import EvaluateSettings
+from bco.stages.explore import ExploreSettings
+from bco.stages.improve import ImproveSettings
 
 COMMANDS = [
     "explore",
@@ -25,11 +36,95 @@ COMMANDS = [
 ]
 
 
+def _command(path: str) -> Any:
+    """The click command behind `bco PATH` (typer vendors its own click: no isinstance)."""
+    command = typer.main.get_command(app)
+    for name in path.split():
+        command = command.commands[name]
+    return command
+
+
+def _options(command: Any) -> list[Any]:
+    return [p for p in command.params if p.param_type_name == "option"]
+
+
+def test_every_command_is_registered():
+    group = typer.main.get_command(app)
+    assert {c.split()[0] for c in COMMANDS} == set(group.commands)
+
+
 @pytest.mark.parametrize("command", COMMANDS)
-def test_help(cli, command):
+def test_help_documents_every_option(cli, command):
     r = cli(*command.split(), "--help")
-    assert r.code == 0
-    assert "Usage" in r.out and len(r.out) > 200
+    assert r.code == 0 and r.err == ""
+    assert f"Usage: bco {command}" in " ".join(r.out.split())
+    help_text = " ".join(r.out.split())
+    options = _options(_command(command))
+    assert options, command
+    for option in options:
+        assert option.help, f"{command} {option.opts[0]} has no help"
+        assert option.opts[0] in help_text, f"{command}: {option.opts[0]} missing from --help"
+
+
+# (command, option, the setting it must default to): each default is declared once.
+DEFAULTS = [
+    ("explore", "steps", ExploreSettings().steps),
+    ("explore", "seed", ExploreSettings().seed),
+    ("demos", "episodes", DemoSettings().episodes),
+    ("demos", "max_transitions", DemoSettings().max_transitions),
+    ("evaluate", "episodes", EvaluateSettings().episodes),
+    ("evaluate", "seed", EvaluateSettings().seed),
+    *[
+        (c, o, getattr(TrainConfig(), f))
+        for c in ("fit-inverse-model", "behavioral-clone", "bc", "improve")
+        for o, f in (
+            ("lr", "learning_rate"),
+            ("batch_size", "batch_size"),
+            ("max_epochs", "max_epochs"),
+            ("val_fraction", "val_fraction"),
+        )
+    ],
+    *[
+        ("improve", f, getattr(ImproveSettings(), f))
+        for f in (
+            "alpha",
+            "max_iterations",
+            "patience",
+            "eval_episodes",
+            "final_episodes",
+            "final_seed",
+            "refit_max_epochs",
+            "refit_patience",
+            "seed",
+        )
+    ],
+    *[
+        ("imitate", f, getattr(AdversarialSettings("gail"), f))
+        for f in (
+            "timesteps",
+            "eval_every",
+            "eval_episodes",
+            "disc_lr",
+            "disc_epochs",
+            "fem_decay",
+            "reward_sign",
+            "seed",
+        )
+    ],
+    ("imitate", "disc_hidden", "100,100"),
+    ("expert train", "eval_episodes", ExpertSettings().eval_episodes),
+]
+
+
+@pytest.mark.parametrize(("command", "name", "expected"), DEFAULTS)
+def test_defaults_come_from_the_settings(command, name, expected):
+    [param] = [p for p in _command(command).params if p.name == name]
+    assert param.default == expected
+
+
+def test_option_help_is_the_settings_docstring(cli):
+    r = cli("improve", "--help")
+    assert "Episodes judging each iteration." in " ".join(r.out.split())
 
 
 def test_explore_in_an_empty_folder(cli, tmp_path, monkeypatch):

@@ -19,9 +19,11 @@ from bco.stages.improve import (
     STOP_TARGET,
     ImproveSettings,
     ImproveTraining,
+    changed_share,
     improve,
 )
 from bco.stages.inverse_model import fit_inverse_model
+from bco.types import InferredActions
 
 from .conftest import FAST_TRAIN, LINEAR, REPO
 
@@ -66,19 +68,33 @@ def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     assert result.post_demo_interactions == 0 and len(result.rows) == 1
 
 
-def test_interaction_continues_across_iterations(cartpole_bco0):
-    """Small budgets must not restart the episode each time: 3 x 40 steps == 120 steps."""
-    exploration, idm, demos, reference = cartpole_bco0
-    settings = ImproveSettings(alpha=0.01, max_iterations=1, patience=100, eval_episodes=1)
-    policy = improve(
-        exploration, idm, demos, reference=reference, settings=settings,
-        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
-    )  # fmt: skip
-    one = ContinuingRollout(demos.env, seed=7).run(policy.best_policy, 120, "x", True)
-    parts = ContinuingRollout(demos.env, seed=7)
-    pieces = [parts.run(policy.best_policy, 40, "x", True) for _ in range(3)]
+def test_interaction_continues_across_calls(cartpole_run):
+    """Small budgets must not restart the episode each time: 3 x 40 steps == 120 steps.
+
+    The expert keeps CartPole up for its whole 500 steps, so no episode ends inside these calls
+    and each call must start where the previous one stopped."""
+    expert = io.read_model(cartpole_run.expert_summary.parent / "policy.safetensors")
+    one = ContinuingRollout(expert.env, seed=7).run(expert, 120, "x", deterministic=True)
+    parts = ContinuingRollout(expert.env, seed=7)
+    pieces = [parts.run(expert, 40, "x", deterministic=True) for _ in range(3)]
+    assert not (one.terminated.any() or one.truncated.any())
     np.testing.assert_array_equal(one.obs, np.concatenate([p.obs for p in pieces]))
-    assert pieces[1].frame_index[0] == 40 or pieces[0].terminated.any() or pieces[0].truncated.any()
+    assert [int(p.frame_index[0]) for p in pieces] == [0, 40, 80]
+    assert {int(e) for p in pieces for e in p.episode_index} == {0}
+
+
+def test_interaction_resets_only_when_an_episode_ends(cartpole_run):
+    """Past the 500-step limit the next episode starts from reset(seed + 1), frame 0."""
+    expert = io.read_model(cartpole_run.expert_summary.parent / "policy.safetensors")
+    rollout = ContinuingRollout(expert.env, seed=7)
+    first = rollout.run(expert, 450, "x", deterministic=True)
+    second = rollout.run(expert, 100, "x", deterministic=True)
+    assert not first.truncated.any() and second.truncated[49] and second.truncated.sum() == 1
+    assert second.frame_index[49] == 499 and second.frame_index[50] == 0
+    assert list(second.episode_index[[49, 50]]) == [0, 1]
+    env = expert.env.spec.make()
+    start, _ = env.reset(seed=8)
+    np.testing.assert_array_equal(second.obs[50], start.astype(np.float32))
 
 
 def test_bco_alpha_improves_mountaincar_inference():
@@ -147,3 +163,28 @@ def test_report_lays_out_table1_beside_the_paper(cli, tmp_path):
     assert "800 (400 to best; paper 31,200)" in row
     assert "10,000 further evaluation interactions over these 2 runs" in r.out
     assert (tmp_path / "rep" / "results.md").read_text().strip() in r.out
+
+
+def _audit(env, actions) -> InferredActions:
+    n = len(actions)
+    return InferredActions(
+        env=env, episode_index=np.zeros(n, np.int64), frame_index=np.arange(n),
+        obs=np.zeros((n, env.obs_dim), np.float32), next_obs=np.zeros((n, env.obs_dim), np.float32),
+        actions=np.asarray(actions), probs=None, std=None, confidence=np.ones(n, np.float32),
+        bco_iteration=0, model_sha256="",
+    )  # fmt: skip
+
+
+def test_changed_share_of_discrete_actions():
+    env = EnvSpec("CartPole-v1").describe()
+    before = _audit(env, [0, 1, 1, 0])
+    assert changed_share(before, _audit(env, [0, 1, 1, 0])) == 0.0
+    assert changed_share(before, _audit(env, [1, 1, 0, 0])) == 0.5
+    assert changed_share(before, _audit(env, [1, 0, 0, 1])) == 1.0
+
+
+def test_changed_share_of_continuous_actions_uses_the_confidence_band():
+    env = EnvSpec("Reacher-v5").describe()  # two torques in [-1, 1]: the band is 0.1
+    before = _audit(env, np.zeros((4, 2), np.float32))
+    after = _audit(env, np.array([[0.09, -0.09], [0.11, 0.0], [0.0, -0.2], [0.0, 0.0]]))
+    assert changed_share(before, after) == 0.5  # rows 1 and 2 moved past the band, in any dim

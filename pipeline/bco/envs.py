@@ -160,11 +160,13 @@ def parse_indices(text: str | None, obs_dim: int) -> tuple[int, ...]:
         try:
             if "-" in part:
                 lo, hi = (int(x) for x in part.split("-", 1))
-                indices.extend(range(lo, hi + 1))
             else:
-                indices.append(int(part))
+                lo = hi = int(part)
         except ValueError:
             raise BcoError(f"bad feature indices {text!r}: use a list such as 0,1,6-7") from None
+        if hi < lo:
+            raise BcoError(f"bad feature indices {text!r}: the range {part} ends before it starts")
+        indices.extend(range(lo, hi + 1))
     bad = [i for i in indices if not 0 <= i < obs_dim]
     if bad:
         raise BcoError(f"feature indices {bad} out of range for a {obs_dim}-dim observation")

@@ -58,20 +58,62 @@ def train_expert(
     `checkpoint_every` steps the current actor is exported and handed to `on_checkpoint`, so a
     long run that has to be cut off still leaves a usable policy.
     """
-    seed, eval_episodes = settings.seed, settings.eval_episodes
-    stop_at_return, checkpoint_every = settings.stop_at_return, settings.checkpoint_every
-    from stable_baselines3.common.callbacks import BaseCallback
-
     info = spec.describe()
     timesteps = int(float(hyperparams["n_timesteps"]))
-    algo, vecnorm = build_trpo(spec, hyperparams, seed)
-
+    algo, vecnorm = build_trpo(spec, hyperparams, settings.seed)
     curve: list[dict[str, float]] = []
     start = time.perf_counter()
+    callback = _training_callback(settings, curve, start, log, on_checkpoint, vecnorm, info)
+    algo.learn(total_timesteps=timesteps, callback=callback)
+    train_seconds = time.perf_counter() - start
+
+    model = export_policy(algo, vecnorm, info)
+    _check_export(algo, vecnorm, model)
+    seed, episodes = settings.seed, settings.eval_episodes
+    expert_eps = run_episodes(
+        info, model, episodes, seeds.EXPERT_EVALUATION_OFFSET + seed, deterministic=True
+    )
+    random_eps = run_episodes(
+        info, None, episodes, seeds.RANDOM_EVALUATION_OFFSET + seed, deterministic=False
+    )
+    exp_r = np.array([e.total_return for e in expert_eps])
+    rnd_r = np.array([e.total_return for e in random_eps])
+    summary = {
+        "env_id": spec.env_id,
+        "env_kwargs": spec.kwargs,
+        "algorithm": "TRPO (sb3-contrib)",
+        "hyperparams": hyperparams,
+        "seed": seed,
+        "train_timesteps": int(algo.num_timesteps),
+        "max_timesteps": timesteps,
+        "stop_at_return": settings.stop_at_return,
+        "train_seconds": round(train_seconds, 1),
+        "eval_episodes": episodes,
+        "expert_return": float(exp_r.mean()),
+        "expert_return_std": float(exp_r.std()),
+        "random_return": float(rnd_r.mean()),
+        "random_return_std": float(rnd_r.std()),
+        "learning_curve": curve,
+    }
+    model.info = {"summary": {k: summary[k] for k in ("expert_return", "random_return", "seed")}}
+    return model, summary
+
+
+def _training_callback(
+    settings: ExpertSettings,
+    curve: list[dict[str, float]],
+    start: float,
+    log: LogFn,
+    on_checkpoint: Callable[[Model], None] | None,
+    vecnorm: Any,
+    info: EnvInfo,
+) -> Any:
+    """An SB3 callback: records the learning curve, stops at the target, hands out checkpoints."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    stop_at_return, checkpoint_every = settings.stop_at_return, settings.checkpoint_every
 
     class Curve(BaseCallback):
-        """Records the learning curve; stops at the target return; writes checkpoints."""
-
         last_checkpoint = 0
         reached = False
 
@@ -95,39 +137,7 @@ def train_expert(
         def _on_step(self) -> bool:
             return not Curve.reached
 
-    algo.learn(total_timesteps=timesteps, callback=Curve())
-    train_seconds = time.perf_counter() - start
-    trained_steps = int(algo.num_timesteps)
-
-    model = export_policy(algo, vecnorm, info)
-    _check_export(algo, vecnorm, model)
-    expert_eps = run_episodes(
-        info, model, eval_episodes, seeds.EXPERT_EVALUATION_OFFSET + seed, deterministic=True
-    )
-    random_eps = run_episodes(
-        info, None, eval_episodes, seeds.RANDOM_EVALUATION_OFFSET + seed, deterministic=False
-    )
-    exp_r = np.array([e.total_return for e in expert_eps])
-    rnd_r = np.array([e.total_return for e in random_eps])
-    summary = {
-        "env_id": spec.env_id,
-        "env_kwargs": spec.kwargs,
-        "algorithm": "TRPO (sb3-contrib)",
-        "hyperparams": hyperparams,
-        "seed": seed,
-        "train_timesteps": trained_steps,
-        "max_timesteps": timesteps,
-        "stop_at_return": stop_at_return,
-        "train_seconds": round(train_seconds, 1),
-        "eval_episodes": eval_episodes,
-        "expert_return": float(exp_r.mean()),
-        "expert_return_std": float(exp_r.std()),
-        "random_return": float(rnd_r.mean()),
-        "random_return_std": float(rnd_r.std()),
-        "learning_curve": curve,
-    }
-    model.info = {"summary": {k: summary[k] for k in ("expert_return", "random_return", "seed")}}
-    return model, summary
+    return Curve()
 
 
 def build_trpo(

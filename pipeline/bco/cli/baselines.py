@@ -19,6 +19,7 @@ from bco.cli.common import (
     BatchOpt,
     DemoEpisodesOpt,
     EpochsOpt,
+    ExpertSummaryOpt,
     HiddenOpt,
     LrOpt,
     PatienceOpt,
@@ -39,10 +40,6 @@ DEFAULT_DEMOS = layout.DATA / "cartpole" / layout.DEMOS
 WithheldOpt = Annotated[
     Path | None,
     typer.Option(help="Withheld true actions [default: beside the demos]"),
-]
-ExpertSummaryOpt = Annotated[
-    Path | None,
-    typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
 ]
 
 

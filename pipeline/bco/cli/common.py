@@ -67,6 +67,11 @@ DemoEpisodesOpt = Annotated[
     int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
 ]
 
+ExpertSummaryOpt = Annotated[
+    Path | None,
+    typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
+]
+
 DEFAULT_HIDDEN = Architecture().describe()  # "linear"
 DEFAULT_ACTIVATION = Architecture().activation
 TRAIN = TrainConfig()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -17,6 +18,7 @@ from bco.cli.common import (
     BatchOpt,
     DemoEpisodesOpt,
     EpochsOpt,
+    ExpertSummaryOpt,
     HiddenOpt,
     LrOpt,
     PatienceOpt,
@@ -36,34 +38,49 @@ from bco.types import IterationRecord
 S = ImproveSettings
 
 
+def _opt(name: str) -> object:
+    return option(S, name)
+
+
+ExplorationOpt = Annotated[
+    Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
+]
+IdmOpt = Annotated[
+    Path | None, typer.Option(help="BCO(0)'s inverse model [default: beside --exploration]")
+]
+DemosOpt = Annotated[
+    Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
+]
+BudgetOpt = Annotated[int, typer.Option(help="Post-demo interaction budget; 0 = none.")]
+TargetOpt = Annotated[
+    float, typer.Option(help="Stop once an iteration scores this (normalized); 0 = never.")
+]
+IdmLrOpt = Annotated[float, typer.Option(help="Adam learning rate of the IDM refits.")]
+IdmBatchOpt = Annotated[int, typer.Option(help="Minibatch size of the IDM refits.")]
+RunOpt = Annotated[
+    Path | None, typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]")
+]
+MetricsOpt = Annotated[
+    Path | None,
+    typer.Option(help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"),
+]
+
+
 @app.command()
 def improve(
-    alpha: Annotated[float, option(S, "alpha")] = S.alpha,
-    exploration: Annotated[
-        Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
-    ] = layout.DATA / "cartpole" / layout.EXPLORATION,
-    inverse_model: Annotated[
-        Path | None, typer.Option(help="BCO(0)'s inverse model [default: beside --exploration]")
-    ] = None,
-    demos: Annotated[
-        Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
-    ] = None,
+    alpha: Annotated[float, _opt("alpha")] = S.alpha,
+    exploration: ExplorationOpt = layout.DATA / "cartpole" / layout.EXPLORATION,
+    inverse_model: IdmOpt = None,
+    demos: DemosOpt = None,
     demo_episodes: DemoEpisodesOpt = 0,
-    expert_summary: Annotated[
-        Path | None,
-        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
-    ] = None,
-    max_iterations: Annotated[int, option(S, "max_iterations")] = S.max_iterations,
-    patience: Annotated[int, option(S, "patience")] = S.patience,
-    max_post_interactions: Annotated[
-        int, typer.Option(help="Post-demo interaction budget; 0 = none.")
-    ] = 0,
-    target_score: Annotated[
-        float, typer.Option(help="Stop once an iteration scores this (normalized); 0 = never.")
-    ] = 0.0,
-    eval_episodes: Annotated[int, option(S, "eval_episodes")] = S.eval_episodes,
-    final_episodes: Annotated[int, option(S, "final_episodes")] = S.final_episodes,
-    final_seed: Annotated[int, option(S, "final_seed")] = S.final_seed,
+    expert_summary: ExpertSummaryOpt = None,
+    max_iterations: Annotated[int, _opt("max_iterations")] = S.max_iterations,
+    patience: Annotated[int, _opt("patience")] = S.patience,
+    max_post_interactions: BudgetOpt = 0,
+    target_score: TargetOpt = 0.0,
+    eval_episodes: Annotated[int, _opt("eval_episodes")] = S.eval_episodes,
+    final_episodes: Annotated[int, _opt("final_episodes")] = S.final_episodes,
+    final_seed: Annotated[int, _opt("final_seed")] = S.final_seed,
     hidden: HiddenOpt = DEFAULT_HIDDEN,
     activation: ActivationOpt = DEFAULT_ACTIVATION,
     lr: LrOpt = TRAIN.learning_rate,
@@ -71,26 +88,14 @@ def improve(
     max_epochs: EpochsOpt = TRAIN.max_epochs,
     policy_patience: PatienceOpt = TRAIN.patience,
     val_fraction: ValOpt = TRAIN.val_fraction,
-    idm_lr: Annotated[
-        float, typer.Option(help="Adam learning rate of the IDM refits.")
-    ] = TRAIN.learning_rate,
-    idm_batch_size: Annotated[
-        int, typer.Option(help="Minibatch size of the IDM refits.")
-    ] = TRAIN.batch_size,
-    refit_max_epochs: Annotated[int, option(S, "refit_max_epochs")] = S.refit_max_epochs,
-    refit_patience: Annotated[int, option(S, "refit_patience")] = S.refit_patience,
+    idm_lr: IdmLrOpt = TRAIN.learning_rate,
+    idm_batch_size: IdmBatchOpt = TRAIN.batch_size,
+    refit_max_epochs: Annotated[int, _opt("refit_max_epochs")] = S.refit_max_epochs,
+    refit_patience: Annotated[int, _opt("refit_patience")] = S.refit_patience,
     seed: SeedOpt = S.seed,
     workers: WorkersOpt = 0,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"),
-    ] = None,
-    metrics_out: Annotated[
-        Path | None,
-        typer.Option(
-            help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
-        ),
-    ] = None,
+    out: RunOpt = None,
+    metrics_out: MetricsOpt = None,
 ) -> None:
     """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
 
@@ -99,7 +104,8 @@ def improve(
     iteration table again as <metrics>.iterations.json for `dvc plots`.
     Example: bco improve --alpha 0.004 --exploration data/mountaincar/exploration.parquet
     """
-    from bco.stages.improve import run_bco_alpha
+    from bco.stages.improve import improve as run
+    from bco.stages.improve import summarize
 
     folder = exploration.parent
     t = io.read_transitions(exploration)
@@ -119,19 +125,12 @@ def improve(
         idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val_fraction),
     )
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
-
-        def report(row: IterationRecord) -> None:
-            advance(1)
-            info(
-                f"iteration {row.iteration:>3}: {row.post_demo_interactions:>8} post-demo "
-                f"interactions, score {row.normalized_score:.3f}, "
-                f"{row.changed_share:.1%} of inferred actions changed"
-            )
-
-        result, summary = run_bco_alpha(
+        result = run(
             t, idm, d, reference=reference, settings=settings, training=training,
-            model_hash=io.model_sha256, workers=workers, on_iteration=report,
+            model_hash=io.model_sha256, workers=workers,
+            on_iteration=lambda row: _report(row, advance),
         )  # fmt: skip
+    summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
     out = out or layout.bco_alpha_run(folder, alpha, d.n_episodes)
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
     written = _write_run(out, metrics_out, result, summary)
@@ -142,6 +141,15 @@ def improve(
         f"{final_episodes} episodes"
     )
     wrote(*written)
+
+
+def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:
+    advance(1)
+    info(
+        f"iteration {row.iteration:>3}: {row.post_demo_interactions:>8} post-demo "
+        f"interactions, score {row.normalized_score:.3f}, "
+        f"{row.changed_share:.1%} of inferred actions changed"
+    )
 
 
 def _write_run(

@@ -20,6 +20,7 @@ from bco.cli.common import (
     EnvKwargsOpt,
     EnvOpt,
     EpochsOpt,
+    ExpertSummaryOpt,
     HiddenOpt,
     LrOpt,
     PatienceOpt,
@@ -207,10 +208,7 @@ def evaluate(
     / layout.POLICY,
     episodes: Annotated[int, option(EvaluateSettings, "episodes")] = EvaluateSettings.episodes,
     seed: Annotated[int, option(EvaluateSettings, "seed")] = EvaluateSettings.seed,
-    expert_summary: Annotated[
-        Path | None,
-        typer.Option(help="Expert and random returns [default: data/experts/<domain>/expert.json]"),
-    ] = None,
+    expert_summary: ExpertSummaryOpt = None,
     stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
     workers: WorkersOpt = 0,
     out: Annotated[

@@ -28,7 +28,6 @@ from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import (
     Demos,
-    Evaluation,
     ExpertReference,
     InferredActions,
     IterationRecord,
@@ -313,13 +312,21 @@ class ImproveSummary:
 
 
 def summarize(
-    result: ImproveResult, *, alpha: float, demos: Demos, best: Evaluation, bco0: Evaluation
+    result: ImproveResult,
+    demos: Demos,
+    *,
+    settings: ImproveSettings,
+    reference: ExpertReference,
+    workers: int = 1,
 ) -> ImproveSummary:
-    """The run's metrics, from its iterations and the final evaluations of the best policy and
-    of BCO(0) on the same demos, under the same protocol."""
+    """The run's metrics: its iterations, and the final evaluation of its best policy and of
+    BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on)."""
+    final = EvaluateSettings(settings.final_episodes, settings.final_seed)
+    _, best = evaluate(result.best_policy, final, reference, workers=workers)
+    _, bco0 = evaluate(result.bco0_policy, final, reference, workers=workers)
     return ImproveSummary(
         env_id=demos.env.env_id,
-        alpha=alpha,
+        alpha=settings.alpha,
         demo_episodes=demos.n_episodes,
         pre_demo_interactions=result.pre_demo_interactions,
         interactions_per_iteration=result.interactions_per_iteration,
@@ -341,28 +348,3 @@ def summarize(
         random_return=best.random_return,
         normalized_score=best.normalized_score,
     )
-
-
-def run_bco_alpha(
-    exploration: Transitions,
-    inverse_model: Model,
-    demos: Demos,
-    *,
-    reference: ExpertReference,
-    settings: ImproveSettings,
-    training: ImproveTraining,
-    model_hash: ModelHash,
-    workers: int = 1,
-    on_iteration: Callable[[IterationRecord], None] | None = None,
-) -> tuple[ImproveResult, ImproveSummary]:
-    """BCO(alpha), then the final evaluation of its best policy and of BCO(0) on the same demos."""
-    result = improve(
-        exploration, inverse_model, demos, reference=reference, settings=settings,
-        training=training, model_hash=model_hash, workers=workers, on_iteration=on_iteration,
-    )  # fmt: skip
-    final = EvaluateSettings(settings.final_episodes, settings.final_seed)
-    _, best = evaluate(result.best_policy, final, reference, workers=workers)
-    # BCO(0) on the same demos, under the same protocol: what BCO(alpha) has to improve on.
-    _, bco0 = evaluate(result.bco0_policy, final, reference, workers=workers)
-    summary = summarize(result, alpha=settings.alpha, demos=demos, best=best, bco0=bco0)
-    return result, summary
