@@ -54,7 +54,8 @@ def test_every_command_is_registered():
 
 
 @pytest.mark.parametrize("command", COMMANDS)
-def test_help_documents_every_option(cli, command):
+def test_help_documents_every_option(cli, command, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "250")  # wide enough that no option name is wrapped
     r = cli(*command.split(), "--help")
     assert r.code == 0 and r.err == ""
     assert f"Usage: bco {command}" in " ".join(r.out.split())
@@ -122,9 +123,9 @@ def test_defaults_come_from_the_settings(command, name, expected):
     assert param.default == expected
 
 
-def test_option_help_is_the_settings_docstring(cli):
-    r = cli("improve", "--help")
-    assert "Episodes judging each iteration." in " ".join(r.out.split())
+def test_option_help_is_the_settings_docstring():
+    [param] = [p for p in _command("improve").params if p.name == "eval_episodes"]
+    assert param.help == "Episodes judging each iteration."
 
 
 def test_explore_in_an_empty_folder(cli, tmp_path, monkeypatch):
@@ -141,7 +142,10 @@ def test_explore_in_an_empty_folder(cli, tmp_path, monkeypatch):
 
 def test_bad_option_value_is_one_line(cli):
     r = cli("explore", "--steps", "-5")
-    assert r.code == 2 and r.err.strip() == "error: --steps must be positive, got -5"
+    assert r.code == 2 and r.err == (
+        "error: Invalid value for '--steps': Input should be greater than or equal to 1 "
+        "(see 'bco explore --help')\n"
+    )
 
 
 def test_version(cli):

@@ -29,6 +29,7 @@ INPUT_TRANSITION = "transition"
 ROLE_INVERSE_MODEL = "inverse_model"
 ROLE_POLICY = "policy"
 ROLE_EXPERT = "expert"
+ROLES_THAT_ACT = (ROLE_POLICY, ROLE_EXPERT)  # map states to actions; an inverse model does not
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,11 @@ import sys
 import click
 import typer
 
+try:  # typer >= 0.26 vendors click and raises its own copies of click's exceptions
+    from typer._click import exceptions as typer_click
+except ImportError:  # pragma: no cover - older typer: plain click
+    typer_click = click.exceptions  # type: ignore[assignment]
+
 # The command modules register their commands on the app when imported, in this order.
 from bco.cli import (  # noqa: F401
     analysis,
@@ -28,20 +33,48 @@ from bco.errors import BcoError
 __all__ = ["app", "main"]
 
 
+# typer 0.29 raises the exceptions of its own vendored click; plain click's are caught too,
+# for other typer releases and for click code typer calls.
+_USAGE_ERRORS = (typer_click.UsageError, click.exceptions.UsageError)
+_CLICK_ERRORS = (typer_click.ClickException, click.exceptions.ClickException)
+_ABORT = getattr(typer_click, "Abort", click.exceptions.Abort)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _usage_line(exc: typer_click.UsageError | click.exceptions.UsageError) -> str:
+    """`error: <what is wrong> (see 'bco <command> --help')`."""
+    command = exc.ctx.command_path if exc.ctx is not None else "bco"
+    return f"error: {_one_line(exc.format_message())} (see '{command} --help')"
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: user errors become one line on stderr and exit status 2."""
+    """Entry point: every user error becomes one `error:` line on stderr and exit status 2."""
     try:
         app(args=argv, prog_name="bco", standalone_mode=False)
     except BcoError as exc:
         if os.environ.get("BCO_DEBUG"):
             raise
-        typer.echo(f"error: {exc}", err=True)
-        sys.exit(2)
-    except click.exceptions.ClickException as exc:
-        exc.show()
-        sys.exit(exc.exit_code)
-    except click.exceptions.Abort:
+        _fail(f"error: {_one_line(str(exc))}")
+    except typer_click.NoArgsIsHelpError as exc:
+        typer.echo(exc.ctx.get_help() if exc.ctx is not None else exc.format_message())
+        sys.exit(0)
+    except _USAGE_ERRORS as exc:
+        _fail(_usage_line(exc))
+    except _CLICK_ERRORS as exc:
+        _fail(f"error: {_one_line(exc.format_message())}", exc.exit_code or 2)
+    except OSError as exc:
+        if os.environ.get("BCO_DEBUG"):
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(f"error: {where}{exc.strerror or exc}")
+    except (click.exceptions.Abort, _ABORT, KeyboardInterrupt):
         typer.echo("aborted", err=True)
         sys.exit(130)
-    except KeyboardInterrupt:
-        sys.exit(130)
+
+
+def _fail(line: str, code: int = 2) -> None:
+    typer.echo(line, err=True)
+    sys.exit(code)

@@ -8,14 +8,17 @@ import dataclasses
 import functools
 import inspect
 import itertools
+import math
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
+from bco import io
 from bco.errors import BcoError
-from bco.models import Architecture, TrainConfig
+from bco.models import Architecture, Model, TrainConfig
 
 
 @functools.cache
@@ -48,23 +51,58 @@ def option(cls: type, name: str, *flags: str, **extra: Any) -> Any:
     return typer.Option(*flags, help=doc(cls, name), **extra)
 
 
+# Bounds of the numeric options. Seeds stay below 2**31 so that seed + episode index fits every
+# integer type a seed passes through (gymnasium, numpy, parquet's int64).
+SEED_MAX = 2**31 - 1
+MANY = 10**6  # episodes, epochs, iterations: more than any run needs, far from overflow
+STEPS_MAX = 10**8  # environment steps of one run; beyond it the transitions would not fit memory
+BIG = 10**10  # interaction budgets
+
+
+def finite(
+    low: float | None = None, high: float | None = None, *, open_low: bool = False,
+    open_high: bool = False,
+) -> Callable[[float | None], float | None]:  # fmt: skip
+    """An option callback refusing NaN, infinities and values outside the given bounds."""
+
+    def check(value: float | None) -> float | None:
+        if value is None:
+            return value
+        if not math.isfinite(value):
+            raise typer.BadParameter(f"{value} is not a finite number")
+        if low is not None and (value < low or (open_low and value == low)):
+            raise typer.BadParameter(f"{value} must be {'>' if open_low else '>='} {low:g}")
+        if high is not None and (value > high or (open_high and value == high)):
+            raise typer.BadParameter(f"{value} must be {'<' if open_high else '<='} {high:g}")
+        return value
+
+    return check
+
+
 EnvOpt = Annotated[str, typer.Option("--env", help="Gymnasium environment id.")]
 EnvKwargsOpt = Annotated[
     str, typer.Option("--env-kwargs", help="Extra gymnasium.make kwargs as a JSON object.")
 ]
-SeedOpt = Annotated[int, typer.Option(help="Random seed; same seed and inputs, same bytes.")]
-WorkersOpt = Annotated[int, typer.Option(help="Worker processes for rollouts; 0 = one per core.")]
+SeedOpt = Annotated[
+    int, typer.Option(help="Random seed; same seed and inputs, same bytes.", min=0, max=SEED_MAX)
+]
+WorkersOpt = Annotated[
+    int, typer.Option(help="Worker processes for rollouts; 0 = one per core.", min=0, max=1024)
+]
 HiddenOpt = Annotated[
     str, typer.Option(help="Hidden layer sizes, comma-separated; 'linear' for a linear model.")
 ]
 ActivationOpt = Annotated[str, typer.Option(help="leaky_relu, relu or tanh.")]
-LrOpt = Annotated[float, option(TrainConfig, "learning_rate", "--lr")]
-BatchOpt = Annotated[int, option(TrainConfig, "batch_size")]
-EpochsOpt = Annotated[int, option(TrainConfig, "max_epochs")]
-PatienceOpt = Annotated[int, option(TrainConfig, "patience")]
-ValOpt = Annotated[float, option(TrainConfig, "val_fraction")]
+LEARNING_RATE = finite(0, 10, open_low=True)
+LrOpt = Annotated[float, option(TrainConfig, "learning_rate", "--lr", callback=LEARNING_RATE)]
+BatchOpt = Annotated[int, option(TrainConfig, "batch_size", min=1, max=10**7)]
+EpochsOpt = Annotated[int, option(TrainConfig, "max_epochs", min=1, max=MANY)]
+PatienceOpt = Annotated[int, option(TrainConfig, "patience", min=1, max=MANY)]
+ValOpt = Annotated[
+    float, option(TrainConfig, "val_fraction", callback=finite(0, 1, open_low=True, open_high=True))
+]
 DemoEpisodesOpt = Annotated[
-    int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.")
+    int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.", min=0, max=MANY)
 ]
 
 ExpertSummaryOpt = Annotated[
@@ -93,6 +131,13 @@ def train_config(lr: float, batch: int, epochs: int, patience: int, val: float) 
     return TrainConfig(
         learning_rate=lr, batch_size=batch, max_epochs=epochs, patience=patience, val_fraction=val
     )
+
+
+def write_model_and_metrics(outputs: io.Outputs, model: Model, metrics: dict[str, Any]) -> None:
+    """A trained model and its metrics JSON: both written, or neither."""
+    with outputs.staged() as (model_tmp, metrics_tmp):
+        io.write_model(model_tmp, model)
+        io.write_json(metrics_tmp, metrics)
 
 
 def wrote(*paths: Path) -> None:

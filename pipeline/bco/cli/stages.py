@@ -13,6 +13,9 @@ from bco.cli.app import app
 from bco.cli.common import (
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
+    MANY,
+    SEED_MAX,
+    STEPS_MAX,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -30,12 +33,13 @@ from bco.cli.common import (
     architecture,
     option,
     train_config,
+    write_model_and_metrics,
     wrote,
 )
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
-from bco.models import ROLE_INVERSE_MODEL
+from bco.models import ROLE_INVERSE_MODEL, ROLES_THAT_ACT
 from bco.stages.evaluate import EvaluateSettings
 from bco.stages.explore import ExploreSettings
 
@@ -46,7 +50,9 @@ CARTPOLE = layout.DATA / layout.domain_slug(DEFAULT_ENV_ID)
 def explore(
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
-    steps: Annotated[int, option(ExploreSettings, "steps")] = ExploreSettings.steps,
+    steps: Annotated[
+        int, option(ExploreSettings, "steps", min=1, max=STEPS_MAX)
+    ] = ExploreSettings.steps,
     seed: SeedOpt = ExploreSettings.seed,
     workers: WorkersOpt = 0,
     out: Annotated[
@@ -61,12 +67,13 @@ def explore(
     from bco.stages.explore import explore as run
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
-    out = out or layout.domain_folder(env) / layout.EXPLORATION
+    outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
     with progress_bar(f"explore {env}", steps) as advance:
         transitions = run(spec, ExploreSettings(steps, seed), workers=workers, progress=advance)
-    io.write_transitions(out, transitions)
+    with outputs.staged() as (tmp,):
+        io.write_transitions(tmp, transitions)
     info(f"{len(transitions)} transitions in {transitions.n_episodes} episodes of {env}")
-    wrote(out)
+    wrote(*outputs.paths)
 
 
 @app.command("fit-inverse-model")
@@ -100,19 +107,20 @@ def fit_inverse_model(
     indices = parse_indices(agent_features, data.env.obs_dim)
     arch = architecture(hidden, activation)
     cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    outputs = io.Outputs(
+        out or transitions.parent / layout.INVERSE_MODEL,
+        metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
+    )
     with progress_bar("fit inverse model", max_epochs) as advance:
         model, metrics = fit(
             data, indices, arch=arch, config=cfg, seed=seed,
             data_sha256=io.file_sha256(transitions), progress=lambda *_: advance(1),
         )  # fmt: skip
-    out = out or transitions.parent / layout.INVERSE_MODEL
-    metrics_out = metrics_out or layout.metrics_file(transitions.parent, "inverse_model")
-    io.write_model(out, model)
-    io.write_json(metrics_out, metrics)
+    write_model_and_metrics(outputs, model, metrics)
     acc = metrics.get("val_accuracy")
     extra = f", validation accuracy {acc:.3f}" if acc is not None else ""
     info(f"inverse model {arch.describe()}: validation loss {metrics['val_loss']:.4f}{extra}")
-    wrote(out, metrics_out)
+    wrote(*outputs.paths)
 
 
 @app.command("infer-demo-actions")
@@ -123,7 +131,9 @@ def infer_demo_actions(
         Path | None,
         typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
     ] = None,
-    iteration: Annotated[int, typer.Option(help="BCO iteration recorded in the audit file.")] = 0,
+    iteration: Annotated[
+        int, typer.Option(help="BCO iteration recorded in the audit file.", min=0, max=MANY)
+    ] = 0,
     episodes: DemoEpisodesOpt = 0,
     agent_features: Annotated[
         str | None,
@@ -154,13 +164,14 @@ def infer_demo_actions(
                 f"{model}: the inverse model sees features {list(m.input_indices)}, "
                 f"not the expected {list(expected)}"
             )
+    outputs = io.Outputs(out or demos.parent / layout.INFERRED)
     result = infer(
         d, m, model_sha256=io.file_sha256(model), iteration=iteration, demos_name=str(demos)
     )
-    out = out or demos.parent / layout.INFERRED
-    io.write_inferred(out, result)
+    with outputs.staged() as (tmp,):
+        io.write_inferred(tmp, result)
     info(f"{len(result.actions)} actions inferred, mean confidence {result.confidence.mean():.3f}")
-    wrote(out)
+    wrote(*outputs.paths)
 
 
 @app.command("behavioral-clone")
@@ -189,25 +200,30 @@ def behavioral_clone(
     x = io.read_inferred(inferred)
     arch = architecture(hidden, activation)
     cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    outputs = io.Outputs(
+        out or inferred.parent / layout.POLICY,
+        metrics_out or layout.metrics_file(inferred.parent, "policy"),
+    )
     with progress_bar("behavioral cloning", max_epochs) as advance:
         model, metrics = clone(
             x.env, x.obs, x.actions, arch=arch, config=cfg, seed=seed,
             data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
         )  # fmt: skip
-    out = out or inferred.parent / layout.POLICY
-    metrics_out = metrics_out or layout.metrics_file(inferred.parent, "policy")
-    io.write_model(out, model)
-    io.write_json(metrics_out, metrics)
+    write_model_and_metrics(outputs, model, metrics)
     info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")
-    wrote(out, metrics_out)
+    wrote(*outputs.paths)
 
 
 @app.command()
 def evaluate(
     policy: Annotated[Path, typer.Option(help="Policy to evaluate (safetensors).")] = CARTPOLE
     / layout.POLICY,
-    episodes: Annotated[int, option(EvaluateSettings, "episodes")] = EvaluateSettings.episodes,
-    seed: Annotated[int, option(EvaluateSettings, "seed")] = EvaluateSettings.seed,
+    episodes: Annotated[
+        int, option(EvaluateSettings, "episodes", min=1, max=MANY)
+    ] = EvaluateSettings.episodes,
+    seed: Annotated[
+        int, option(EvaluateSettings, "seed", min=0, max=SEED_MAX)
+    ] = EvaluateSettings.seed,
     expert_summary: ExpertSummaryOpt = None,
     stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
     workers: WorkersOpt = 0,
@@ -224,23 +240,28 @@ def evaluate(
     """Average return over many episodes and the score normalised to random = 0, expert = 1."""
     from bco.stages.evaluate import evaluate as run
 
-    model = io.read_model(policy)
+    model = io.read_model(policy, role=ROLES_THAT_ACT)
     reference = io.read_reference(expert_summary or layout.expert_summary(model.env.env_id))
     settings = EvaluateSettings(episodes, seed, deterministic=not stochastic)
+    extra = () if mcap_out is None else (mcap_out,)
+    outputs = io.Outputs(
+        out or policy.parent / layout.RETURNS,
+        metrics_out or layout.metrics_file(policy.parent, "evaluate"),
+        *extra,
+    )
     with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
         table, result = run(model, settings, reference, workers=workers, progress=advance)
     metrics = {**result.to_dict(), "policy_sha256": io.file_sha256(policy)}
-    out = out or policy.parent / layout.RETURNS
-    metrics_out = metrics_out or layout.metrics_file(policy.parent, "evaluate")
-    io.write_returns(out, table)
-    io.write_json(metrics_out, metrics)
-    if mcap_out is not None:
-        from bco.io.mcap import episodes_stream, write_mcap
+    with outputs.staged() as tmps:
+        io.write_returns(tmps[0], table)
+        io.write_json(tmps[1], metrics)
+        if mcap_out is not None:
+            from bco.io.mcap import episodes_stream, write_mcap
 
-        write_mcap(mcap_out, episodes_stream(model.env, table.episodes), f"bco evaluate {policy}")
-        wrote(mcap_out)
+            stream = episodes_stream(model.env, table.episodes)
+            write_mcap(tmps[2], stream, f"bco evaluate {policy}")
     info(
         f"mean return {result.mean_return:.2f} +/- {result.stderr_return:.2f} over "
         f"{episodes} episodes; normalized score {result.normalized_score:.3f}"
     )
-    wrote(out, metrics_out)
+    wrote(*outputs.paths)

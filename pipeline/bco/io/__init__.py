@@ -8,6 +8,7 @@ The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models`
 
 from bco.io.experts import read_reference, save_expert
 from bco.io.files import (
+    Outputs,
     atomic_dir,
     atomic_path,
     file_sha256,
@@ -36,6 +37,7 @@ from bco.io.tables import (
 )
 
 __all__ = [
+    "Outputs",
     "atomic_dir",
     "atomic_path",
     "file_sha256",

@@ -7,6 +7,7 @@ write succeeded, so a failed stage leaves no partial artifact behind.
 from __future__ import annotations
 
 import contextlib
+import glob
 import hashlib
 import json
 import os
@@ -18,16 +19,91 @@ from typing import Any
 
 from bco.errors import BcoError
 
+# Temporary files and folders are named .<target>.bco-<pid>-<random>.tmp beside their target, so
+# that a later write to the same target can tell its own leftovers (a process killed mid-write)
+# from another live writer's: a leftover whose process is gone is removed.
+_TMP_MARK = ".bco-"
+_TMP_SUFFIX = ".tmp"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _tmp_prefix(path: Path) -> str:
+    return f".{path.name}{_TMP_MARK}{os.getpid()}-"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's live process
+    return True
+
+
+def remove_stale_temporaries(path: Path) -> list[Path]:
+    """Remove leftovers of earlier, killed writes to `path`; returns what was removed."""
+    removed = []
+    if not path.parent.is_dir():
+        return removed
+    for candidate in path.parent.glob(f".{glob.escape(path.name)}{_TMP_MARK}*{_TMP_SUFFIX}"):
+        pid_text = candidate.name[len(path.name) + 1 + len(_TMP_MARK) :].split("-", 1)[0]
+        if not pid_text.isdigit() or _alive(int(pid_text)):
+            continue
+        if candidate.is_dir() and not candidate.is_symlink():
+            shutil.rmtree(candidate, ignore_errors=True)
+        else:
+            candidate.unlink(missing_ok=True)
+        removed.append(candidate)
+    return removed
+
+
+def check_output(path: Path | str, *, folder: bool = False) -> Path:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    A file output must not be an existing folder; no existing ancestor may be a file; the
+    nearest existing ancestor must be writable."""
+    path = Path(path)
+    what = "folder" if folder else "file"
+    if path.is_dir() and not folder:
+        raise BcoError(f"{path}: is a folder; give a file path for this output")
+    if path.exists() and folder and not path.is_dir():
+        raise BcoError(f"{path}: is a file; give a folder path for this output")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise BcoError(f"{path}: cannot create the output {what}: {parent} is a file")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise BcoError(f"{path}: cannot create the output {what}: {parent} is not writable")
+            break
+    return path
+
+
+def _make_parent(path: Path) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise BcoError(f"{path}: cannot create its folder: a file stands in the way") from None
+
 
 @contextlib.contextmanager
 def atomic_path(path: Path | str) -> Iterator[Path]:
-    """Yield a temporary path beside `path`; rename it into place only if the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    """Yield a temporary path beside `path`; rename it into place only if the block succeeds.
+
+    The file gets the mode the umask gives (0644 by default), not mkstemp's 0600."""
+    path = check_output(path)
+    _make_parent(path)
+    remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
+        os.chmod(tmp_path, 0o666 & ~_umask())
         yield tmp_path
         os.replace(tmp_path, path)
     finally:
@@ -37,19 +113,80 @@ def atomic_path(path: Path | str) -> Iterator[Path]:
 @contextlib.contextmanager
 def atomic_dir(path: Path | str) -> Iterator[Path]:
     """Yield a temporary folder beside `path`; it replaces `path` only if the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    path = check_output(path, folder=True)
+    _make_parent(path)
+    remove_stale_temporaries(path)
+    tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent))
     try:
+        os.chmod(tmp, 0o777 & ~_umask())
         yield tmp
-        if path.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
-            os.replace(path, old / path.name)
-            shutil.rmtree(old)
-        os.replace(tmp, path)
+        _replace_dir(tmp, path)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+
+
+def _replace_dir(tmp: Path, path: Path) -> None:
+    if path.exists():
+        old = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent))
+        os.replace(path, old / path.name)
+        shutil.rmtree(old)
+    os.replace(tmp, path)
+
+
+class Outputs:
+    """A stage's outputs, written all or nothing.
+
+    Created before the work: checks every path (so a bad one fails before minutes of compute).
+    `staged()` yields a temporary path beside each output; only when the block succeeds are they
+    renamed into place, so a failure leaves none of them behind (and no older version is mixed
+    with newer ones)."""
+
+    def __init__(self, *files: Path | str, folders: tuple[Path | str, ...] = ()) -> None:
+        self.files = [check_output(f) for f in files]
+        self.folders = [check_output(f, folder=True) for f in folders]
+        paths = [*self.files, *self.folders]
+        if len(set(paths)) != len(paths):
+            raise BcoError(f"two outputs share one path: {[str(p) for p in paths]}")
+
+    @property
+    def paths(self) -> list[Path]:
+        return [*self.files, *self.folders]
+
+    @contextlib.contextmanager
+    def staged(self) -> Iterator[list[Path]]:
+        """Temporary paths in the order of the outputs (files, then folders)."""
+        with contextlib.ExitStack() as stack:
+            tmps = [stack.enter_context(_staging(p, folder=False)) for p in self.files]
+            tmps += [stack.enter_context(_staging(p, folder=True)) for p in self.folders]
+            yield tmps
+            for tmp, path in zip(tmps, self.paths, strict=True):
+                if path in self.folders:
+                    _replace_dir(tmp, path)
+                else:
+                    os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def _staging(path: Path, *, folder: bool) -> Iterator[Path]:
+    """A temporary sibling of `path` (a file, or a folder) removed unless renamed into place."""
+    _make_parent(path)
+    remove_stale_temporaries(path)
+    if folder:
+        tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent))
+        os.chmod(tmp, 0o777 & ~_umask())
+    else:
+        fd, name = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
+        os.chmod(tmp, 0o666 & ~_umask())
+    try:
+        yield tmp
+    finally:
+        if tmp.is_dir():
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            tmp.unlink(missing_ok=True)
 
 
 def write_json(path: Path | str, data: dict[str, Any] | list[Any]) -> None:

@@ -18,6 +18,7 @@ from bco import __version__
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.io.files import atomic_path, require_file
+from bco.io.schemas import ModelHeader, validated
 from bco.io.tables import SCHEMA_VERSION
 from bco.models import Architecture, Model
 
@@ -66,8 +67,12 @@ def model_bytes(m: Model) -> bytes:
     return save(tensors, metadata={"bco": json.dumps(header, sort_keys=True)})
 
 
-def read_model(path: Path | str, role: str | None = None) -> Model:
-    """Load a model without executing anything from the file; refuse anything else."""
+def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> Model:
+    """Load a model without executing anything from the file; refuse anything else.
+
+    `role` (one or several) is what the command is about to use the model as. The header is
+    checked against its declared schema, the tensors against the header: names, shapes (every
+    layer's, from the architecture and the spaces) and finiteness."""
     path = require_file(path, "model")
     try:
         with safe_open(str(path), framework="numpy") as f:
@@ -79,48 +84,74 @@ def read_model(path: Path | str, role: str | None = None) -> Model:
         ) from None
     if raw is None:
         raise BcoError(f"{path}: a safetensors file without bco metadata, not a bco model")
-    header = json.loads(raw)
-    if header.get("format") != MODEL_FORMAT:
-        raise BcoError(f"{path}: not a bco model (format {header.get('format')!r})")
-    if role is not None and header["role"] != role:
-        raise BcoError(f"{path}: expected a {role.replace('_', ' ')}, found a {header['role']}")
     try:
-        layers = [
-            (tensors[f"layers.{i}.weight"], tensors[f"layers.{i}.bias"])
-            for i in range(int(header["n_layers"]))
-        ]
-        model = Model(
-            role=header["role"],
-            env=EnvInfo.from_dict(header["env"]),
-            architecture=Architecture(
-                hidden=tuple(header["architecture"]["hidden"]),
-                activation=header["architecture"]["activation"],
-            ),
-            input_kind=header["input_kind"],
-            input_indices=tuple(int(i) for i in header["input_indices"]),
-            input_mean=tensors["input.mean"],
-            input_std=tensors["input.std"],
-            layers=layers,
-            log_std=tensors.get("head.log_std"),
-            input_clip=header.get("input_clip"),
-            info=header.get("info", {}),
-        )
-    except KeyError as exc:
-        raise BcoError(f"{path}: bco model is missing {exc}") from None
-    if model.layers[0][0].shape[1] != model.input_dim:
-        raise BcoError(f"{path}: first layer does not match the declared input features")
-    bad = [i for i in model.input_indices if not 0 <= i < model.env.obs_dim]
-    if bad:
-        raise BcoError(
-            f"{path}: agent-specific indices {bad} do not exist in its "
-            f"{model.env.obs_dim}-dim observation"
-        )
-    n_in = model.input_dim
-    for name, value in (("input.mean", model.input_mean), ("input.std", model.input_std)):
-        if value.shape != (n_in,):
-            raise BcoError(f"{path}: normalisation {name} has shape {value.shape}, not ({n_in},)")
-        if not np.isfinite(value).all():
-            raise BcoError(f"{path}: normalisation {name} holds NaN or infinite values")
+        data = json.loads(raw)
+    except json.JSONDecodeError:
+        raise BcoError(f"{path}: the model's bco metadata is not valid JSON") from None
+    if isinstance(data, dict) and data.get("format") != MODEL_FORMAT:
+        raise BcoError(f"{path}: not a bco model (format {data.get('format')!r})")
+    header = validated(ModelHeader, data, path, "model metadata")
+    roles = (role,) if isinstance(role, str) else role
+    if roles is not None and header.role not in roles:
+        wanted = " or ".join(r.replace("_", " ") for r in roles)
+        raise BcoError(f"{path}: expected a {wanted}, found a {header.role.replace('_', ' ')}")
+    model = Model(
+        role=header.role,
+        env=EnvInfo.from_dict(data["env"]),
+        architecture=Architecture(
+            hidden=tuple(header.architecture.hidden), activation=header.architecture.activation
+        ),
+        input_kind=header.input_kind,
+        input_indices=tuple(header.input_indices),
+        input_mean=_tensor(tensors, "input.mean", path),
+        input_std=_tensor(tensors, "input.std", path),
+        layers=[
+            (
+                _tensor(tensors, f"layers.{i}.weight", path),
+                _tensor(tensors, f"layers.{i}.bias", path),
+            )
+            for i in range(header.n_layers)
+        ],
+        log_std=tensors.get("head.log_std"),
+        input_clip=data.get("input_clip"),  # as written: the model's bytes survive a rewrite
+        info=data.get("info", {}),
+    )
+    _check_tensors(model, path)
+    return model
+
+
+def _tensor(tensors: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray:
+    if name not in tensors:
+        raise BcoError(f"{path}: bco model is missing the tensor {name!r}")
+    value = tensors[name]
+    if not np.isfinite(value).all():
+        raise BcoError(f"{path}: tensor {name!r} holds NaN or infinite values")
+    return value
+
+
+def _check_tensors(model: Model, path: Path) -> None:
+    """Every tensor's shape follows from the architecture and the spaces; nothing else."""
+    space = model.env.action_space
+    sizes = [model.input_dim, *model.architecture.hidden, space.dim]
+    expected = {"input.mean": (model.input_dim,), "input.std": (model.input_dim,)}
+    for i in range(len(sizes) - 1):
+        expected[f"layers.{i}.weight"] = (sizes[i + 1], sizes[i])
+        expected[f"layers.{i}.bias"] = (sizes[i + 1],)
+    found = {"input.mean": model.input_mean, "input.std": model.input_std}
+    for i, (w, b) in enumerate(model.layers):
+        found[f"layers.{i}.weight"], found[f"layers.{i}.bias"] = w, b
+    if not space.is_discrete:
+        if model.log_std is None:
+            raise BcoError(f"{path}: a continuous-action model needs the tensor 'head.log_std'")
+        expected["head.log_std"] = (space.dim,)
+        found["head.log_std"] = _tensor({"head.log_std": model.log_std}, "head.log_std", path)
+    elif model.log_std is not None:
+        raise BcoError(f"{path}: a discrete-action model has a 'head.log_std' tensor")
+    for name, shape in expected.items():
+        if tuple(found[name].shape) != shape:
+            raise BcoError(
+                f"{path}: tensor {name!r} has shape {tuple(found[name].shape)}, but the "
+                f"architecture and spaces in its header need {shape}"
+            )
     if not (model.input_std > 0).all():
         raise BcoError(f"{path}: normalisation input.std has values <= 0")
-    return model

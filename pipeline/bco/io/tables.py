@@ -21,6 +21,7 @@ from bco import __version__
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.io.files import atomic_path, require_file
+from bco.io.schemas import TableMeta, validated
 from bco.types import (
     DemoActions,
     Demos,
@@ -80,14 +81,26 @@ class _Loaded:
     meta: dict[str, Any]
     env: EnvInfo
 
+    def _plain(self, name: str, kind: str, test: Any) -> pa.Array:
+        col = self.table.column(name).combine_chunks()
+        if pa.types.is_dictionary(col.type) or not test(col.type):
+            raise BcoError(f"{self.path}: column {name!r} must hold {kind}, found {col.type}")
+        if col.null_count:
+            raise BcoError(f"{self.path}: column {name!r} has {col.null_count} missing values")
+        return col
+
     def ints(self, name: str) -> np.ndarray:
-        return self.table.column(name).to_numpy().astype(np.int64)
+        col = self._plain(name, "integers", pa.types.is_integer)
+        return col.to_numpy().astype(np.int64)
 
     def bools(self, name: str) -> np.ndarray:
-        return self.table.column(name).to_numpy().astype(bool)
+        return self._plain(name, "booleans", pa.types.is_boolean).to_numpy(zero_copy_only=False)
 
-    def floats(self, name: str) -> np.ndarray:
-        values = self.table.column(name).to_numpy().astype(np.float32)
+    def floats(self, name: str, dtype: Any = np.float32) -> np.ndarray:
+        col = self._plain(
+            name, "numbers", lambda t: pa.types.is_floating(t) or pa.types.is_integer(t)
+        )
+        values = col.to_numpy(zero_copy_only=False).astype(dtype)
         check_finite(self.path, name, values)
         return values
 
@@ -139,16 +152,14 @@ def _load(path: Path | str, schema: str, required: list[str]) -> _Loaded:
     raw = (table.schema.metadata or {}).get(META_KEY)
     if raw is None:
         raise BcoError(f"{path}: not a bco artifact (no 'bco' metadata); expected a {what} file")
-    try:
-        meta = json.loads(raw)
-    except json.JSONDecodeError:
-        raise BcoError(f"{path}: corrupt 'bco' metadata") from None
+    meta = _metadata(raw, path)
     found = meta.get("schema")
     if found != schema:
         raise BcoError(f"{path}: expected a {what} file ({schema}), found {found}")
-    if meta.get("schema_version", 0) > SCHEMA_VERSION:
+    declared = validated(TableMeta, meta, path, "bco metadata")
+    if declared.schema_version > SCHEMA_VERSION:
         raise BcoError(
-            f"{path}: schema version {meta['schema_version']} is newer than this bco "
+            f"{path}: schema version {declared.schema_version} is newer than this bco "
             f"understands ({SCHEMA_VERSION}); upgrade bco"
         )
     missing = [c for c in required if c not in table.column_names]
@@ -156,6 +167,39 @@ def _load(path: Path | str, schema: str, required: list[str]) -> _Loaded:
         raise BcoError(f"{path}: missing columns {missing} for a {what} file")
     env = EnvInfo.from_dict(meta["env"])
     return _Loaded(path, table, meta, env)
+
+
+def _metadata(raw: bytes, path: Path) -> dict[str, Any]:
+    try:
+        meta = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise BcoError(f"{path}: corrupt 'bco' metadata (not JSON)") from None
+    if not isinstance(meta, dict):
+        raise BcoError(f"{path}: 'bco' metadata must be a JSON object, found {type(meta).__name__}")
+    return meta
+
+
+def check_frames(path: Path, episode_index: np.ndarray, frame_index: np.ndarray, what: str) -> None:
+    """Each episode's rows are contiguous and numbered 0, 1, 2, ... in file order."""
+    if len(episode_index) == 0:
+        raise BcoError(f"{path}: the {what} file has no rows")
+    starts = np.flatnonzero(np.concatenate([[True], episode_index[1:] != episode_index[:-1]]))
+    episodes = episode_index[starts]
+    if len(np.unique(episodes)) != len(episodes):
+        again = episodes[np.flatnonzero(np.unique(episodes, return_counts=True)[1] > 1)[0]]
+        raise BcoError(
+            f"{path}: the rows of episode {int(again)} are not contiguous (or the episode "
+            "index repeats); sort the rows by episode, then frame"
+        )
+    expected = np.arange(len(frame_index)) - np.repeat(starts, np.diff([*starts, len(frame_index)]))
+    wrong = np.flatnonzero(frame_index != expected)
+    if len(wrong):
+        row = int(wrong[0])
+        raise BcoError(
+            f"{path}: episode {int(episode_index[row])} has frame {int(frame_index[row])} at "
+            f"row {row} where frame {int(expected[row])} belongs; frames must run 0, 1, 2, ... "
+            "in file order (duplicated or shuffled rows?)"
+        )
 
 
 def schema_of(path: Path | str) -> str:
@@ -208,6 +252,7 @@ def write_transitions(path: Path | str, t: Transitions) -> None:
 def read_transitions(path: Path | str) -> Transitions:
     f = _load(path, EXPLORATION, _TRANSITION_COLUMNS)
     d = f.env.obs_dim
+    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "transitions")
     return Transitions(
         env=f.env,
         episode_index=f.ints("episode_index"),
@@ -261,6 +306,7 @@ def read_demos(path: Path | str) -> Demos:
         truncated=f.bools("truncated"),
         meta=f.meta,
     )
+    check_frames(f.path, demos.episode_index, demos.frame_index, "demos")
     if len(demos.transition_rows()[0]) == 0:
         raise BcoError(f"{f.path}: the demonstrations hold no transition (episodes of one frame)")
     return demos
@@ -277,6 +323,7 @@ def write_demo_actions(path: Path | str, a: DemoActions) -> None:
 
 def read_demo_actions(path: Path | str) -> DemoActions:
     f = _load(path, DEMO_ACTIONS, ["episode_index", "frame_index", "action"])
+    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "demo actions")
     return DemoActions(
         env=f.env,
         episode_index=f.ints("episode_index"),
@@ -314,6 +361,7 @@ def read_inferred(path: Path | str) -> InferredActions:
     required = ["episode_index", "frame_index", OBS, NEXT_OBS, "action", "confidence"]
     f = _load(path, INFERRED, [*required, "bco_iteration"])
     d = f.env.obs_dim
+    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "inferred actions")
     discrete = f.env.action_space.is_discrete
     extra = "action.probs" if discrete else "action.std"
     if extra not in f.table.column_names:
@@ -353,7 +401,7 @@ def read_returns(path: Path | str) -> EpisodeReturns:
     return EpisodeReturns(
         env=f.env,
         seeds=f.ints("seed"),
-        returns=f.table.column("return").to_numpy().astype(np.float64),
+        returns=f.floats("return", np.float64),
         lengths=f.ints("length"),
         meta=f.meta,
     )

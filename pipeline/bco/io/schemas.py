@@ -1,0 +1,112 @@
+"""Declared schemas of the metadata bco files carry (parquet tables, model headers), checked on
+every read with pydantic: a file that does not match is refused with one line naming the key."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from bco.errors import BcoError
+
+
+class _Schema(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=False)
+
+
+class ActionSpaceMeta(_Schema):
+    kind: Literal["discrete", "continuous"]
+    n: int = Field(ge=0)
+    low: list[float]
+    high: list[float]
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ActionSpaceMeta:
+        if self.kind == "discrete" and (self.n < 1 or self.low or self.high):
+            raise ValueError("a discrete space has n >= 1 and no bounds")
+        if self.kind == "continuous":
+            if not self.low or len(self.low) != len(self.high):
+                raise ValueError("a continuous space has as many low as high bounds (>= 1)")
+            if any(lo > hi for lo, hi in zip(self.low, self.high, strict=True)):
+                raise ValueError("a low bound is above its high bound")
+        return self
+
+
+class EnvMeta(_Schema):
+    env_id: str = Field(min_length=1)
+    env_kwargs: dict[str, Any] = Field(default_factory=dict)
+    obs_dim: int = Field(ge=1)
+    action_space: ActionSpaceMeta
+    max_episode_steps: int | None = Field(default=None, ge=1)
+    dt: float = Field(default=1.0, gt=0)
+
+    @field_validator("dt")
+    @classmethod
+    def _finite(cls, value: float) -> float:
+        if not math.isfinite(value):
+            raise ValueError("must be finite")
+        return value
+
+
+class TableMeta(_Schema):
+    """The 'bco' key of a parquet file's metadata."""
+
+    schema_name: str = Field(alias="schema")
+    schema_version: int = Field(ge=0)
+    env: EnvMeta
+
+
+class ArchitectureMeta(_Schema):
+    hidden: list[int]
+    activation: Literal["leaky_relu", "relu", "tanh"]
+
+    @field_validator("hidden")
+    @classmethod
+    def _positive(cls, value: list[int]) -> list[int]:
+        if any(h <= 0 for h in value):
+            raise ValueError("hidden layer sizes must be positive")
+        return value
+
+
+class ModelHeader(_Schema):
+    """The 'bco' entry of a model file's safetensors header."""
+
+    format: Literal["bco.model"]
+    schema_version: int = Field(ge=0)
+    role: Literal["inverse_model", "policy", "expert"]
+    env: EnvMeta
+    architecture: ArchitectureMeta
+    input_kind: Literal["state", "transition"]
+    input_indices: list[int]
+    input_clip: float | None = Field(default=None, gt=0)
+    n_layers: int = Field(ge=1)
+    info: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ModelHeader:
+        if self.n_layers != len(self.architecture.hidden) + 1:
+            raise ValueError("n_layers does not match the architecture's hidden layers")
+        bad = [i for i in self.input_indices if not 0 <= i < self.env.obs_dim]
+        if bad or not self.input_indices:
+            raise ValueError(
+                f"input indices {bad or '[]'} are not features of the "
+                f"{self.env.obs_dim}-dim observation"
+            )
+        if len(set(self.input_indices)) != len(self.input_indices):
+            raise ValueError("input indices repeat a feature")
+        return self
+
+
+def validated(schema: type[_Schema], data: Any, path: Path | str, what: str) -> Any:
+    """`data` checked against `schema`; a mismatch is one line naming the first bad key."""
+    if not isinstance(data, dict):
+        raise BcoError(f"{path}: {what} must be a JSON object, found {type(data).__name__}")
+    try:
+        return schema.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
+        raise BcoError(f"{path}: {what} {where}: {first['msg']}{more}") from None
