@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bco import methods
+from bco.errors import BcoError
 from bco.methods import EVALUATED
 from bco.types import DomainMetrics
 
@@ -308,6 +309,14 @@ def table1_markdown(tree: dict[str, DomainMetrics]) -> str:
 
 README_START = "<!-- bco report: start -->"
 README_END = "<!-- bco report: end -->"
+
+
+def with_report(body: str, text: str, name: str = "the file") -> str:
+    """A markdown document with `text` put between its report markers (e.g. the README)."""
+    first, last = body.find(README_START), body.find(README_END)
+    if first < 0 or last < first:
+        raise BcoError(f"{name}: add the lines {README_START} and {README_END} where the tables go")
+    return body[: first + len(README_START)] + "\n" + text.strip() + "\n" + body[last:]
 
 
 def report_markdown(results: dict[str, DomainResults], table1: str) -> str:

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from bco import config, io, layout
 from bco.cli.app import app
-from bco.cli.common import wrote
+from bco.cli.common import MANY, wrote
 from bco.cli.ui import info
 from bco.errors import BcoError
 
@@ -31,14 +33,15 @@ def score_inference(
     from bco.analysis.audit import score_inferred_actions
 
     true_actions = true_actions or inferred.parent / layout.WITHHELD_ACTIONS
+    outputs = io.Outputs(out or layout.metrics_file(inferred.parent, "inference"))
     metrics = score_inferred_actions(io.read_inferred(inferred), io.read_demo_actions(true_actions))
-    out = out or layout.metrics_file(inferred.parent, "inference")
-    io.write_json(out, metrics)
+    with outputs.staged() as (tmp,):
+        io.write_json(tmp, metrics)
     if "accuracy" in metrics:
         info(f"inferred actions match the true ones in {metrics['accuracy']:.1%} of transitions")
     else:
         info(f"inferred actions: mean absolute error {metrics['mae']:.4f}")
-    wrote(out)
+    wrote(*outputs.paths)
 
 
 @app.command()
@@ -54,7 +57,9 @@ def audit(
     without_true_actions: Annotated[
         bool, typer.Option("--without-true-actions", help="Do not look for true actions.")
     ] = False,
-    least: Annotated[int, typer.Option(help="How many least confident transitions to list.")] = 10,
+    least: Annotated[
+        int, typer.Option(help="How many least confident transitions to list.", min=0, max=MANY)
+    ] = 10,
     out: Annotated[
         Path | None, typer.Option(help="JSON report [default: audits/<path of the file>.json]")
     ] = None,
@@ -72,6 +77,8 @@ def audit(
     from bco.analysis.audit import audit_inferred_actions, audit_tables
     from bco.analysis.plots import audit_figure
 
+    out = out or layout.audit_report(inferred)
+    outputs = io.Outputs(out, plot or out.with_suffix(".png"))
     x = io.read_inferred(inferred)
     if true_actions is None and not without_true_actions:
         true_actions = io.nearest(inferred.parent, layout.WITHHELD_ACTIONS)
@@ -82,11 +89,11 @@ def audit(
     console = Console()  # the report is this command's output: stdout, unlike progress messages
     for table in audit_tables(report, f"{inferred} ({x.env.env_id}, iteration {x.bco_iteration})"):
         console.print(table)
-    out = out or layout.audit_report(inferred)
-    plot = plot or out.with_suffix(".png")
-    io.write_json(out, report)
-    io.write_png(plot, audit_figure(report))
-    wrote(out, plot)
+    figure = audit_figure(report)
+    with outputs.staged() as (json_tmp, png_tmp):
+        io.write_json(json_tmp, report)
+        io.write_png(png_tmp, figure)
+    wrote(*outputs.paths)
 
 
 @app.command()
@@ -107,7 +114,7 @@ def report(
     """Results from the metrics: every method's score and interactions, the paper's claims,
     seed sweeps and Table 1 as markdown; with --out-dir also the figures and DVC plot data."""
     from bco.analysis import report as rep
-    from bco.io.results import read_metrics_tree, replace_between_markers
+    from bco.io.results import read_metrics_tree
 
     demos_used = config.demos_used(config.load_params(params)) if params.is_file() else {}
     tree = read_metrics_tree(data)
@@ -116,28 +123,33 @@ def report(
     if not results and not table1:
         raise BcoError(f"{data}: no metrics found (run `dvc repro` first)")
     text = rep.report_markdown(results, table1)
-    typer.echo(text)
+    writers: dict[Path, Callable[[Path], None]] = {}
     if readme is not None:
-        replace_between_markers(readme, text, rep.README_START, rep.README_END)
-        wrote(readme)
+        body = rep.with_report(io.read_text(readme, "markdown"), text, str(readme))
+        writers[readme] = lambda tmp: io.write_text(tmp, body)
     if out_dir is not None:
-        wrote(*_write_report(out_dir, text, results))
+        writers.update(_report_files(out_dir, text, results))
+    outputs = io.Outputs(*writers)
+    typer.echo(text)
+    with outputs.staged() as tmps:
+        for tmp, write in zip(tmps, writers.values(), strict=True):
+            write(tmp)
+    wrote(*outputs.paths)
 
 
-def _write_report(out_dir: Path, text: str, results: dict) -> list[Path]:
-    """results.md, the DVC plot tables and the figures; returns what it wrote."""
+def _report_files(out_dir: Path, text: str, results: dict) -> dict[Path, Callable[[Path], None]]:
+    """results.md, the DVC plot tables and the figures, each with the call that writes it."""
     from bco.analysis import plots
     from bco.analysis.report import plot_rows
 
-    written = [out_dir / "results.md"]
-    io.write_text(written[0], text + "\n")
+    files: dict[Path, Callable[[Path], None]] = {
+        out_dir / "results.md": lambda tmp: io.write_text(tmp, text + "\n")
+    }
     rows = plot_rows(results)
     for name, table in rows.items():
-        written.append(out_dir / "plots" / f"{name}.json")
-        io.write_json(written[-1], table)
+        files[out_dir / "plots" / f"{name}.json"] = functools.partial(_json, table)
     if not results:
-        return written
-    figures = out_dir / "figures"
+        return files
     env_ids = {k: r.env_id for k, r in results.items()}
     drawn = {
         "interactions": plots.interactions_figure(results),
@@ -146,6 +158,13 @@ def _write_report(out_dir: Path, text: str, results: dict) -> list[Path]:
     }
     for name, fig in drawn.items():
         if fig is not None:
-            written.append(figures / f"{name}.png")
-            io.write_png(written[-1], fig)
-    return written
+            files[out_dir / "figures" / f"{name}.png"] = functools.partial(_png, fig)
+    return files
+
+
+def _json(table: Any, tmp: Path) -> None:
+    io.write_json(tmp, table)
+
+
+def _png(fig: Any, tmp: Path) -> None:
+    io.write_png(tmp, fig)

@@ -12,8 +12,11 @@ from bco import config, io, layout
 from bco.baselines.adversarial import AdversarialSettings
 from bco.cli.app import app
 from bco.cli.common import (
+    BIG,
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
+    LEARNING_RATE,
+    MANY,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -27,8 +30,11 @@ from bco.cli.common import (
     ValOpt,
     architecture,
     doc,
+    finite,
     option,
+    reference_for,
     train_config,
+    write_model_and_metrics,
     wrote,
 )
 from bco.cli.ui import info, progress_bar
@@ -76,17 +82,18 @@ def bc(
     a = io.read_demo_actions(true_actions)
     arch = architecture(hidden, activation)
     cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    outputs = io.Outputs(
+        out or layout.method_policy(demos.parent, "bc"),
+        metrics_out or layout.metrics_file(demos.parent, "bc"),
+    )
     with progress_bar("BC (true actions)", max_epochs) as advance:
         model, metrics = behavioral_cloning_baseline(
             d, a, arch=arch, config=cfg, seed=seed, data_sha256=io.file_sha256(true_actions),
             progress=lambda *_: advance(1),
         )  # fmt: skip
-    out = out or layout.method_policy(demos.parent, "bc")
-    metrics_out = metrics_out or layout.metrics_file(demos.parent, "bc")
-    io.write_model(out, model)
-    io.write_json(metrics_out, metrics)
+    write_model_and_metrics(outputs, model, metrics)
     info(f"BC policy {arch.describe()} on {metrics['samples']} true-action transitions")
-    wrote(out, metrics_out)
+    wrote(*outputs.paths)
 
 
 MethodArg = Annotated[str, typer.Argument(help=doc(A, "method"))]
@@ -96,13 +103,13 @@ GeneratorOpt = Annotated[
         help="TRPO settings, FILE:KEY [default: params.yaml:domains.<d>.expert.hyperparams]"
     ),
 ]
-TimestepsOpt = Annotated[int, option(A, "timesteps")]
-EvalEveryOpt = Annotated[int, option(A, "eval_every")]
-EvalEpisodesOpt = Annotated[int, option(A, "eval_episodes")]
+TimestepsOpt = Annotated[int, option(A, "timesteps", min=1, max=BIG)]
+EvalEveryOpt = Annotated[int, option(A, "eval_every", min=1, max=BIG)]
+EvalEpisodesOpt = Annotated[int, option(A, "eval_episodes", min=1, max=MANY)]
 DiscHiddenOpt = Annotated[str, option(A, "disc_hidden")]
-DiscLrOpt = Annotated[float, option(A, "disc_lr")]
-DiscEpochsOpt = Annotated[int, option(A, "disc_epochs")]
-FemDecayOpt = Annotated[float, option(A, "fem_decay")]
+DiscLrOpt = Annotated[float, option(A, "disc_lr", callback=LEARNING_RATE)]
+DiscEpochsOpt = Annotated[int, option(A, "disc_epochs", min=1, max=MANY)]
+FemDecayOpt = Annotated[float, option(A, "fem_decay", callback=finite(0, 1, open_high=True))]
 RewardSignOpt = Annotated[str, option(A, "reward_sign")]
 RewardFeaturesOpt = Annotated[
     str, typer.Option(help="Observation indices the reward sees, e.g. 0-26; 'all'.")
@@ -158,9 +165,12 @@ def imitate(
     true = None
     if NEEDS_ACTIONS[method]:
         true = io.read_demo_actions(true_actions or demos.parent / layout.WITHHELD_ACTIONS)
-    reference = io.read_reference(expert_summary or layout.expert_summary(d.env.env_id))
-    out = out or layout.method_policy(demos.parent, method)
+    reference = reference_for(d.env, expert_summary)
     metrics_out = metrics_out or layout.metrics_file(demos.parent, method)
+    outputs = io.Outputs(
+        out or layout.method_policy(demos.parent, method), metrics_out,
+        layout.curve_file(metrics_out),
+    )  # fmt: skip
     with progress_bar(f"{method} {d.env.env_id}", timesteps) as advance:
         done = [0]
 
@@ -171,13 +181,13 @@ def imitate(
         model, result = train_adversarial(
             settings, d, true, hyperparams=hyper, reference=reference, log=info, progress=step_to
         )
-    curve_out = layout.curve_file(metrics_out)
-    io.write_model(out, model)
-    io.write_json(metrics_out, result.metrics)
-    io.write_json(curve_out, {"curve": result.curve})
+    with outputs.staged() as (policy_tmp, metrics_tmp, curve_tmp):
+        io.write_model(policy_tmp, model)
+        io.write_json(metrics_tmp, result.metrics)
+        io.write_json(curve_tmp, {"curve": result.curve})
     m = result.metrics
     info(
         f"{method}: {m['post_demo_interactions']:,} post-demo interactions, last curve score "
         f"{m['final_curve_score']:.3f} ({m['train_seconds']} s)"
     )
-    wrote(out, metrics_out, curve_out)
+    wrote(*outputs.paths)

@@ -16,9 +16,18 @@ from typing import Annotated, Any
 
 import typer
 
-from bco import io
+from bco import io, layout
+from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig
+from bco.models import (
+    INPUT_STATE,
+    ROLES_THAT_ACT,
+    Architecture,
+    Model,
+    TrainConfig,
+    check_model_fits,
+)
+from bco.types import ExpertReference
 
 
 @functools.cache
@@ -138,6 +147,29 @@ def write_model_and_metrics(outputs: io.Outputs, model: Model, metrics: dict[str
     with outputs.staged() as (model_tmp, metrics_tmp):
         io.write_model(model_tmp, model)
         io.write_json(metrics_tmp, metrics)
+
+
+def reference_for(env: EnvInfo, path: Path | None) -> ExpertReference:
+    """The expert summary for `env` (default: the domain's committed one), refusing one that was
+    measured on another environment."""
+    path = path or layout.expert_summary(env.env_id)
+    reference = io.read_reference(path)
+    if reference.env_id is not None and reference.env_id != env.env_id:
+        raise BcoError(
+            f"{path}: an expert summary of {reference.env_id}, but the policy acts in "
+            f"{env.env_id}; pass that environment's expert.json as --expert-summary"
+        )
+    return reference
+
+
+def acting_model(path: Path) -> Model:
+    """A policy or expert from `path`, its header checked against the environment gymnasium
+    builds for it (a header claiming other spaces would act wrongly, not fail)."""
+    model = io.read_model(path, role=ROLES_THAT_ACT)
+    if model.input_kind != INPUT_STATE:
+        raise BcoError(f"{path}: a {model.role} that does not read states cannot act")
+    check_model_fits(model, model.env.spec.describe(), f"{model.env.env_id} as built", str(path))
+    return model
 
 
 def wrote(*paths: Path) -> None:

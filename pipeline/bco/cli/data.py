@@ -11,7 +11,18 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app, demos_app
-from bco.cli.common import EnvKwargsOpt, EnvOpt, SeedOpt, WorkersOpt, option, wrote
+from bco.cli.common import (
+    MANY,
+    STEPS_MAX,
+    EnvKwargsOpt,
+    EnvOpt,
+    SeedOpt,
+    WorkersOpt,
+    acting_model,
+    finite,
+    option,
+    wrote,
+)
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
@@ -31,9 +42,11 @@ def demos(
     env: Annotated[
         str, typer.Option(help="Environment, to find the default expert.")
     ] = DEFAULT_ENV_ID,
-    episodes: Annotated[int, option(DemoSettings, "episodes")] = DemoSettings.episodes,
+    episodes: Annotated[
+        int, option(DemoSettings, "episodes", min=1, max=MANY)
+    ] = DemoSettings.episodes,
     max_transitions: Annotated[
-        int | None, option(DemoSettings, "max_transitions")
+        int | None, option(DemoSettings, "max_transitions", min=1, max=STEPS_MAX)
     ] = DemoSettings.max_transitions,
     seed: SeedOpt = DemoSettings.seed,
     workers: WorkersOpt = 0,
@@ -56,20 +69,23 @@ def demos(
     from bco.stages.demos import record_demos
 
     expert_path = expert or layout.expert_policy(env)
-    model = io.read_model(expert_path, role=ROLE_EXPERT)
+    model = acting_model(expert_path)
+    if model.role != ROLE_EXPERT:
+        raise BcoError(f"{expert_path}: expected an expert, found a {model.role}")
     out = out or layout.domain_folder(model.env.env_id) / layout.DEMOS
-    actions_out = actions_out or out.parent / layout.WITHHELD_ACTIONS
+    outputs = io.Outputs(out, actions_out or out.parent / layout.WITHHELD_ACTIONS)
     settings = DemoSettings(episodes, max_transitions, seed)
     with progress_bar("demos", episodes) as advance:
         d, a = record_demos(model, settings, workers=workers, progress=advance)
     d.meta["expert_sha256"] = io.file_sha256(expert_path)
-    io.write_demos(out, d)
-    io.write_demo_actions(actions_out, a)
+    with outputs.staged() as (demos_tmp, actions_tmp):
+        io.write_demos(demos_tmp, d)
+        io.write_demo_actions(actions_tmp, a)
     info(
         f"{d.n_episodes} demonstrations, {len(a.actions)} transitions, "
         f"expert mean return {d.meta['expert_mean_return']:.1f}"
     )
-    wrote(out, actions_out)
+    wrote(*outputs.paths)
 
 
 @demos_app.command("import")
@@ -89,7 +105,11 @@ def demos_import(
         str, typer.Option(help="Field numbering the episodes; '' to split by --split-gap.")
     ] = "episode",
     split_gap: Annotated[
-        float, typer.Option(help="Without an episode field: a new episode after this many seconds.")
+        float,
+        typer.Option(
+            help="Without an episode field: a new episode after this many seconds.",
+            callback=finite(0),
+        ),
     ] = 0.0,
     out: Annotated[
         Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
@@ -105,11 +125,12 @@ def demos_import(
     names = [f.strip() for f in fields.split(",") if f.strip()]
     if not episode_field and split_gap <= 0:
         raise BcoError("without --episode-field, give --split-gap (seconds) to split episodes")
+    outputs = io.Outputs(out or layout.domain_folder(env) / layout.DEMOS)
     d = read_demos_mcap(mcap_file, info_env, topic, names, episode_field or None, split_gap or None)
-    out = out or layout.domain_folder(env) / layout.DEMOS
-    io.write_demos(out, d)
+    with outputs.staged() as (tmp,):
+        io.write_demos(tmp, d)
     info(f"{d.n_episodes} demonstrations, {len(d.obs)} states from {mcap_file}:{topic}")
-    wrote(out)
+    wrote(*outputs.paths)
 
 
 @app.command("export")
@@ -140,17 +161,18 @@ def export(
     if to == "mcap":
         from bco.io.mcap import stream_of, write_mcap
 
+        out = io.check_output(out or source.with_suffix(".mcap"))
         stream = stream_of(source)
-        out = out or source.with_suffix(".mcap")
         write_mcap(out, stream, str(source))
         info(f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)")
         wrote(out)
         return
     from bco.io.interop import trajectories_of, write_imitation, write_minari
 
+    if to == "imitation":
+        out = io.check_output(out or source.with_name(source.stem + ".imitation.parquet"))
     env, trajectories = trajectories_of(source)
     if to == "imitation":
-        out = out or source.with_name(source.stem + ".imitation.parquet")
         write_imitation(out, trajectories)
     else:
         slug = layout.domain_slug(env.env_id)

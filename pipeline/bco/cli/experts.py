@@ -9,7 +9,7 @@ import typer
 
 from bco import config, io, layout
 from bco.cli.app import expert_app
-from bco.cli.common import option, wrote
+from bco.cli.common import MANY, SEED_MAX, option, wrote
 from bco.cli.ui import info
 from bco.errors import BcoError
 from bco.experts import ExpertSettings
@@ -19,9 +19,11 @@ from bco.experts import ExpertSettings
 def expert_train(
     domain: Annotated[str, typer.Argument(help="Domain name in params.yaml (cartpole, ...).")],
     params: Annotated[Path, typer.Option(help="Params file holding the domain.")] = layout.PARAMS,
-    seed: Annotated[int | None, typer.Option(help="Training seed [default: from params]")] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="Training seed [default: from params]", min=0, max=SEED_MAX)
+    ] = None,
     eval_episodes: Annotated[
-        int, option(ExpertSettings, "eval_episodes")
+        int, option(ExpertSettings, "eval_episodes", min=1, max=MANY)
     ] = ExpertSettings.eval_episodes,
     out: Annotated[
         Path | None, typer.Option(help="Folder [default: data/experts/<domain>]")
@@ -46,14 +48,17 @@ def expert_train(
         checkpoint_every=int(float(expert_cfg.get("checkpoint_every", 0))),
     )
     out = out or layout.expert_folder(domain)
-    checkpoint = out / layout.EXPERT_CHECKPOINT
+    outputs = io.Outputs(out / layout.EXPERT_POLICY, out / layout.EXPERT_SUMMARY)
+    checkpoint = io.check_output(out / layout.EXPERT_CHECKPOINT)
     model, summary = train_expert(
         config.env_spec(dom), dict(expert_cfg["hyperparams"]), settings, log=info,
         on_checkpoint=lambda m: io.write_model(checkpoint, m),
     )  # fmt: skip
-    written = io.save_expert(out, model, summary)
+    with outputs.staged() as (policy_tmp, summary_tmp):
+        io.write_model(policy_tmp, model)
+        io.write_json(summary_tmp, summary)
     info(
         f"expert return {summary['expert_return']:.2f}, random {summary['random_return']:.2f} "
         f"after {summary['train_timesteps']} steps ({summary['train_seconds']} s)"
     )
-    wrote(*written)
+    wrote(*outputs.paths)

@@ -4,15 +4,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
+    BIG,
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
+    LEARNING_RATE,
+    MANY,
+    SEED_MAX,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -26,7 +30,9 @@ from bco.cli.common import (
     ValOpt,
     WorkersOpt,
     architecture,
+    finite,
     option,
+    reference_for,
     train_config,
     wrote,
 )
@@ -38,8 +44,8 @@ from bco.types import IterationRecord
 S = ImproveSettings
 
 
-def _opt(name: str) -> object:
-    return option(S, name)
+def _opt(name: str, **bounds: Any) -> Any:
+    return option(S, name, **bounds)
 
 
 ExplorationOpt = Annotated[
@@ -51,12 +57,21 @@ IdmOpt = Annotated[
 DemosOpt = Annotated[
     Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
 ]
-BudgetOpt = Annotated[int, typer.Option(help="Post-demo interaction budget; 0 = none.")]
-TargetOpt = Annotated[
-    float, typer.Option(help="Stop once an iteration scores this (normalized); 0 = never.")
+BudgetOpt = Annotated[
+    int, typer.Option(help="Post-demo interaction budget; 0 = none.", min=0, max=BIG)
 ]
-IdmLrOpt = Annotated[float, typer.Option(help="Adam learning rate of the IDM refits.")]
-IdmBatchOpt = Annotated[int, typer.Option(help="Minibatch size of the IDM refits.")]
+TargetOpt = Annotated[
+    float,
+    typer.Option(
+        help="Stop once an iteration scores this (normalized); 0 = never.", callback=finite()
+    ),
+]
+IdmLrOpt = Annotated[
+    float, typer.Option(help="Adam learning rate of the IDM refits.", callback=LEARNING_RATE)
+]
+IdmBatchOpt = Annotated[
+    int, typer.Option(help="Minibatch size of the IDM refits.", min=1, max=10**7)
+]
 RunOpt = Annotated[
     Path | None, typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]")
 ]
@@ -68,19 +83,19 @@ MetricsOpt = Annotated[
 
 @app.command()
 def improve(
-    alpha: Annotated[float, _opt("alpha")] = S.alpha,
+    alpha: Annotated[float, _opt("alpha", callback=finite(0, 100, open_low=True))] = S.alpha,
     exploration: ExplorationOpt = layout.DATA / "cartpole" / layout.EXPLORATION,
     inverse_model: IdmOpt = None,
     demos: DemosOpt = None,
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
-    max_iterations: Annotated[int, _opt("max_iterations")] = S.max_iterations,
-    patience: Annotated[int, _opt("patience")] = S.patience,
+    max_iterations: Annotated[int, _opt("max_iterations", min=1, max=MANY)] = S.max_iterations,
+    patience: Annotated[int, _opt("patience", min=1, max=MANY)] = S.patience,
     max_post_interactions: BudgetOpt = 0,
     target_score: TargetOpt = 0.0,
-    eval_episodes: Annotated[int, _opt("eval_episodes")] = S.eval_episodes,
-    final_episodes: Annotated[int, _opt("final_episodes")] = S.final_episodes,
-    final_seed: Annotated[int, _opt("final_seed")] = S.final_seed,
+    eval_episodes: Annotated[int, _opt("eval_episodes", min=1, max=MANY)] = S.eval_episodes,
+    final_episodes: Annotated[int, _opt("final_episodes", min=1, max=MANY)] = S.final_episodes,
+    final_seed: Annotated[int, _opt("final_seed", min=0, max=SEED_MAX)] = S.final_seed,
     hidden: HiddenOpt = DEFAULT_HIDDEN,
     activation: ActivationOpt = DEFAULT_ACTIVATION,
     lr: LrOpt = TRAIN.learning_rate,
@@ -90,8 +105,10 @@ def improve(
     val_fraction: ValOpt = TRAIN.val_fraction,
     idm_lr: IdmLrOpt = TRAIN.learning_rate,
     idm_batch_size: IdmBatchOpt = TRAIN.batch_size,
-    refit_max_epochs: Annotated[int, _opt("refit_max_epochs")] = S.refit_max_epochs,
-    refit_patience: Annotated[int, _opt("refit_patience")] = S.refit_patience,
+    refit_max_epochs: Annotated[
+        int, _opt("refit_max_epochs", min=1, max=MANY)
+    ] = S.refit_max_epochs,
+    refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
     seed: SeedOpt = S.seed,
     workers: WorkersOpt = 0,
     out: RunOpt = None,
@@ -112,7 +129,7 @@ def improve(
     idm = io.read_model(inverse_model or folder / layout.INVERSE_MODEL, role=ROLE_INVERSE_MODEL)
     d = io.read_demos(demos or folder / layout.DEMOS)
     d = d.first_episodes(demo_episodes) if demo_episodes else d
-    reference = io.read_reference(expert_summary or layout.expert_summary(d.env.env_id))
+    reference = reference_for(d.env, expert_summary)
     settings = ImproveSettings(
         alpha=alpha, max_iterations=max_iterations, patience=patience,
         max_post_interactions=max_post_interactions or None, target_score=target_score or None,
@@ -124,6 +141,12 @@ def improve(
         policy=train_config(lr, batch_size, max_epochs, policy_patience, val_fraction),
         idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val_fraction),
     )
+    metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
+    outputs = io.Outputs(
+        metrics_out,
+        layout.iterations_plot_file(metrics_out),
+        folders=(out or layout.bco_alpha_run(folder, alpha, d.n_episodes),),
+    )
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
         result = run(
             t, idm, d, reference=reference, settings=settings, training=training,
@@ -131,9 +154,7 @@ def improve(
             on_iteration=lambda row: _report(row, advance),
         )  # fmt: skip
     summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
-    out = out or layout.bco_alpha_run(folder, alpha, d.n_episodes)
-    metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
-    written = _write_run(out, metrics_out, result, summary)
+    written = _write_run(outputs, result, summary)
     info(
         f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
         f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
@@ -152,25 +173,23 @@ def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:
     )
 
 
-def _write_run(
-    out: Path, metrics_out: Path, result: ImproveResult, summary: ImproveSummary
-) -> tuple[Path, Path, Path]:
-    """The run folder (iterations, every iteration's audit file, the models), the iteration
-    table for DVC plots and the metrics; returns (run folder, metrics, plot data)."""
+def _write_run(outputs: io.Outputs, result: ImproveResult, summary: ImproveSummary) -> list[Path]:
+    """The metrics, the iteration table for DVC plots and the run folder (iterations, every
+    iteration's audit file, the models): all of them, or none."""
     env = result.final_policy.env
-    with io.atomic_dir(out) as tmp:
-        run_meta = {
-            "alpha": summary.alpha,
-            "demo_episodes": summary.demo_episodes,
-            "stop_reason": summary.stop_reason,
-        }
-        io.write_iterations(tmp / layout.ITERATIONS, env, result.rows, run_meta)
+    run_meta = {
+        "alpha": summary.alpha,
+        "demo_episodes": summary.demo_episodes,
+        "stop_reason": summary.stop_reason,
+    }
+    with outputs.staged() as (metrics_tmp, plots_tmp, run):
+        io.write_iterations(run / layout.ITERATIONS, env, result.rows, run_meta)
         for audit in result.inferred:
-            io.write_inferred(layout.iteration_audit(tmp, audit.bco_iteration), audit)
-        io.write_model(tmp / layout.POLICY_BEST, result.best_policy)
-        io.write_model(tmp / layout.POLICY_FINAL, result.final_policy)
-        io.write_model(tmp / layout.INVERSE_MODEL_FINAL, result.final_inverse_model)
-    plots_out = layout.iterations_plot_file(metrics_out)
-    io.write_json(plots_out, [row.to_dict() for row in result.rows])
-    io.write_json(metrics_out, summary.to_dict())
-    return out, metrics_out, plots_out
+            io.write_inferred(layout.iteration_audit(run, audit.bco_iteration), audit)
+        io.write_model(run / layout.POLICY_BEST, result.best_policy)
+        io.write_model(run / layout.POLICY_FINAL, result.final_policy)
+        io.write_model(run / layout.INVERSE_MODEL_FINAL, result.final_inverse_model)
+        io.write_json(plots_tmp, [row.to_dict() for row in result.rows])
+        io.write_json(metrics_tmp, summary.to_dict())
+    folder = outputs.folders[0]
+    return [folder, outputs.files[0], outputs.files[1]]

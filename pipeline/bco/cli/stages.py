@@ -30,8 +30,10 @@ from bco.cli.common import (
     SeedOpt,
     ValOpt,
     WorkersOpt,
+    acting_model,
     architecture,
     option,
+    reference_for,
     train_config,
     write_model_and_metrics,
     wrote,
@@ -39,7 +41,7 @@ from bco.cli.common import (
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
-from bco.models import ROLE_INVERSE_MODEL, ROLES_THAT_ACT
+from bco.models import ROLE_INVERSE_MODEL
 from bco.stages.evaluate import EvaluateSettings
 from bco.stages.explore import ExploreSettings
 
@@ -240,8 +242,8 @@ def evaluate(
     """Average return over many episodes and the score normalised to random = 0, expert = 1."""
     from bco.stages.evaluate import evaluate as run
 
-    model = io.read_model(policy, role=ROLES_THAT_ACT)
-    reference = io.read_reference(expert_summary or layout.expert_summary(model.env.env_id))
+    model = acting_model(policy)
+    reference = reference_for(model.env, expert_summary)
     settings = EvaluateSettings(episodes, seed, deterministic=not stochastic)
     extra = () if mcap_out is None else (mcap_out,)
     outputs = io.Outputs(

@@ -2,18 +2,20 @@
 the exports. Commands read through it, call a core, and write through it.
 
 The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models` (safetensors),
-`experts` (an expert's policy and summary), `results` (metrics for the report), `mcap` and
+`experts` (an expert's summary), `results` (metrics for the report), `mcap` and
 `interop` (MCAP, Minari, imitation). The names below are the ones commands and tests use most.
 """
 
-from bco.io.experts import read_reference, save_expert
+from bco.io.experts import read_reference
 from bco.io.files import (
     Outputs,
     atomic_dir,
     atomic_path,
+    check_output,
     file_sha256,
     nearest,
     read_json,
+    read_text,
     require_file,
     write_json,
     write_png,
@@ -40,6 +42,7 @@ __all__ = [
     "Outputs",
     "atomic_dir",
     "atomic_path",
+    "check_output",
     "file_sha256",
     "model_bytes",
     "model_sha256",
@@ -52,9 +55,9 @@ __all__ = [
     "read_model",
     "read_reference",
     "read_returns",
+    "read_text",
     "read_transitions",
     "require_file",
-    "save_expert",
     "schema_of",
     "write_demo_actions",
     "write_demos",

@@ -202,7 +202,12 @@ def write_text(path: Path | str, text: str) -> None:
 
 
 def read_text(path: Path | str, what: str) -> str:
-    return require_file(path, what).read_text()
+    """A text file's content; `what` names it in the refusal when it is missing."""
+    path = require_file(path, what)
+    try:
+        return path.read_text()
+    except UnicodeDecodeError:
+        raise BcoError(f"{path}: not a text ({what}) file") from None
 
 
 def read_json(path: Path | str, what: str = "JSON") -> dict[str, Any]:

@@ -7,8 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from bco import layout
-from bco.errors import BcoError
-from bco.io.files import atomic_path, read_json
+from bco.io.files import read_json
 from bco.methods import BCO0
 from bco.types import DomainMetrics
 
@@ -42,16 +41,3 @@ def read_sweep(path: Path) -> list[dict[str, Any]]:
     if not path.is_file():
         return []
     return list(read_json(path, "sweep").get("runs", []))
-
-
-def replace_between_markers(path: Path, text: str, start: str, end: str) -> None:
-    """Put `text` between the lines `start` and `end` of a markdown file (e.g. the README)."""
-    if not path.is_file():
-        raise BcoError(f"{path}: file not found")
-    body = path.read_text()
-    first, last = body.find(start), body.find(end)
-    if first < 0 or last < first:
-        raise BcoError(f"{path}: add the lines {start} and {end} where the tables go")
-    new = body[: first + len(start)] + "\n" + text.strip() + "\n" + body[last:]
-    with atomic_path(path) as tmp:
-        tmp.write_text(new)

@@ -99,6 +99,27 @@ class ModelHeader(_Schema):
         return self
 
 
+class ExpertSummary(_Schema):
+    """An expert's summary (expert.json): what normalises the scores."""
+
+    expert_return: float
+    random_return: float
+    env_id: str | None = None
+
+    @field_validator("expert_return", "random_return")
+    @classmethod
+    def _finite(cls, value: float) -> float:
+        if not math.isfinite(value):
+            raise ValueError("must be a finite number")
+        return value
+
+    @model_validator(mode="after")
+    def _apart(self) -> ExpertSummary:
+        if abs(self.expert_return - self.random_return) < 1e-9:
+            raise ValueError("expert and random returns are equal: scores cannot be normalised")
+        return self
+
+
 def validated(schema: type[_Schema], data: Any, path: Path | str, what: str) -> Any:
     """`data` checked against `schema`; a mismatch is one line naming the first bad key."""
     if not isinstance(data, dict):
