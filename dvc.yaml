@@ -25,6 +25,16 @@ artifacts:
     labels: [inverse-model, ant]
 
 stages:
+  # params.yaml against its schema (unknown keys, types, ranges) before any work: the first
+  # stages depend on its stamp, so a bad params file stops `dvc repro` here. The stamp's content
+  # is fixed, so a valid change of params reruns only the stages that use the changed value.
+  check-params:
+    cmd: bco check-params params.yaml --stamp data/params.checked
+    deps:
+      - params.yaml
+    outs:
+      - data/params.checked
+
   demos:
     foreach: ${domains}
     do:
@@ -34,6 +44,7 @@ stages:
         --seed ${item.demos.seed}
         --out data/${key}/demos.parquet --actions-out data/${key}/demo_actions.withheld.parquet
       deps:
+        - data/params.checked
         - data/experts/${key}/policy.safetensors
       outs:
         - data/${key}/demos.parquet
@@ -45,6 +56,8 @@ stages:
       cmd: >-
         bco explore --env ${item.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
         --out data/${key}/exploration.parquet
+      deps:
+        - data/params.checked
       outs:
         - data/${key}/exploration.parquet
 

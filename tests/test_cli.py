@@ -33,6 +33,7 @@ COMMANDS = [
     "export",
     "demos import",
     "expert train",
+    "check-params",
 ]
 
 

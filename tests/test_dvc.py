@@ -108,7 +108,7 @@ def test_repro_and_selective_rerun(tmp_path):
             "evaluate-bc",
             *(f"{kind}{m}" for m in ("gail", "gaifo", "fem") for kind in ("", "evaluate-")),
         )
-    } | {"improve-cartpole@0.01-1", "report"}
+    } | {"check-params", "improve-cartpole@0.01-1", "report"}
     assert (tmp_path / "reports" / "figures" / "interactions.png").is_file()
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
     for key in (
@@ -131,7 +131,7 @@ def test_repro_and_selective_rerun(tmp_path):
     params["bco_alpha"]["alphas"] = [0.01, 0.02]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status")
-    assert _ran(_dvc(tmp_path, "repro")) == {"improve-cartpole@0.02-1", "report"}
+    assert _ran(_dvc(tmp_path, "repro")) == {"check-params", "improve-cartpole@0.02-1", "report"}
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -147,6 +147,7 @@ def test_repro_and_selective_rerun(tmp_path):
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     # The final evaluation of BCO(alpha) follows the same protocol, so it reruns too; nothing else.
     assert _ran(_dvc(tmp_path, "repro")) == {
+        "check-params",
         "evaluate@cartpole",
         "evaluate-bc@cartpole",
         "evaluate-gail@cartpole",
@@ -156,3 +157,23 @@ def test_repro_and_selective_rerun(tmp_path):
         "improve-cartpole@0.02-1",
         "report",
     }
+
+
+def test_a_bad_params_file_stops_repro_before_any_work(tmp_path):
+    (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(_pipeline_for({"cartpole"})))
+    shutil.copytree(REPO / "data" / "experts" / "cartpole", tmp_path / "data/experts/cartpole")
+    # A key no command reads (DVC alone would ignore it: only interpolated keys are looked up).
+    domains = {"cartpole": {**TINY["cartpole"], "explore": {"steps": 400, "seed": 0, "sed": 3}}}
+    (tmp_path / "params.yaml").write_text(
+        yaml.safe_dump({"domains": domains, "bco_alpha": {"alphas": [0.01]}})
+    )
+    _dvc(tmp_path, "init", "--no-scm", "-q")
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    r = subprocess.run(
+        [sys.executable, "-m", "dvc", "repro"], cwd=tmp_path, env=env, capture_output=True,
+        text=True,
+    )  # fmt: skip
+    assert r.returncode != 0
+    assert "error: params.yaml: domains.cartpole.explore.sed: unknown key" in r.stderr + r.stdout
+    assert _ran(r.stdout + r.stderr) == {"check-params"}
+    assert not (tmp_path / "data" / "cartpole").exists()

@@ -1,17 +1,31 @@
-"""params.yaml access for the commands that read it directly: `expert train` (a domain's expert
-block), `imitate --generator` (a FILE:KEY block of TRPO settings) and `report` (demo counts).
+"""params.yaml: loading and its declared schema (`bco check-params`), and access for the commands
+that read it directly: `expert train` (a domain's expert block), `imitate --generator` (a
+FILE:KEY block of TRPO settings) and `report` (demo counts).
 Pipeline stages otherwise get their values as command-line flags from dvc.yaml, so DVC sees
 every value in the command."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
-from bco.envs import EnvSpec
+from bco import limits
+from bco.envs import EnvSpec, parse_indices
 from bco.errors import BcoError
+
+# Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
+ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
 
 
 def load_params(path: Path | str) -> dict[str, Any]:
@@ -66,3 +80,180 @@ def resolve_block(ref: str, option: str = "--generator") -> dict[str, Any]:
     if not isinstance(node, dict):
         raise BcoError(f"{path}: {key} is not a mapping of TRPO settings")
     return dict(node)
+
+
+# --------------------------------------------------------------------------- the params schema
+# Every key params.yaml may hold, with its type and range: an unknown or misspelled key, a wrong
+# type or an out-of-range value is refused naming its key path (`bco check-params`, the first
+# stage of the pipeline), instead of being silently ignored by `dvc repro`.
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False)
+
+
+Seed = Annotated[int, Field(ge=0, le=limits.SEED_MAX)]
+Count = Annotated[int, Field(ge=1, le=limits.MANY)]
+Steps = Annotated[int, Field(ge=1, le=limits.STEPS_MAX)]
+Budget = Annotated[int, Field(ge=1, le=limits.BIG)]
+Batch = Annotated[int, Field(ge=1, le=limits.BATCH_MAX)]
+LearningRate = Annotated[float, Field(gt=0, le=limits.LR_MAX, allow_inf_nan=False)]
+Fraction = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
+Alpha = Annotated[float, Field(gt=0, le=limits.ALPHA_MAX, allow_inf_nan=False)]
+Activation = Literal["leaky_relu", "relu", "tanh"]
+
+
+def _hidden_sizes(value: str) -> str:
+    text = str(value).strip().lower()
+    if text not in ("linear", "none", "") and not all(
+        part.strip().isdigit() and int(part) > 0 for part in text.split(",")
+    ):
+        raise ValueError("must be 'linear' or positive layer sizes such as 100,100")
+    return text
+
+
+def _feature_list(value: str) -> str:
+    text = str(value).strip().lower()
+    if text != "all":
+        try:
+            parse_indices(text, obs_dim=10**6)  # the syntax; the environment checks the range
+        except BcoError as exc:
+            raise ValueError(str(exc)) from None
+    return text
+
+
+Hidden = Annotated[str, BeforeValidator(lambda v: _hidden_sizes(str(v)))]
+Features = Annotated[str, BeforeValidator(lambda v: _feature_list(str(v)))]
+
+
+class DemosParams(_Strict):
+    episodes: Count
+    used: Count
+    max_transitions: Steps | None = None
+    seed: Seed
+
+    @model_validator(mode="after")
+    def _used_recorded(self) -> DemosParams:
+        if self.used > self.episodes:
+            raise ValueError(f"used ({self.used}) is more than the recorded episodes")
+        return self
+
+
+class ExploreParams(_Strict):
+    steps: Steps
+    seed: Seed
+
+
+class TrainParams(_Strict):
+    hidden: Hidden
+    activation: Activation
+    lr: LearningRate
+    batch_size: Batch
+    max_epochs: Count
+    patience: Count
+    val_fraction: Fraction
+    seed: Seed
+
+
+class InverseModelParams(TrainParams):
+    agent_features: Features
+
+
+class EvaluateParams(_Strict):
+    episodes: Count
+    seed: Seed
+
+
+class AdversarialParams(_Strict):
+    timesteps: Budget
+    eval_every: Budget
+    eval_episodes: Count
+    disc_hidden: Hidden
+    disc_lr: LearningRate
+    disc_epochs: Count
+    fem_decay: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
+    reward_sign: Literal["positive", "negative"]
+    reward_features: Features
+    seed: Seed
+
+
+class BcoAlphaParams(_Strict):
+    demo_counts: list[Count]  # empty: no BCO(alpha) run for this domain
+    max_iterations: Count
+    patience: Count
+    eval_episodes: Count
+    refit_max_epochs: Count
+    refit_patience: Count
+    seed: Seed
+
+
+class ExpertParams(_Strict):
+    seed: Seed = 0
+    hyperparams: dict[str, Any]
+    stop_at_return: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    checkpoint_every: Annotated[int, Field(ge=0, le=limits.BIG)] = 0
+
+    @field_validator("hyperparams")
+    @classmethod
+    def _trpo_settings(cls, value: dict[str, Any]) -> dict[str, Any]:
+        if "n_timesteps" not in value:
+            raise ValueError("an rl-zoo3 block needs n_timesteps")
+        unknown = sorted(set(value) - _trpo_keys())
+        if unknown:
+            raise ValueError(f"not TRPO settings: {unknown}")
+        return value
+
+
+class DomainParams(_Strict):
+    env_id: str = Field(min_length=1)
+    env_kwargs: dict[str, Any] = Field(default_factory=dict)
+    expert: ExpertParams
+    demos: DemosParams
+    explore: ExploreParams
+    inverse_model: InverseModelParams
+    policy: TrainParams
+    evaluate: EvaluateParams
+    adversarial: AdversarialParams
+    bco_alpha: BcoAlphaParams
+
+    @model_validator(mode="after")
+    def _demo_counts_recorded(self) -> DomainParams:
+        too_many = [n for n in self.bco_alpha.demo_counts if n > self.demos.episodes]
+        if too_many:
+            raise ValueError(f"bco_alpha.demo_counts {too_many} exceed demos.episodes")
+        return self
+
+
+class AlphaParams(_Strict):
+    alphas: list[Alpha]  # empty: no BCO(alpha) runs at all
+
+
+class Params(_Strict):
+    domains: dict[str, DomainParams] = Field(min_length=1)
+    bco_alpha: AlphaParams
+
+
+def _trpo_keys() -> set[str]:
+    """rl-zoo3's own keys and TRPO's constructor arguments (sb3-contrib, imported lazily)."""
+    import inspect
+
+    from sb3_contrib import TRPO
+
+    return set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"} | ZOO_KEYS
+
+
+def check_params(path: Path | str) -> Params:
+    """The params file checked against the schema; the first problem names its key path."""
+    data = load_params(path)
+    try:
+        return Params.model_validate(data)
+    except ValidationError as exc:
+        # An unknown key explains a missing one beside it (a misspelling): name it first.
+        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
+        first = errors[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        message = first["msg"].removeprefix("Value error, ")
+        if first["type"] == "extra_forbidden":
+            message = "unknown key (misspelled?)"
+        more = f" (and {exc.error_count() - 1} more)" if exc.error_count() > 1 else ""
+        raise BcoError(f"{path}: {where}: {message}{more}") from None

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from bco import seeds
+from bco.config import ZOO_KEYS
 from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLE_EXPERT, Architecture, Model
@@ -24,9 +25,6 @@ from bco.types import LogFn
 # The export check feeds the policy observations sampled from the space, kept within +-this:
 # unbounded spaces would otherwise sample values no policy ever sees.
 _CHECK_BOUND = 10.0
-
-# Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
-_ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
 
 
 @dataclass(frozen=True)
@@ -161,7 +159,7 @@ def build_trpo(
     vecnorm = None
     if bool(hyperparams.get("normalize", False)):
         venv = vecnorm = VecNormalize(venv, norm_obs=True, norm_reward=True)
-    kwargs = {k: v for k, v in hyperparams.items() if k not in _ZOO_KEYS}
+    kwargs = {k: v for k, v in hyperparams.items() if k not in ZOO_KEYS}
     if "policy_kwargs" in hyperparams:
         kwargs["policy_kwargs"] = _policy_kwargs(hyperparams["policy_kwargs"])
     algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)

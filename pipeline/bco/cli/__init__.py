@@ -25,6 +25,7 @@ from bco.cli import (  # noqa: F401
     data,
     experts,
     improve,
+    params,
     stages,
 )
 from bco.cli.app import app

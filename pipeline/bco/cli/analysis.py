@@ -11,9 +11,12 @@ import typer
 
 from bco import config, io, layout
 from bco.cli.app import app
-from bco.cli.common import MANY, wrote
+from bco.cli.common import (
+    wrote,
+)
 from bco.cli.ui import info
 from bco.errors import BcoError
+from bco.limits import MANY
 
 
 @app.command("score-inference")

@@ -12,11 +12,9 @@ from bco import config, io, layout
 from bco.baselines.adversarial import AdversarialSettings
 from bco.cli.app import app
 from bco.cli.common import (
-    BIG,
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
     LEARNING_RATE,
-    MANY,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -39,6 +37,7 @@ from bco.cli.common import (
 )
 from bco.cli.ui import info, progress_bar
 from bco.envs import parse_indices
+from bco.limits import BIG, MANY
 
 A = AdversarialSettings
 DemosOpt = Annotated[Path, typer.Option(help="Demos (parquet).")]

@@ -19,6 +19,14 @@ import typer
 from bco import io, layout
 from bco.envs import EnvInfo
 from bco.errors import BcoError
+from bco.limits import (  # the commands take the bounds from here
+    ALPHA_MAX,
+    BATCH_MAX,
+    LR_MAX,
+    MANY,
+    SEED_MAX,
+    WORKERS_MAX,
+)
 from bco.models import (
     INPUT_STATE,
     ROLES_THAT_ACT,
@@ -60,14 +68,6 @@ def option(cls: type, name: str, *flags: str, **extra: Any) -> Any:
     return typer.Option(*flags, help=doc(cls, name), **extra)
 
 
-# Bounds of the numeric options. Seeds stay below 2**31 so that seed + episode index fits every
-# integer type a seed passes through (gymnasium, numpy, parquet's int64).
-SEED_MAX = 2**31 - 1
-MANY = 10**6  # episodes, epochs, iterations: more than any run needs, far from overflow
-STEPS_MAX = 10**8  # environment steps of one run; beyond it the transitions would not fit memory
-BIG = 10**10  # interaction budgets
-
-
 def finite(
     low: float | None = None, high: float | None = None, *, open_low: bool = False,
     open_high: bool = False,
@@ -96,15 +96,17 @@ SeedOpt = Annotated[
     int, typer.Option(help="Random seed; same seed and inputs, same bytes.", min=0, max=SEED_MAX)
 ]
 WorkersOpt = Annotated[
-    int, typer.Option(help="Worker processes for rollouts; 0 = one per core.", min=0, max=1024)
+    int,
+    typer.Option(help="Worker processes for rollouts; 0 = one per core.", min=0, max=WORKERS_MAX),
 ]
 HiddenOpt = Annotated[
     str, typer.Option(help="Hidden layer sizes, comma-separated; 'linear' for a linear model.")
 ]
 ActivationOpt = Annotated[str, typer.Option(help="leaky_relu, relu or tanh.")]
-LEARNING_RATE = finite(0, 10, open_low=True)
+LEARNING_RATE = finite(0, LR_MAX, open_low=True)
+ALPHA = finite(0, ALPHA_MAX, open_low=True)
 LrOpt = Annotated[float, option(TrainConfig, "learning_rate", "--lr", callback=LEARNING_RATE)]
-BatchOpt = Annotated[int, option(TrainConfig, "batch_size", min=1, max=10**7)]
+BatchOpt = Annotated[int, option(TrainConfig, "batch_size", min=1, max=BATCH_MAX)]
 EpochsOpt = Annotated[int, option(TrainConfig, "max_epochs", min=1, max=MANY)]
 PatienceOpt = Annotated[int, option(TrainConfig, "patience", min=1, max=MANY)]
 ValOpt = Annotated[

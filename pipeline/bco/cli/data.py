@@ -12,8 +12,6 @@ import typer
 from bco import io, layout
 from bco.cli.app import app, demos_app
 from bco.cli.common import (
-    MANY,
-    STEPS_MAX,
     EnvKwargsOpt,
     EnvOpt,
     SeedOpt,
@@ -26,6 +24,7 @@ from bco.cli.common import (
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
+from bco.limits import MANY, STEPS_MAX
 from bco.models import ROLE_EXPERT
 from bco.stages.demos import DemoSettings
 

@@ -9,10 +9,14 @@ import typer
 
 from bco import config, io, layout
 from bco.cli.app import expert_app
-from bco.cli.common import MANY, SEED_MAX, option, wrote
+from bco.cli.common import (
+    option,
+    wrote,
+)
 from bco.cli.ui import info
 from bco.errors import BcoError
 from bco.experts import ExpertSettings
+from bco.limits import MANY, SEED_MAX
 
 
 @expert_app.command("train")

@@ -11,12 +11,10 @@ import typer
 from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
-    BIG,
+    ALPHA,
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
     LEARNING_RATE,
-    MANY,
-    SEED_MAX,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -37,6 +35,7 @@ from bco.cli.common import (
     wrote,
 )
 from bco.cli.ui import info, progress_bar
+from bco.limits import BATCH_MAX, BIG, MANY, SEED_MAX
 from bco.models import ROLE_INVERSE_MODEL
 from bco.stages.improve import ImproveResult, ImproveSettings, ImproveSummary, ImproveTraining
 from bco.types import IterationRecord
@@ -70,7 +69,7 @@ IdmLrOpt = Annotated[
     float, typer.Option(help="Adam learning rate of the IDM refits.", callback=LEARNING_RATE)
 ]
 IdmBatchOpt = Annotated[
-    int, typer.Option(help="Minibatch size of the IDM refits.", min=1, max=10**7)
+    int, typer.Option(help="Minibatch size of the IDM refits.", min=1, max=BATCH_MAX)
 ]
 RunOpt = Annotated[
     Path | None, typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]")
@@ -83,7 +82,7 @@ MetricsOpt = Annotated[
 
 @app.command()
 def improve(
-    alpha: Annotated[float, _opt("alpha", callback=finite(0, 100, open_low=True))] = S.alpha,
+    alpha: Annotated[float, _opt("alpha", callback=ALPHA)] = S.alpha,
     exploration: ExplorationOpt = layout.DATA / "cartpole" / layout.EXPLORATION,
     inverse_model: IdmOpt = None,
     demos: DemosOpt = None,

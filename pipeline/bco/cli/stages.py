@@ -13,9 +13,6 @@ from bco.cli.app import app
 from bco.cli.common import (
     DEFAULT_ACTIVATION,
     DEFAULT_HIDDEN,
-    MANY,
-    SEED_MAX,
-    STEPS_MAX,
     TRAIN,
     ActivationOpt,
     BatchOpt,
@@ -41,6 +38,7 @@ from bco.cli.common import (
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
+from bco.limits import MANY, SEED_MAX, STEPS_MAX
 from bco.models import ROLE_INVERSE_MODEL
 from bco.stages.evaluate import EvaluateSettings
 from bco.stages.explore import ExploreSettings

@@ -36,6 +36,10 @@ def _tmp_prefix(path: Path) -> str:
     return f".{path.name}{_TMP_MARK}{os.getpid()}-"
 
 
+def _is_temporary(path: Path) -> bool:
+    return path.name.startswith(".") and _TMP_MARK in path.name and path.name.endswith(_TMP_SUFFIX)
+
+
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -95,8 +99,13 @@ def _make_parent(path: Path) -> None:
 def atomic_path(path: Path | str) -> Iterator[Path]:
     """Yield a temporary path beside `path`; rename it into place only if the block succeeds.
 
-    The file gets the mode the umask gives (0644 by default), not mkstemp's 0600."""
+    The file gets the mode the umask gives (0644 by default), not mkstemp's 0600. A path that is
+    itself a staged temporary (`Outputs.staged`) is written directly: its rename is the atomic
+    step, and a temporary beside it would not be recognised as its leftover."""
     path = check_output(path)
+    if _is_temporary(path):
+        yield path
+        return
     _make_parent(path)
     remove_stale_temporaries(path)
     fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent)

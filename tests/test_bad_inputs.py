@@ -1,0 +1,633 @@
+"""Every bad input gets one clear line: exit status 2, exactly one `error:` line on stderr, no
+traceback, and nothing written at any output path or beside it.
+
+The cases are a table: command-line values, corrupt and foreign files, mismatched models,
+path problems and params files, across every command.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+from safetensors.numpy import load_file, save_file
+
+from bco import io
+from bco.stages.clone import behavioral_clone
+from bco.stages.infer import infer_demo_actions
+from bco.stages.inverse_model import fit_inverse_model
+
+from .conftest import FAST_TRAIN, LINEAR, REPO
+
+EXPERTS = REPO / "data" / "experts"
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    args: tuple[str, ...]  # {f} is the folder of good and bad files, {o} an empty output folder
+    expect: str  # what the error line must say
+    outputs: tuple[str, ...] = ()  # paths under {o} that must not exist afterwards
+
+
+def _parquet_with(src: Path, dst: Path, *, meta=None, table=None) -> None:
+    t = pq.read_table(src)
+    if table is not None:
+        t = table(t)
+    if meta is not None:
+        raw = t.schema.metadata or {}
+        t = t.replace_schema_metadata({**raw, b"bco": meta(json.loads(raw[b"bco"]))})
+    pq.write_table(t, dst)
+
+
+def _model_with(src: Path, dst: Path, *, header=None, tensors=None) -> None:
+    loaded = load_file(src)
+    with open(src, "rb") as f:
+        size = int.from_bytes(f.read(8), "little")
+        meta = json.loads(f.read(size))["__metadata__"]
+    if header is not None:
+        meta["bco"] = header(json.loads(meta["bco"]))
+    if tensors is not None:
+        tensors(loaded)
+    save_file(loaded, dst, metadata=meta)
+
+
+def _set(column: str, values):
+    def edit(t: pa.Table) -> pa.Table:
+        return t.set_column(t.schema.get_field_index(column), column, values)
+
+    return edit
+
+
+@pytest.fixture(scope="module")
+def files(cartpole_run, tmp_path_factory) -> Path:
+    """Good files of a small CartPole run, and bad variants of each kind."""
+    f = tmp_path_factory.mktemp("inputs")
+    for name in ("demos.parquet", "demo_actions.withheld.parquet", "exploration.parquet"):
+        shutil.copy(cartpole_run.folder / name, f / name)
+    exploration = io.read_transitions(f / "exploration.parquet")
+    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    io.write_model(f / "idm.safetensors", idm)
+    demos = io.read_demos(f / "demos.parquet")
+    inferred = infer_demo_actions(demos, idm, model_sha256="x")
+    io.write_inferred(f / "inferred.parquet", inferred)
+    policy, _ = behavioral_clone(
+        demos.env, inferred.obs, inferred.actions, arch=LINEAR, config=FAST_TRAIN, seed=0
+    )
+    io.write_model(f / "policy.safetensors", policy)
+    shutil.copy(EXPERTS / "cartpole" / "expert.json", f / "expert.json")
+    _bad_tables(f)
+    _bad_models(f)
+    _bad_other_files(f)
+    return f
+
+
+def _bad_tables(f: Path) -> None:
+    demos = f / "demos.parquet"
+    n = pq.read_table(demos).num_rows
+    _parquet_with(demos, f / "no_env.parquet", meta=lambda m: json.dumps(
+        {k: v for k, v in m.items() if k != "env"}).encode())  # fmt: skip
+    _parquet_with(demos, f / "obs_dim_text.parquet", meta=lambda m: json.dumps(
+        {**m, "env": {**m["env"], "obs_dim": "four"}}).encode())  # fmt: skip
+    _parquet_with(demos, f / "meta_list.parquet", meta=lambda m: b"[1, 2]")
+    _parquet_with(demos, f / "meta_not_json.parquet", meta=lambda m: b"{not json")
+    _parquet_with(demos, f / "newer_schema.parquet", meta=lambda m: json.dumps(
+        {**m, "schema_version": 99}).encode())  # fmt: skip
+    _parquet_with(demos, f / "bad_space.parquet", meta=lambda m: json.dumps(
+        {**m, "env": {**m["env"], "action_space": {"kind": "discrete", "n": 0, "low": [],
+                                                   "high": []}}}).encode())  # fmt: skip
+    frames = pq.read_table(demos).column("frame_index").to_numpy()
+    dup = frames.copy()
+    dup[5] = dup[4]
+    _parquet_with(demos, f / "dup_frames.parquet", table=_set("frame_index", pa.array(dup)))
+    shuffled = frames.copy()
+    shuffled[[3, 4]] = shuffled[[4, 3]]
+    _parquet_with(demos, f / "shuffled.parquet", table=_set("frame_index", pa.array(shuffled)))
+    episodes = pq.read_table(demos).column("episode_index").to_pylist()
+    episodes[7] = None
+    _parquet_with(demos, f / "null_episode.parquet",
+                  table=_set("episode_index", pa.array(episodes, pa.int64())))  # fmt: skip
+    _parquet_with(demos, f / "text_episode.parquet",
+                  table=_set("episode_index", pa.array([str(e) for e in range(n)])))  # fmt: skip
+    t = pq.read_table(demos)
+    doubled = pa.concat_tables([t, t])  # the whole demo file twice
+    pq.write_table(doubled.replace_schema_metadata(t.schema.metadata), f / "doubled.parquet")
+    obs = t.column("observation.state").combine_chunks().flatten().to_numpy().copy()
+    obs[10] = np.nan
+    _parquet_with(demos, f / "nan_state.parquet", table=_set(
+        "observation.state", pa.FixedSizeListArray.from_arrays(pa.array(obs), 4)))  # fmt: skip
+    actions = pq.read_table(f / "exploration.parquet").column("action").to_numpy().copy()
+    actions[3] = 7
+    _parquet_with(f / "exploration.parquet", f / "action_range.parquet",
+                  table=_set("action", pa.array(actions)))  # fmt: skip
+    pq.write_table(pa.table({"x": [1, 2]}), f / "foreign.parquet")
+    (f / "empty.parquet").write_bytes(b"")
+
+
+def _bad_models(f: Path) -> None:
+    policy = f / "policy.safetensors"
+    _model_with(policy, f / "header_not_json.safetensors", header=lambda h: "{nope")
+    _model_with(policy, f / "no_role.safetensors", header=lambda h: json.dumps(
+        {k: v for k, v in h.items() if k != "role"}))  # fmt: skip
+    _model_with(policy, f / "bad_role.safetensors", header=lambda h: json.dumps(
+        {**h, "role": "oracle"}))  # fmt: skip
+    _model_with(policy, f / "three_actions.safetensors", header=lambda h: json.dumps(
+        {**h, "env": {**h["env"], "action_space": {**h["env"]["action_space"], "n": 3}}}),
+        tensors=lambda t: t.update({"layers.0.weight": np.zeros((3, 4), np.float32),
+                                    "layers.0.bias": np.zeros(3, np.float32)}))  # fmt: skip
+    _model_with(policy, f / "bias_shape.safetensors",
+                tensors=lambda t: t.update({"layers.0.bias": np.zeros(5, np.float32)}))  # fmt: skip
+    _model_with(
+        policy,
+        f / "output_shape.safetensors",
+        tensors=lambda t: t.update({"layers.0.weight": np.zeros((2, 3), np.float32)}),
+    )
+    _model_with(policy, f / "nan_weight.safetensors", tensors=lambda t: t["layers.0.weight"]
+                .__setitem__((0, 0), np.nan))  # fmt: skip
+    _model_with(f / "idm.safetensors", f / "nan_idm.safetensors",
+                tensors=lambda t: t["input.mean"].__setitem__(0, np.inf))  # fmt: skip
+    _model_with(policy, f / "missing_tensor.safetensors", tensors=lambda t: t.pop("input.std"))
+    _model_with(
+        policy,
+        f / "log_std_discrete.safetensors",
+        tensors=lambda t: t.update({"head.log_std": np.zeros(2, np.float32)}),
+    )
+    _model_with(policy, f / "indices_out.safetensors", header=lambda h: json.dumps(
+        {**h, "input_indices": [0, 1, 2, 9]}))  # fmt: skip
+
+
+def _bad_other_files(f: Path) -> None:
+    (f / "text.safetensors").write_text("not a model")
+    shutil.copy(EXPERTS / "reacher" / "expert.json", f / "reacher_expert.json")
+    (f / "expert_not_json.json").write_text("{")
+    (f / "expert_nan.json").write_text('{"expert_return": NaN, "random_return": 1.0}')
+    (f / "expert_missing.json").write_text('{"random_return": 1.0}')
+    (f / "expert_equal.json").write_text('{"expert_return": 5, "random_return": 5}')
+    (f / "a_folder").mkdir()
+    (f / "a_file").write_text("x")
+    (f / "readme_no_markers.md").write_text("no markers\n")
+    params = (REPO / "params.yaml").read_text()
+    (f / "p_unknown.yaml").write_text(
+        params.replace("      steps: 1000 ", "      steps: 1000\n      stride: 3 ")
+    )
+    (f / "p_type.yaml").write_text(params.replace("episodes: 100 ", "episodes: many ", 1))
+    (f / "p_range.yaml").write_text(params.replace("val_fraction: 0.3", "val_fraction: 1.3", 1))
+    (f / "p_used.yaml").write_text(params.replace("used: 10 ", "used: 11 ", 1))
+    (f / "p_trpo.yaml").write_text(params.replace("n_critic_updates: 20", "n_critic_update: 20", 1))
+    (f / "p_hidden.yaml").write_text(params.replace("hidden: 8,8", "hidden: 8,x", 1))
+    (f / "p_features.yaml").write_text(params.replace("0-3,6-7", "3-0", 1))
+    (f / "p_alpha.yaml").write_text(params.replace("alphas: [0.002", "alphas: [-0.002", 1))
+    (f / "p_not_yaml.yaml").write_text("domains: [unclosed\n")
+    (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
+    (f / "p_sign.yaml").write_text(params.replace("reward_sign: negative", "reward_sign: up", 1))
+
+
+D = "{f}/demos.parquet"
+X = "{f}/exploration.parquet"
+P = "{f}/policy.safetensors"
+IDM = "{f}/idm.safetensors"
+INF = "{f}/inferred.parquet"
+EX = "{f}/expert.json"
+OUT = ("--out", "{o}/out.file")
+FIT = ("fit-inverse-model", "--transitions", X, "--max-epochs", "2", *OUT,
+       "--metrics-out", "{o}/m.json")  # fmt: skip
+EVAL = ("evaluate", "--policy", P, "--expert-summary", EX, "--episodes", "2", *OUT,
+        "--metrics-out", "{o}/m.json")  # fmt: skip
+INFER = ("infer-demo-actions", "--demos", D, "--model", IDM, *OUT)
+CLONE = ("behavioral-clone", "--inferred", INF, "--max-epochs", "2", *OUT,
+         "--metrics-out", "{o}/m.json")  # fmt: skip
+IMPROVE = ("improve", "--exploration", X, "--inverse-model", IDM, "--demos", D,
+           "--expert-summary", EX, "--max-iterations", "1", "--eval-episodes", "1",
+           "--final-episodes", "1", "--out", "{o}/run", "--metrics-out", "{o}/m.json")  # fmt: skip
+BOTH = ("out.file", "m.json")
+
+# fmt: off
+CASES = [
+    # ---- command-line usage: types, unknown options and commands, missing values
+    Case("steps-not-a-number", ("explore", "--steps", "abc", *OUT), "'--steps'", ("out.file",)),
+    Case("unknown-option", ("explore", "--stepz", "5", *OUT), "No such option: --stepz"),
+    Case("option-without-value", ("explore", *OUT, "--steps"), "'--steps' requires an argument"),
+    Case("unknown-command", ("explor",), "No such command 'explor'"),
+    Case("missing-argument", ("audit",), "Missing argument"),
+    Case("unknown-subcommand", ("expert", "tran", "cartpole"), "No such command 'tran'"),
+    Case("flag-with-value", ("evaluate", "--stochastic=maybe"), "--stochastic"),
+    # ---- numbers out of range
+    Case("steps-negative", ("explore", "--steps", "-5", *OUT), "'--steps'", ("out.file",)),
+    Case("steps-huge", ("explore", "--steps", str(10**18), *OUT), "'--steps'", ("out.file",)),
+    Case("seed-negative", ("explore", "--seed", "-1", *OUT), "'--seed'", ("out.file",)),
+    Case("seed-2-70", (*EVAL, "--seed", str(2**70)), "'--seed'", BOTH),
+    Case("episodes-zero", (*EVAL[:5], "--episodes", "0", *EVAL[7:]), "'--episodes'", BOTH),
+    Case("workers-negative", ("explore", "--workers", "-3", *OUT), "'--workers'", ("out.file",)),
+    Case("alpha-inf", (*IMPROVE, "--alpha", "inf"), "'--alpha': inf is not a finite number"),
+    Case("alpha-zero", (*IMPROVE, "--alpha", "0"), "'--alpha': 0.0 must be > 0"),
+    Case("alpha-nan", (*IMPROVE, "--alpha", "nan"), "'--alpha': nan is not a finite number"),
+    Case("lr-nan", (*FIT, "--lr", "nan"), "'--lr': nan is not a finite number", BOTH),
+    Case("lr-negative", (*FIT, "--lr", "-0.1"), "'--lr'", BOTH),
+    Case("val-fraction-1", (*FIT, "--val-fraction", "1"), "'--val-fraction'", BOTH),
+    Case("batch-zero", (*FIT, "--batch-size", "0"), "'--batch-size'", BOTH),
+    Case("patience-zero", (*FIT, "--patience", "0"), "'--patience'", BOTH),
+    Case(
+        "least-negative",
+        ("audit", INF, "--least", "-1", "--out", "{o}/a.json"),
+        "'--least'",
+        ("a.json", "a.png"),
+    ),
+    Case(
+        "max-transitions-zero",
+        (
+            "demos",
+            "--expert",
+            str(EXPERTS / "cartpole/policy.safetensors"),
+            "--max-transitions",
+            "0",
+            "--out",
+            "{o}/d.parquet",
+        ),
+        "'--max-transitions'",
+        ("d.parquet", "demo_actions.withheld.parquet"),
+    ),
+    Case("target-nan", (*IMPROVE, "--target-score", "nan"), "'--target-score'"),
+    Case("fem-decay-1", ("imitate", "fem", "--fem-decay", "1"), "'--fem-decay'"),
+    Case("disc-lr-nan", ("imitate", "gail", "--disc-lr", "nan"), "'--disc-lr'"),
+    Case("split-gap-negative", ("demos", "import", "x.mcap", "--split-gap", "-1"), "--split-gap"),
+    Case("iteration-negative", (*INFER, "--iteration", "-2"), "'--iteration'", ("out.file",)),
+    # ---- values the options accept but the commands refuse
+    Case("hidden-not-sizes", (*FIT, "--hidden", "a,b"), "--hidden must be sizes", BOTH),
+    Case(
+        "activation-unknown",
+        (*FIT, "--hidden", "8", "--activation", "sigmoid"),
+        "unknown activation 'sigmoid'",
+        BOTH,
+    ),
+    Case("features-out-of-range", (*FIT, "--agent-features", "9"), "out of range", BOTH),
+    Case("features-reversed", (*FIT, "--agent-features", "3-1"), "ends before it starts", BOTH),
+    Case(
+        "unknown-env",
+        ("explore", "--env", "NoSuchEnv-v9", *OUT),
+        "unknown environment",
+        ("out.file",),
+    ),
+    Case("env-kwargs-not-json", ("explore", "--env-kwargs", "{{x", *OUT), "--env-kwargs"),
+    Case("env-kwargs-list", ("explore", "--env-kwargs", "[1]", *OUT), "JSON object"),
+    Case("export-format", ("export", D, "--to", "csv"), "--to must be mcap, imitation or minari"),
+    Case("imitate-method", ("imitate", "bcq", "--demos", D), "unknown method 'bcq'"),
+    Case(
+        "reward-sign",
+        ("imitate", "gail", "--demos", D, "--reward-sign", "up"),
+        "--reward-sign must be positive or negative",
+    ),
+    Case(
+        "too-many-demos",
+        (*INFER, "--episodes", "9"),
+        "asked for 9 demo trajectories",
+        ("out.file",),
+    ),
+    Case(
+        "generator-not-file-key",
+        (
+            "imitate",
+            "gail",
+            "--demos",
+            D,
+            "--true-actions",
+            "{f}/demo_actions.withheld.parquet",
+            "--generator",
+            "params.yaml",
+        ),
+        "FILE:KEY",
+    ),
+    # ---- missing, corrupt and foreign files
+    Case(
+        "missing-input",
+        ("behavioral-clone", "--inferred", "{f}/nope.parquet", *OUT),
+        "file not found",
+        ("out.file",),
+    ),
+    Case(
+        "input-is-folder",
+        ("behavioral-clone", "--inferred", "{f}/a_folder", *OUT),
+        "file not found",
+    ),
+    Case(
+        "empty-parquet",
+        ("infer-demo-actions", "--demos", "{f}/empty.parquet", "--model", IDM, *OUT),
+        "not a readable parquet file",
+        ("out.file",),
+    ),
+    Case(
+        "foreign-parquet",
+        ("infer-demo-actions", "--demos", "{f}/foreign.parquet", "--model", IDM, *OUT),
+        "not a bco artifact",
+        ("out.file",),
+    ),
+    Case(
+        "wrong-schema",
+        ("fit-inverse-model", "--transitions", D, *OUT),
+        "expected a transitions file",
+    ),
+    Case(
+        "meta-without-env",
+        (*INFER[:2], "{f}/no_env.parquet", *INFER[3:]),
+        "env: Field required",
+        ("out.file",),
+    ),
+    Case(
+        "meta-obs-dim-text",
+        (*INFER[:2], "{f}/obs_dim_text.parquet", *INFER[3:]),
+        "env.obs_dim",
+        ("out.file",),
+    ),
+    Case(
+        "meta-list",
+        (*INFER[:2], "{f}/meta_list.parquet", *INFER[3:]),
+        "metadata must be a JSON object",
+    ),
+    Case("meta-not-json", (*INFER[:2], "{f}/meta_not_json.parquet", *INFER[3:]), "not JSON"),
+    Case(
+        "meta-newer-schema",
+        (*INFER[:2], "{f}/newer_schema.parquet", *INFER[3:]),
+        "newer than this bco understands",
+    ),
+    Case(
+        "meta-bad-space",
+        (*INFER[:2], "{f}/bad_space.parquet", *INFER[3:]),
+        "a discrete space has n >= 1",
+    ),
+    Case(
+        "duplicate-frames",
+        (*INFER[:2], "{f}/dup_frames.parquet", *INFER[3:]),
+        "duplicated or shuffled rows",
+        ("out.file",),
+    ),
+    Case(
+        "shuffled-frames",
+        (*INFER[:2], "{f}/shuffled.parquet", *INFER[3:]),
+        "frames must run 0, 1, 2",
+    ),
+    Case("doubled-file", (*INFER[:2], "{f}/doubled.parquet", *INFER[3:]), "not contiguous"),
+    Case(
+        "null-episode",
+        (*INFER[:2], "{f}/null_episode.parquet", *INFER[3:]),
+        "'episode_index' has 1 missing values",
+    ),
+    Case(
+        "text-episode",
+        (*INFER[:2], "{f}/text_episode.parquet", *INFER[3:]),
+        "'episode_index' must hold integers",
+    ),
+    Case("nan-state", (*INFER[:2], "{f}/nan_state.parquet", *INFER[3:]), "NaN or infinite"),
+    Case(
+        "action-out-of-range",
+        (*FIT[:2], "{f}/action_range.parquet", *FIT[3:]),
+        "actions outside 0..1",
+        BOTH,
+    ),
+    # ---- models: corrupt, malformed, or not what the command is about to do
+    Case("text-as-model", (*EVAL[:2], "{f}/text.safetensors", *EVAL[3:]), "not a bco model", BOTH),
+    Case(
+        "header-not-json",
+        (*EVAL[:2], "{f}/header_not_json.safetensors", *EVAL[3:]),
+        "metadata is not valid JSON",
+        BOTH,
+    ),
+    Case(
+        "header-no-role",
+        (*EVAL[:2], "{f}/no_role.safetensors", *EVAL[3:]),
+        "model metadata role: Field required",
+        BOTH,
+    ),
+    Case("header-bad-role", (*EVAL[:2], "{f}/bad_role.safetensors", *EVAL[3:]), "role", BOTH),
+    Case(
+        "bias-shape",
+        (*EVAL[:2], "{f}/bias_shape.safetensors", *EVAL[3:]),
+        "'layers.0.bias' has shape (5,)",
+        BOTH,
+    ),
+    Case(
+        "output-shape",
+        (*EVAL[:2], "{f}/output_shape.safetensors", *EVAL[3:]),
+        "'layers.0.weight' has shape (2, 3)",
+        BOTH,
+    ),
+    Case(
+        "nan-weight",
+        (*EVAL[:2], "{f}/nan_weight.safetensors", *EVAL[3:]),
+        "'layers.0.weight' holds NaN",
+        BOTH,
+    ),
+    Case(
+        "nan-in-inverse-model",
+        (*INFER[:4], "{f}/nan_idm.safetensors", *INFER[5:]),
+        "'input.mean' holds NaN or infinite values",
+        ("out.file",),
+    ),
+    Case(
+        "missing-tensor",
+        (*EVAL[:2], "{f}/missing_tensor.safetensors", *EVAL[3:]),
+        "missing the tensor 'input.std'",
+        BOTH,
+    ),
+    Case(
+        "log-std-on-discrete",
+        (*EVAL[:2], "{f}/log_std_discrete.safetensors", *EVAL[3:]),
+        "discrete-action model has a 'head.log_std'",
+        BOTH,
+    ),
+    Case(
+        "indices-out-of-obs",
+        (*EVAL[:2], "{f}/indices_out.safetensors", *EVAL[3:]),
+        "not features of the 4-dim observation",
+        BOTH,
+    ),
+    Case(
+        "inverse-model-as-policy",
+        (*EVAL[:2], IDM, *EVAL[3:]),
+        "expected a policy or expert, found a inverse model",
+        BOTH,
+    ),
+    Case(
+        "policy-as-inverse-model",
+        (*INFER[:4], P, *INFER[5:]),
+        "expected a inverse model",
+        ("out.file",),
+    ),
+    Case(
+        "header-claims-other-space",
+        (*EVAL[:2], "{f}/three_actions.safetensors", *EVAL[3:]),
+        "does not fit CartPole-v1 as built",
+        BOTH,
+    ),
+    Case(
+        "policy-as-expert",
+        ("demos", "--expert", P, "--out", "{o}/d.parquet"),
+        "expected an expert, found a policy",
+        ("d.parquet",),
+    ),
+    Case(
+        "model-of-other-env",
+        (
+            "infer-demo-actions",
+            "--demos",
+            D,
+            "--model",
+            str(EXPERTS / "reacher/policy.safetensors"),
+            *OUT,
+        ),
+        "expected a inverse model",
+    ),
+    # ---- expert summaries
+    Case(
+        "summary-of-other-env",
+        (*EVAL[:4], "{f}/reacher_expert.json", *EVAL[5:]),
+        "an expert summary of Reacher-v5, but the policy acts in CartPole-v1",
+        BOTH,
+    ),
+    Case(
+        "summary-not-json",
+        (*EVAL[:4], "{f}/expert_not_json.json", *EVAL[5:]),
+        "not a valid expert summary file",
+        BOTH,
+    ),
+    Case("summary-nan", (*EVAL[:4], "{f}/expert_nan.json", *EVAL[5:]), "finite", BOTH),
+    Case(
+        "summary-missing-key",
+        (*EVAL[:4], "{f}/expert_missing.json", *EVAL[5:]),
+        "expert_return: Field required",
+        BOTH,
+    ),
+    Case(
+        "summary-equal-returns",
+        (*EVAL[:4], "{f}/expert_equal.json", *EVAL[5:]),
+        "cannot be normalised",
+        BOTH,
+    ),
+    Case(
+        "improve-summary-other-env",
+        (*IMPROVE[:8], "{f}/reacher_expert.json", *IMPROVE[9:]),
+        "an expert summary of Reacher-v5",
+        ("m.json", "run"),
+    ),
+    # ---- output paths
+    Case("out-is-folder", ("explore", "--steps", "10", "--out", "{f}/a_folder"), "is a folder"),
+    Case(
+        "out-parent-is-file",
+        ("explore", "--steps", "10", "--out", "{f}/a_file/x.parquet"),
+        "a_file is a file",
+    ),
+    Case("metrics-out-is-folder", (*FIT[:-1], "{f}/a_folder"), "is a folder", ("out.file",)),
+    Case(
+        "metrics-parent-is-file",
+        (*EVAL[:-1], "{f}/a_file/m.json"),
+        "a_file is a file",
+        ("out.file",),
+    ),
+    Case(
+        "actions-out-blocked",
+        (
+            "demos",
+            "--expert",
+            str(EXPERTS / "cartpole/policy.safetensors"),
+            "--episodes",
+            "1",
+            "--out",
+            "{o}/d.parquet",
+            "--actions-out",
+            "{f}/a_file/a.parquet",
+        ),
+        "a_file is a file",
+        ("d.parquet",),
+    ),
+    Case("same-path-twice", (*FIT[:-1], "{o}/out.file"), "two outputs share one path", BOTH),
+    Case(
+        "audit-plot-blocked",
+        ("audit", INF, "--out", "{o}/a.json", "--plot", "{f}/a_file/a.png"),
+        "a_file is a file",
+        ("a.json",),
+    ),
+    Case(
+        "run-folder-is-file",
+        (*IMPROVE[:-4], "--out", "{f}/a_file", "--metrics-out", "{o}/m.json"),
+        "is a file; give a folder",
+        ("m.json",),
+    ),
+    Case(
+        "readme-without-markers",
+        (
+            "report",
+            "--data",
+            str(REPO / "data"),
+            "--readme",
+            "{f}/readme_no_markers.md",
+            "--out-dir",
+            "{o}/rep",
+        ),
+        "add the lines",
+        ("rep",),
+    ),
+    Case("report-no-metrics", ("report", "--data", "{o}/nothing"), "no metrics found"),
+    # ---- params files
+    Case(
+        "params-unknown-key",
+        ("check-params", "{f}/p_unknown.yaml"),
+        "domains.cartpole.explore.stride: unknown key",
+    ),
+    Case(
+        "params-wrong-type",
+        ("check-params", "{f}/p_type.yaml"),
+        "domains.cartpole.evaluate.episodes",
+    ),
+    Case(
+        "params-out-of-range", ("check-params", "{f}/p_range.yaml"), "inverse_model.val_fraction"
+    ),
+    Case("params-used-too-many", ("check-params", "{f}/p_used.yaml"), "is more than the recorded"),
+    Case("params-trpo-key", ("check-params", "{f}/p_trpo.yaml"), "not TRPO settings"),
+    Case("params-hidden", ("check-params", "{f}/p_hidden.yaml"), "inverse_model.hidden"),
+    Case("params-features", ("check-params", "{f}/p_features.yaml"), "ends before it starts"),
+    Case("params-alpha", ("check-params", "{f}/p_alpha.yaml"), "bco_alpha.alphas.0"),
+    Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
+    Case("params-no-domains", ("check-params", "{f}/p_no_domains.yaml"), "'domains' mapping"),
+    Case("params-reward-sign", ("check-params", "{f}/p_sign.yaml"), "reward_sign"),
+    Case("params-missing", ("check-params", "{f}/nope.yaml"), "params file not found"),
+    Case(
+        "params-stamp-blocked",
+        ("check-params", str(REPO / "params.yaml"), "--stamp", "{f}/a_file/x"),
+        "a_file is a file",
+    ),
+    Case(
+        "expert-unknown-domain",
+        ("expert", "train", "pong", "--params", str(REPO / "params.yaml"), "--out", "{o}/e"),
+        "unknown domain 'pong'",
+        ("e",),
+    ),
+]
+# fmt: on
+
+
+def test_the_table_is_large_and_distinct():
+    assert len(CASES) >= 60
+    assert len({c.name for c in CASES}) == len(CASES)
+    assert len({c.args for c in CASES}) == len(CASES)
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
+def test_bad_input_is_refused_with_one_line(cli, files, tmp_path, case):
+    out = tmp_path / "out"
+    out.mkdir()
+    before = sorted(p.name for p in files.iterdir())
+    args = [a.format(f=files, o=out) for a in case.args]
+    r = cli(*args)
+    assert r.code == 2, (r.code, r.out, r.err)
+    lines = r.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), r.err
+    assert "Traceback" not in r.err
+    assert case.expect in lines[0], lines[0]
+    for name in case.outputs:
+        assert not (out / name).exists(), name
+    assert list(out.iterdir()) == [], list(out.iterdir())  # nothing written, nothing beside
+    assert sorted(p.name for p in files.iterdir()) == before  # no temporary left among inputs
