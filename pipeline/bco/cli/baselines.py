@@ -12,26 +12,17 @@ from bco import config, io, layout
 from bco.baselines.adversarial import AdversarialSettings
 from bco.cli.app import app
 from bco.cli.common import (
-    DEFAULT_ACTIVATION,
-    DEFAULT_HIDDEN,
     LEARNING_RATE,
-    TRAIN,
-    ActivationOpt,
-    BatchOpt,
     DemoEpisodesOpt,
-    EpochsOpt,
     ExpertSummaryOpt,
-    HiddenOpt,
-    LrOpt,
-    PatienceOpt,
     SeedOpt,
-    ValOpt,
+    Training,
     architecture,
     doc,
     finite,
     option,
     reference_for,
-    train_config,
+    training_options,
     write_model_and_metrics,
     wrote,
 )
@@ -49,24 +40,19 @@ WithheldOpt = Annotated[
 
 
 @app.command()
+@training_options()
 def bc(
     demos: DemosOpt = DEFAULT_DEMOS,
     true_actions: WithheldOpt = None,
     episodes: DemoEpisodesOpt = 0,
-    hidden: HiddenOpt = DEFAULT_HIDDEN,
-    activation: ActivationOpt = DEFAULT_ACTIVATION,
-    lr: LrOpt = TRAIN.learning_rate,
-    batch_size: BatchOpt = TRAIN.batch_size,
-    max_epochs: EpochsOpt = TRAIN.max_epochs,
-    patience: PatienceOpt = TRAIN.patience,
-    val_fraction: ValOpt = TRAIN.val_fraction,
-    seed: SeedOpt = 0,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: <folder>/bc/policy.safetensors]")
     ] = None,
     metrics_out: Annotated[
         Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/bc.json]")
     ] = None,
+    *,
+    training: Training,
 ) -> None:
     """Baseline BC: the same policy class as BCO's, cloned from the demonstrator's TRUE actions.
 
@@ -79,13 +65,12 @@ def bc(
     if episodes:
         d = d.first_episodes(episodes, str(demos))
     a = io.read_demo_actions(true_actions)
-    arch = architecture(hidden, activation)
-    cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    arch, cfg, seed = training.arch, training.config, training.seed
     outputs = io.Outputs(
         out or layout.method_policy(demos.parent, "bc"),
         metrics_out or layout.metrics_file(demos.parent, "bc"),
     )
-    with progress_bar("BC (true actions)", max_epochs) as advance:
+    with progress_bar("BC (true actions)", cfg.max_epochs) as advance:
         model, metrics = behavioral_cloning_baseline(
             d, a, arch=arch, config=cfg, seed=seed, data_sha256=io.file_sha256(true_actions),
             progress=lambda *_: advance(1),

@@ -10,7 +10,9 @@ import inspect
 import itertools
 import math
 import textwrap
+import typing
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -136,6 +138,69 @@ def architecture(hidden: str, activation: str) -> Architecture:
     except ValueError:
         raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
     return Architecture(sizes, activation)
+
+
+@dataclass(frozen=True)
+class Training:
+    """What the shared training options (`training_options`) ask for."""
+
+    arch: Architecture
+    config: TrainConfig
+    seed: int
+
+
+_TRAINING_OPTIONS = (
+    ("hidden", HiddenOpt, DEFAULT_HIDDEN),
+    ("activation", ActivationOpt, DEFAULT_ACTIVATION),
+    ("lr", LrOpt, TRAIN.learning_rate),
+    ("batch_size", BatchOpt, TRAIN.batch_size),
+    ("max_epochs", EpochsOpt, TRAIN.max_epochs),
+    ("patience", PatienceOpt, TRAIN.patience),
+    ("val_fraction", ValOpt, TRAIN.val_fraction),
+    ("seed", SeedOpt, 0),
+)
+
+
+def training_options(*, patience: str = "patience") -> Callable[[Callable], Callable]:
+    """Give a command the shared training options (--hidden, --activation, --lr, --batch-size,
+    --max-epochs, --patience, --val-fraction, --seed) and pass them to it as `training`.
+
+    typer reads a command's options from its signature and has no option groups; this declares
+    the group once instead of in every training command. `patience` renames that option (BCO
+    (alpha) calls it --policy-patience, beside its refits' own patience)."""
+
+    def decorate(command: Callable) -> Callable:
+        hints = typing.get_type_hints(command, include_extras=True)
+        own = [
+            p.replace(annotation=hints[p.name], kind=inspect.Parameter.POSITIONAL_OR_KEYWORD)
+            for p in inspect.signature(command).parameters.values()
+            if p.name != "training"
+        ]
+        names = {name: (patience if name == "patience" else name) for name, *_ in _TRAINING_OPTIONS}
+        shared = [
+            inspect.Parameter(names[name], inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                              default=default, annotation=kind)
+            for name, kind, default in _TRAINING_OPTIONS
+        ]  # fmt: skip
+
+        @functools.wraps(command)
+        def run(**values: Any) -> Any:
+            picked = {name: values.pop(names[name]) for name, *_ in _TRAINING_OPTIONS}
+            training = Training(
+                arch=architecture(picked["hidden"], picked["activation"]),
+                config=train_config(picked["lr"], picked["batch_size"], picked["max_epochs"],
+                                    picked["patience"], picked["val_fraction"]),
+                seed=picked["seed"],
+            )  # fmt: skip
+            return command(**values, training=training)
+
+        params = [*own, *shared]
+        run.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+        run.__annotations__ = {p.name: p.annotation for p in params}
+        del run.__wrapped__  # typer must read the signature above, not the command's
+        return run
+
+    return decorate
 
 
 def train_config(lr: float, batch: int, epochs: int, patience: int, val: float) -> TrainConfig:

@@ -12,26 +12,17 @@ from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
     ALPHA,
-    DEFAULT_ACTIVATION,
-    DEFAULT_HIDDEN,
     LEARNING_RATE,
     TRAIN,
-    ActivationOpt,
-    BatchOpt,
     DemoEpisodesOpt,
-    EpochsOpt,
     ExpertSummaryOpt,
-    HiddenOpt,
-    LrOpt,
-    PatienceOpt,
-    SeedOpt,
-    ValOpt,
+    Training,
     WorkersOpt,
-    architecture,
     finite,
     option,
     reference_for,
     train_config,
+    training_options,
     wrote,
 )
 from bco.cli.ui import info, progress_bar
@@ -81,6 +72,7 @@ MetricsOpt = Annotated[
 
 
 @app.command()
+@training_options(patience="policy_patience")
 def improve(
     alpha: Annotated[float, _opt("alpha", callback=ALPHA)] = S.alpha,
     exploration: ExplorationOpt = layout.DATA / "cartpole" / layout.EXPLORATION,
@@ -95,23 +87,17 @@ def improve(
     eval_episodes: Annotated[int, _opt("eval_episodes", min=1, max=MANY)] = S.eval_episodes,
     final_episodes: Annotated[int, _opt("final_episodes", min=1, max=MANY)] = S.final_episodes,
     final_seed: Annotated[int, _opt("final_seed", min=0, max=SEED_MAX)] = S.final_seed,
-    hidden: HiddenOpt = DEFAULT_HIDDEN,
-    activation: ActivationOpt = DEFAULT_ACTIVATION,
-    lr: LrOpt = TRAIN.learning_rate,
-    batch_size: BatchOpt = TRAIN.batch_size,
-    max_epochs: EpochsOpt = TRAIN.max_epochs,
-    policy_patience: PatienceOpt = TRAIN.patience,
-    val_fraction: ValOpt = TRAIN.val_fraction,
     idm_lr: IdmLrOpt = TRAIN.learning_rate,
     idm_batch_size: IdmBatchOpt = TRAIN.batch_size,
     refit_max_epochs: Annotated[
         int, _opt("refit_max_epochs", min=1, max=MANY)
     ] = S.refit_max_epochs,
     refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
-    seed: SeedOpt = S.seed,
     workers: WorkersOpt = 0,
     out: RunOpt = None,
     metrics_out: MetricsOpt = None,
+    *,
+    training: Training,
 ) -> None:
     """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
 
@@ -133,12 +119,13 @@ def improve(
         alpha=alpha, max_iterations=max_iterations, patience=patience,
         max_post_interactions=max_post_interactions or None, target_score=target_score or None,
         eval_episodes=eval_episodes, final_episodes=final_episodes, final_seed=final_seed,
-        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience, seed=seed,
+        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience, seed=training.seed,
     )  # fmt: skip
-    training = ImproveTraining(
-        policy_arch=architecture(hidden, activation),
-        policy=train_config(lr, batch_size, max_epochs, policy_patience, val_fraction),
-        idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val_fraction),
+    val = training.config.val_fraction
+    plan = ImproveTraining(
+        policy_arch=training.arch,
+        policy=training.config,
+        idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val),
     )
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
     outputs = io.Outputs(
@@ -148,7 +135,7 @@ def improve(
     )
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
         result = run(
-            t, idm, d, reference=reference, settings=settings, training=training,
+            t, idm, d, reference=reference, settings=settings, training=plan,
             model_hash=io.model_sha256, workers=workers,
             on_iteration=lambda row: _report(row, advance),
         )  # fmt: skip

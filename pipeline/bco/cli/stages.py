@@ -11,27 +11,17 @@ import typer
 from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
-    DEFAULT_ACTIVATION,
-    DEFAULT_HIDDEN,
-    TRAIN,
-    ActivationOpt,
-    BatchOpt,
     DemoEpisodesOpt,
     EnvKwargsOpt,
     EnvOpt,
-    EpochsOpt,
     ExpertSummaryOpt,
-    HiddenOpt,
-    LrOpt,
-    PatienceOpt,
     SeedOpt,
-    ValOpt,
+    Training,
     WorkersOpt,
     acting_model,
-    architecture,
     option,
     reference_for,
-    train_config,
+    training_options,
     write_model_and_metrics,
     wrote,
 )
@@ -77,20 +67,13 @@ def explore(
 
 
 @app.command("fit-inverse-model")
+@training_options()
 def fit_inverse_model(
     transitions: Annotated[Path, typer.Option(help="Exploration transitions (parquet).")] = CARTPOLE
     / layout.EXPLORATION,
     agent_features: Annotated[
         str, typer.Option(help="Agent-specific observation indices (0,1,6-7) or 'all'.")
     ] = "all",
-    hidden: HiddenOpt = DEFAULT_HIDDEN,
-    activation: ActivationOpt = DEFAULT_ACTIVATION,
-    lr: LrOpt = TRAIN.learning_rate,
-    batch_size: BatchOpt = TRAIN.batch_size,
-    max_epochs: EpochsOpt = TRAIN.max_epochs,
-    patience: PatienceOpt = TRAIN.patience,
-    val_fraction: ValOpt = TRAIN.val_fraction,
-    seed: SeedOpt = 0,
     out: Annotated[
         Path | None,
         typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
@@ -99,19 +82,20 @@ def fit_inverse_model(
         Path | None,
         typer.Option(help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"),
     ] = None,
+    *,
+    training: Training,
 ) -> None:
     """Fit the agent-specific inverse dynamics model M(a | s_t, s_t+1) on exploration data."""
     from bco.stages.inverse_model import fit_inverse_model as fit
 
     data = io.read_transitions(transitions)
     indices = parse_indices(agent_features, data.env.obs_dim)
-    arch = architecture(hidden, activation)
-    cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    arch, cfg, seed = training.arch, training.config, training.seed
     outputs = io.Outputs(
         out or transitions.parent / layout.INVERSE_MODEL,
         metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
     )
-    with progress_bar("fit inverse model", max_epochs) as advance:
+    with progress_bar("fit inverse model", cfg.max_epochs) as advance:
         model, metrics = fit(
             data, indices, arch=arch, config=cfg, seed=seed,
             data_sha256=io.file_sha256(transitions), progress=lambda *_: advance(1),
@@ -175,36 +159,30 @@ def infer_demo_actions(
 
 
 @app.command("behavioral-clone")
+@training_options()
 def behavioral_clone(
     inferred: Annotated[
         Path, typer.Option(help="Inferred demo actions (the audit file).")
     ] = CARTPOLE / layout.INFERRED,
-    hidden: HiddenOpt = DEFAULT_HIDDEN,
-    activation: ActivationOpt = DEFAULT_ACTIVATION,
-    lr: LrOpt = TRAIN.learning_rate,
-    batch_size: BatchOpt = TRAIN.batch_size,
-    max_epochs: EpochsOpt = TRAIN.max_epochs,
-    patience: PatienceOpt = TRAIN.patience,
-    val_fraction: ValOpt = TRAIN.val_fraction,
-    seed: SeedOpt = 0,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
     ] = None,
     metrics_out: Annotated[
         Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/policy.json]")
     ] = None,
+    *,
+    training: Training,
 ) -> None:
     """Clone the policy pi(a | s) from the demo states and their inferred actions."""
     from bco.stages.clone import behavioral_clone as clone
 
     x = io.read_inferred(inferred)
-    arch = architecture(hidden, activation)
-    cfg = train_config(lr, batch_size, max_epochs, patience, val_fraction)
+    arch, cfg, seed = training.arch, training.config, training.seed
     outputs = io.Outputs(
         out or inferred.parent / layout.POLICY,
         metrics_out or layout.metrics_file(inferred.parent, "policy"),
     )
-    with progress_bar("behavioral cloning", max_epochs) as advance:
+    with progress_bar("behavioral cloning", cfg.max_epochs) as advance:
         model, metrics = clone(
             x.env, x.obs, x.actions, arch=arch, config=cfg, seed=seed,
             data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
