@@ -21,7 +21,7 @@ import typer
 from bco import io, layout
 from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.limits import (  # the commands take the bounds from here
+from bco.limits import (
     ALPHA_MAX,
     BATCH_MAX,
     LR_MAX,

@@ -252,11 +252,12 @@ def write_transitions(path: Path | str, t: Transitions) -> None:
 def read_transitions(path: Path | str) -> Transitions:
     f = _load(path, EXPLORATION, _TRANSITION_COLUMNS)
     d = f.env.obs_dim
-    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "transitions")
+    episodes, frames = f.ints("episode_index"), f.ints("frame_index")
+    check_frames(f.path, episodes, frames, "transitions")
     return Transitions(
         env=f.env,
-        episode_index=f.ints("episode_index"),
-        frame_index=f.ints("frame_index"),
+        episode_index=episodes,
+        frame_index=frames,
         obs=f.vectors(OBS, d),
         actions=f.actions(),
         next_obs=f.vectors(NEXT_OBS, d),
@@ -323,11 +324,12 @@ def write_demo_actions(path: Path | str, a: DemoActions) -> None:
 
 def read_demo_actions(path: Path | str) -> DemoActions:
     f = _load(path, DEMO_ACTIONS, ["episode_index", "frame_index", "action"])
-    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "demo actions")
+    episodes, frames = f.ints("episode_index"), f.ints("frame_index")
+    check_frames(f.path, episodes, frames, "demo actions")
     return DemoActions(
         env=f.env,
-        episode_index=f.ints("episode_index"),
-        frame_index=f.ints("frame_index"),
+        episode_index=episodes,
+        frame_index=frames,
         actions=f.actions(),
         meta=f.meta,
     )
@@ -361,7 +363,8 @@ def read_inferred(path: Path | str) -> InferredActions:
     required = ["episode_index", "frame_index", OBS, NEXT_OBS, "action", "confidence"]
     f = _load(path, INFERRED, [*required, "bco_iteration"])
     d = f.env.obs_dim
-    check_frames(f.path, f.ints("episode_index"), f.ints("frame_index"), "inferred actions")
+    episodes, frames = f.ints("episode_index"), f.ints("frame_index")
+    check_frames(f.path, episodes, frames, "inferred actions")
     discrete = f.env.action_space.is_discrete
     extra = "action.probs" if discrete else "action.std"
     if extra not in f.table.column_names:
@@ -369,8 +372,8 @@ def read_inferred(path: Path | str) -> InferredActions:
     k = f.env.action_space.dim
     return InferredActions(
         env=f.env,
-        episode_index=f.ints("episode_index"),
-        frame_index=f.ints("frame_index"),
+        episode_index=episodes,
+        frame_index=frames,
         obs=f.vectors(OBS, d),
         next_obs=f.vectors(NEXT_OBS, d),
         actions=f.actions(),
