@@ -106,9 +106,11 @@ Activation = Literal["leaky_relu", "relu", "tanh"]
 def _hidden_sizes(value: str) -> str:
     text = str(value).strip().lower()
     if text not in ("linear", "none", "") and not all(
-        part.strip().isdigit() and int(part) > 0 for part in text.split(",")
+        part.strip().isdigit() and 0 < int(part) <= limits.HIDDEN_MAX for part in text.split(",")
     ):
-        raise ValueError("must be 'linear' or positive layer sizes such as 100,100")
+        raise ValueError(
+            f"must be 'linear' or layer sizes of 1..{limits.HIDDEN_MAX} such as 100,100"
+        )
     return text
 
 

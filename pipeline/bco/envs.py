@@ -63,9 +63,21 @@ class EnvSpec:
             raise BcoError(f"bad env kwargs for {self.env_id}: {exc}") from None
 
     def describe(self) -> EnvInfo:
+        """The environment's spaces and time step, after one reset and one step: kwargs that
+        gymnasium accepts at construction but that break the simulation fail here, as one
+        line, rather than deep inside a stage."""
         env = self.make()
         try:
-            return EnvInfo.from_env(self, env)
+            info = EnvInfo.from_env(self, env)
+            try:
+                env.reset(seed=0)
+                env.step(_neutral_action(info.action_space))
+            except Exception as exc:  # any failure of the env's own code is the kwargs' fault
+                raise BcoError(
+                    f"{self.env_id} with kwargs {self.kwargs} fails on reset or step: "
+                    f"{type(exc).__name__}: {exc}"
+                ) from None
+            return info
         finally:
             env.close()
 
@@ -135,6 +147,15 @@ def _time_step(env: gym.Env) -> float:
         if isinstance(value, int | float):
             return float(value)
     return 1.0
+
+
+def _neutral_action(space: ActionSpace) -> int | np.ndarray:
+    """Action 0, or the middle of the box: a valid action that involves no randomness."""
+    if space.is_discrete:
+        return 0
+    low, high = np.asarray(space.low, np.float32), np.asarray(space.high, np.float32)
+    middle = np.where(np.isfinite(low) & np.isfinite(high), (low + high) / 2, 0.0)
+    return np.clip(middle, low, high).astype(np.float32)
 
 
 def parse_env_kwargs(text: str | None) -> dict[str, Any]:

@@ -16,3 +16,5 @@ BATCH_MAX = 10**7
 WORKERS_MAX = 1024
 LR_MAX = 10.0
 ALPHA_MAX = 100.0
+HIDDEN_MAX = 16_384
+"""Units of one hidden layer: a 16k x 16k layer is already 1 GiB of float32 weights."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
+from bco.limits import HIDDEN_MAX
 
 ACTIVATIONS = ("leaky_relu", "relu", "tanh")
 
@@ -46,8 +47,8 @@ class Architecture:
             raise BcoError(
                 f"unknown activation {self.activation!r}; choose one of {sorted(ACTIVATIONS)}"
             )
-        if any(h <= 0 for h in self.hidden):
-            raise BcoError(f"hidden layer sizes must be positive, got {list(self.hidden)}")
+        if any(not 0 < h <= HIDDEN_MAX for h in self.hidden):
+            raise BcoError(f"hidden layer sizes must be 1..{HIDDEN_MAX}, got {list(self.hidden)}")
 
     def describe(self) -> str:
         if not self.hidden:

@@ -66,6 +66,8 @@ def main(argv: list[str] | None = None) -> None:
         _fail(_usage_line(exc))
     except _CLICK_ERRORS as exc:
         _fail(f"error: {_one_line(exc.format_message())}", exc.exit_code or 2)
+    except MemoryError:
+        _fail("error: out of memory; use fewer steps, episodes or smaller models")
     except OSError as exc:
         if os.environ.get("BCO_DEBUG"):
             raise

@@ -9,6 +9,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from bco import limits
 from bco.errors import BcoError
 
 
@@ -65,8 +66,8 @@ class ArchitectureMeta(_Schema):
     @field_validator("hidden")
     @classmethod
     def _positive(cls, value: list[int]) -> list[int]:
-        if any(h <= 0 for h in value):
-            raise ValueError("hidden layer sizes must be positive")
+        if any(not 0 < h <= limits.HIDDEN_MAX for h in value):
+            raise ValueError(f"hidden layer sizes must be 1..{limits.HIDDEN_MAX}")
         return value
 
 
