@@ -331,6 +331,10 @@ CASES = [
         "not a bco artifact",
         ("out.file",),
     ),
+    Case("corrupt-mcap", ("demos", "import", "{f}/a_file", "--env", "CartPole-v1", *OUT),
+         "not a readable MCAP file", ("out.file",)),
+    Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--fields", " , ", *OUT),
+         "--fields names no message field", ("out.file",)),
     Case(
         "wrong-schema",
         ("fit-inverse-model", "--transitions", D, *OUT),
@@ -548,6 +552,9 @@ CASES = [
         "a_file is a file",
         ("d.parquet",),
     ),
+    Case("out-is-the-input", ("audit", INF, "--out", INF), "is also an input of this command"),
+    Case("out-is-the-policy", (*EVAL[:-4], "--out", P, "--metrics-out", "{o}/m.json"),
+         "is also an input", ("m.json",)),
     Case("same-path-twice", (*FIT[:-1], "{o}/out.file"), "two outputs share one path", BOTH),
     Case(
         "audit-plot-blocked",
@@ -598,6 +605,10 @@ CASES = [
     Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
     Case("params-no-domains", ("check-params", "{f}/p_no_domains.yaml"), "'domains' mapping"),
     Case("params-reward-sign", ("check-params", "{f}/p_sign.yaml"), "reward_sign"),
+    Case("params-binary", ("check-params", D), "not a text file; expected a YAML params file"),
+    Case("report-params-binary", ("report", "--params", D), "not a text file"),
+    Case("minari-bad-id", ("export", X, "--to", "minari", "--out", "{o}/m", "--dataset-id",
+         "bad id"), "Malformed dataset ID", ("m",)),
     Case("params-missing", ("check-params", "{f}/nope.yaml"), "params file not found"),
     Case(
         "params-stamp-blocked",

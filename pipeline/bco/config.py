@@ -35,8 +35,10 @@ def load_params(path: Path | str) -> dict[str, Any]:
         raise BcoError(f"{path}: params file not found (run from the repository root, or --params)")
     try:
         data = yaml.safe_load(path.read_text())
+    except UnicodeDecodeError:
+        raise BcoError(f"{path}: not a text file; expected a YAML params file") from None
     except yaml.YAMLError as exc:
-        raise BcoError(f"{path}: not valid YAML ({exc})") from None
+        raise BcoError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
     if not isinstance(data, dict) or not isinstance(data.get("domains"), dict):
         raise BcoError(f"{path}: expected a 'domains' mapping")
     return data

@@ -19,6 +19,7 @@ except ImportError:  # pragma: no cover - older typer: plain click
     typer_click = click.exceptions  # type: ignore[assignment]
 
 # The command modules register their commands on the app when imported, in this order.
+from bco import io
 from bco.cli import (  # noqa: F401
     analysis,
     baselines,
@@ -54,7 +55,8 @@ def _usage_line(exc: typer_click.UsageError | click.exceptions.UsageError) -> st
 def main(argv: list[str] | None = None) -> None:
     """Entry point: every user error becomes one `error:` line on stderr and exit status 2."""
     try:
-        app(args=argv, prog_name="bco", standalone_mode=False)
+        with io.reading_inputs():
+            app(args=argv, prog_name="bco", standalone_mode=False)
     except BcoError as exc:
         if os.environ.get("BCO_DEBUG"):
             raise

@@ -36,8 +36,9 @@ def score_inference(
     from bco.analysis.audit import score_inferred_actions
 
     true_actions = true_actions or inferred.parent / layout.WITHHELD_ACTIONS
+    x, truth = io.read_inferred(inferred), io.read_demo_actions(true_actions)
     outputs = io.Outputs(out or layout.metrics_file(inferred.parent, "inference"))
-    metrics = score_inferred_actions(io.read_inferred(inferred), io.read_demo_actions(true_actions))
+    metrics = score_inferred_actions(x, truth)
     with outputs.staged() as (tmp,):
         io.write_json(tmp, metrics)
     if "accuracy" in metrics:
@@ -80,12 +81,12 @@ def audit(
     from bco.analysis.audit import audit_inferred_actions, audit_tables
     from bco.analysis.plots import audit_figure
 
-    out = out or layout.audit_report(inferred)
-    outputs = io.Outputs(out, plot or out.with_suffix(".png"))
     x = io.read_inferred(inferred)
     if true_actions is None and not without_true_actions:
         true_actions = io.nearest(inferred.parent, layout.WITHHELD_ACTIONS)
     truth = io.read_demo_actions(true_actions) if true_actions else None
+    out = out or layout.audit_report(inferred)
+    outputs = io.Outputs(out, plot or out.with_suffix(".png"))
     report = audit_inferred_actions(x, truth, least)
     report["inferred_file"] = str(inferred)
     report["true_actions_file"] = str(true_actions) if true_actions else None
@@ -128,7 +129,7 @@ def report(
     text = rep.report_markdown(results, table1)
     writers: dict[Path, Callable[[Path], None]] = {}
     if readme is not None:
-        body = rep.with_report(io.read_text(readme, "markdown"), text, str(readme))
+        body = rep.with_report(io.read_text(readme, "markdown", rewritten=True), text, str(readme))
         writers[readme] = lambda tmp: io.write_text(tmp, body)
     if out_dir is not None:
         writers.update(_report_files(out_dir, text, results))

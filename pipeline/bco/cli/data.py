@@ -122,10 +122,12 @@ def demos_import(
 
     info_env = EnvSpec(env, parse_env_kwargs(env_kwargs)).describe()
     names = [f.strip() for f in fields.split(",") if f.strip()]
+    if not names:
+        raise BcoError("--fields names no message field; give the fields that form the state")
     if not episode_field and split_gap <= 0:
         raise BcoError("without --episode-field, give --split-gap (seconds) to split episodes")
-    outputs = io.Outputs(out or layout.domain_folder(env) / layout.DEMOS)
     d = read_demos_mcap(mcap_file, info_env, topic, names, episode_field or None, split_gap or None)
+    outputs = io.Outputs(out or layout.domain_folder(env) / layout.DEMOS)
     with outputs.staged() as (tmp,):
         io.write_demos(tmp, d)
     info(f"{d.n_episodes} demonstrations, {len(d.obs)} states from {mcap_file}:{topic}")
@@ -160,18 +162,17 @@ def export(
     if to == "mcap":
         from bco.io.mcap import stream_of, write_mcap
 
-        out = io.check_output(out or source.with_suffix(".mcap"))
         stream = stream_of(source)
+        out = io.check_output(out or source.with_suffix(".mcap"))
         write_mcap(out, stream, str(source))
         info(f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)")
         wrote(out)
         return
     from bco.io.interop import trajectories_of, write_imitation, write_minari
 
-    if to == "imitation":
-        out = io.check_output(out or source.with_name(source.stem + ".imitation.parquet"))
     env, trajectories = trajectories_of(source)
     if to == "imitation":
+        out = io.check_output(out or source.with_name(source.stem + ".imitation.parquet"))
         write_imitation(out, trajectories)
     else:
         slug = layout.domain_slug(env.env_id)

@@ -74,6 +74,8 @@ def check_output(path: Path | str, *, folder: bool = False) -> Path:
     nearest existing ancestor must be writable."""
     path = Path(path)
     what = "folder" if folder else "file"
+    if _inputs is not None and path.resolve() in _inputs:
+        raise BcoError(f"{path}: is also an input of this command; write the output elsewhere")
     if path.is_dir() and not folder:
         raise BcoError(f"{path}: is a folder; give a file path for this output")
     if path.exists() and folder and not path.is_dir():
@@ -210,9 +212,14 @@ def write_text(path: Path | str, text: str) -> None:
         tmp.write_text(text)
 
 
-def read_text(path: Path | str, what: str) -> str:
-    """A text file's content; `what` names it in the refusal when it is missing."""
-    path = require_file(path, what)
+def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
+    """A text file's content; `what` names it in the refusal when it is missing. `rewritten`:
+    the command reads it to write it back (the README's report section), not as an input."""
+    path = Path(path)
+    if not path.is_file():
+        raise BcoError(f"{path}: {what} file not found")
+    if not rewritten:
+        require_file(path, what)
     try:
         return path.read_text()
     except UnicodeDecodeError:
@@ -239,11 +246,29 @@ def file_sha256(path: Path | str) -> str:
     return h.hexdigest()
 
 
+# The files a command has read, while a command runs (`reading_inputs`): an output path among
+# them would overwrite the command's own input, and is refused before any work.
+_inputs: set[Path] | None = None
+
+
+@contextlib.contextmanager
+def reading_inputs() -> Iterator[None]:
+    """Within the block, remember every input file, and refuse outputs that are one of them."""
+    global _inputs
+    previous, _inputs = _inputs, set()
+    try:
+        yield
+    finally:
+        _inputs = previous
+
+
 def require_file(path: Path | str, what: str) -> Path:
     """The path, if it names an existing file; else a one-line error naming what was expected."""
     path = Path(path)
     if not path.is_file():
         raise BcoError(f"{path}: {what} file not found")
+    if _inputs is not None:
+        _inputs.add(path.resolve())
     return path
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +20,7 @@ import pyarrow.parquet as pq
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.io import tables
-from bco.io.files import atomic_path
+from bco.io.files import Outputs, atomic_path
 
 
 @dataclass
@@ -94,10 +95,19 @@ def write_minari(
     root: Path | str, dataset_id: str, env: EnvInfo, trajectories: list[Trajectory]
 ) -> Path:
     """A Minari dataset (its own layout, written by Minari) under `root`; returns its folder."""
-    import minari
     from minari.data_collector import EpisodeBuffer
+    from minari.dataset.minari_dataset import parse_dataset_id
 
+    try:
+        parse_dataset_id(dataset_id)
+    except ValueError as exc:
+        raise BcoError(f"minari refused the dataset {dataset_id!r}: {exc}") from None
     root = Path(root).resolve()
+    if (root / dataset_id).exists():
+        raise BcoError(
+            f"minari refused the dataset {dataset_id!r}: it already exists in {root}; remove it "
+            "or choose another --dataset-id"
+        )
     made = env.spec.make()
     obs_dtype, act_dtype = made.observation_space.dtype, made.action_space.dtype
     made.close()
@@ -112,8 +122,23 @@ def write_minari(
         )
         for i, t in enumerate(trajectories)
     ]
+    # Minari writes into its datasets folder itself: let it write into a scratch folder and
+    # move the finished dataset into place, so that a failure leaves nothing in `root`.
+    final = root / dataset_id
+    with Outputs(folders=(final,)).staged() as (staged,):
+        scratch = staged / ".minari"
+        _create(scratch, dataset_id, env, buffers)
+        for part in (scratch / dataset_id).iterdir():
+            os.replace(part, staged / part.name)
+        shutil.rmtree(scratch)
+    return final
+
+
+def _create(scratch: Path, dataset_id: str, env: EnvInfo, buffers: list) -> None:
+    import minari
+
     previous = os.environ.get("MINARI_DATASETS_PATH")
-    os.environ["MINARI_DATASETS_PATH"] = str(root)
+    os.environ["MINARI_DATASETS_PATH"] = str(scratch)
     try:
         with warnings.catch_warnings():
             # Minari asks for an author, e-mail, code link and evaluation env; none is ours.
@@ -133,4 +158,3 @@ def write_minari(
             os.environ.pop("MINARI_DATASETS_PATH", None)
         else:
             os.environ["MINARI_DATASETS_PATH"] = previous
-    return root / dataset_id

@@ -9,6 +9,7 @@ fields and split into episodes by an episode field or by gaps in time. It writes
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -176,8 +177,8 @@ def read_demos_mcap(
                         )
                     episodes.append(int(msg[episode_field]))
                 times.append(int(message.log_time))
-    except (McapError, ValueError, OSError) as exc:
-        raise BcoError(f"{path}: not a readable MCAP file ({exc})") from None
+    except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
+        raise BcoError(f"{path}: not a readable MCAP file ({exc or type(exc).__name__})") from None
     if not states:
         raise BcoError(f"{path}: no messages on topic {topic!r}")
     obs = np.asarray(states, dtype=np.float32)
