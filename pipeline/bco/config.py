@@ -28,11 +28,12 @@ from bco.errors import BcoError
 ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
 
 
-def load_params(path: Path | str) -> dict[str, Any]:
-    """The params file as a mapping with a 'domains' mapping."""
+def load_params(path: Path | str, hint: str = "--params") -> dict[str, Any]:
+    """The params file as a mapping with a 'domains' mapping; `hint` names the option that
+    chooses another file."""
     path = Path(path)
     if not path.is_file():
-        raise BcoError(f"{path}: params file not found (run from the repository root, or --params)")
+        raise BcoError(f"{path}: params file not found (run from the repository root, or {hint})")
     try:
         data = yaml.safe_load(path.read_text())
     except UnicodeDecodeError:
@@ -74,7 +75,7 @@ def resolve_block(ref: str, option: str = "--generator") -> dict[str, Any]:
         raise BcoError(
             f"{option} must be FILE:KEY (params.yaml:domains.<d>.expert.hyperparams): {ref!r}"
         )
-    node: object = load_params(Path(path))
+    node: object = load_params(Path(path), hint=f"{option} FILE:KEY")
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
             raise BcoError(f"{path}: no key {key!r} (missing {part!r})")
