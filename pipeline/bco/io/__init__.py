@@ -9,7 +9,6 @@ The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models`
 from bco.io.experts import read_reference
 from bco.io.files import (
     Outputs,
-    atomic_dir,
     atomic_path,
     check_output,
     file_sha256,
@@ -41,7 +40,6 @@ from bco.io.tables import (
 
 __all__ = [
     "Outputs",
-    "atomic_dir",
     "atomic_path",
     "check_output",
     "file_sha256",
