@@ -22,7 +22,7 @@ from pydantic import (
 
 from bco import limits
 from bco.envs import EnvSpec, parse_indices
-from bco.errors import BcoError
+from bco.errors import BcoError, first_problem
 
 # Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
 ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
@@ -253,12 +253,4 @@ def check_params(path: Path | str) -> Params:
     try:
         return Params.model_validate(data)
     except ValidationError as exc:
-        # An unknown key explains a missing one beside it (a misspelling): name it first.
-        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
-        first = errors[0]
-        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
-        message = first["msg"].removeprefix("Value error, ")
-        if first["type"] == "extra_forbidden":
-            message = "unknown key (misspelled?)"
-        more = f" (and {exc.error_count() - 1} more)" if exc.error_count() > 1 else ""
-        raise BcoError(f"{path}: {where}: {message}{more}") from None
+        raise BcoError(f"{path}: {first_problem(exc)}") from None

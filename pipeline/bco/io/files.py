@@ -200,7 +200,7 @@ def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
     """A text file's content; `what` names it in the refusal when it is missing. `rewritten`:
     the command reads it to write it back (the README's report section), not as an input."""
     path = Path(path)
-    if not path.is_file():
+    if rewritten and not path.is_file():
         raise BcoError(f"{path}: {what} file not found")
     if not rewritten:
         require_file(path, what)

@@ -112,7 +112,7 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
             )
             for i in range(header.n_layers)
         ],
-        log_std=tensors.get("head.log_std"),
+        log_std=_tensor(tensors, "head.log_std", path) if "head.log_std" in tensors else None,
         input_clip=data.get("input_clip"),  # as written: the model's bytes survive a rewrite
         info=data.get("info", {}),
     )
@@ -144,7 +144,7 @@ def _check_tensors(model: Model, path: Path) -> None:
         if model.log_std is None:
             raise BcoError(f"{path}: a continuous-action model needs the tensor 'head.log_std'")
         expected["head.log_std"] = (space.dim,)
-        found["head.log_std"] = _tensor({"head.log_std": model.log_std}, "head.log_std", path)
+        found["head.log_std"] = model.log_std
     elif model.log_std is not None:
         raise BcoError(f"{path}: a discrete-action model has a 'head.log_std' tensor")
     for name, shape in expected.items():

@@ -10,7 +10,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from bco import limits
-from bco.errors import BcoError
+from bco.errors import BcoError, first_problem
 
 
 class _Schema(BaseModel):
@@ -128,7 +128,4 @@ def validated(schema: type[_Schema], data: Any, path: Path | str, what: str) -> 
     try:
         return schema.model_validate(data)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
-        more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
-        raise BcoError(f"{path}: {what} {where}: {first['msg']}{more}") from None
+        raise BcoError(f"{path}: {what} {first_problem(exc)}") from None
