@@ -185,7 +185,9 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_alpha.yaml").write_text(params.replace("alphas: [0.002", "alphas: [-0.002", 1))
     (f / "p_not_yaml.yaml").write_text("domains: [unclosed\n")
     (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
-    (f / "p_sign.yaml").write_text(params.replace("reward_sign: negative", "reward_sign: up", 1))
+    study = (REPO / "paper" / "params.yaml").read_text()
+    (f / "p_sign.yaml").write_text(study.replace("reward_sign: negative", "reward_sign: up", 1))
+    (f / "p_study_default.yaml").write_text(study.replace("disc_lr: 0.0003", "disc_lr: 0", 1))
 
 
 D = "{f}/demos.parquet"
@@ -592,7 +594,8 @@ CASES = [
     Case(
         "params-wrong-type",
         ("check-params", "{f}/p_type.yaml"),
-        "domains.cartpole.evaluate.episodes",
+        "p_type.yaml: defaults.evaluate.episodes: Input should be a valid integer, unable to "
+        "parse string as an integer",
     ),
     Case(
         "params-out-of-range", ("check-params", "{f}/p_range.yaml"), "inverse_model.val_fraction"
@@ -604,7 +607,16 @@ CASES = [
     Case("params-alpha", ("check-params", "{f}/p_alpha.yaml"), "bco_alpha.alphas.0"),
     Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
     Case("params-no-domains", ("check-params", "{f}/p_no_domains.yaml"), "'domains' mapping"),
-    Case("params-reward-sign", ("check-params", "{f}/p_sign.yaml"), "reward_sign"),
+    Case(
+        "params-reward-sign",
+        ("check-params", str(REPO / "params.yaml"), "--study", "{f}/p_sign.yaml"),
+        "p_sign.yaml: adversarial.domains.mountaincar.reward_sign: Input should be",
+    ),
+    Case(
+        "params-study-default",
+        ("check-params", str(REPO / "params.yaml"), "--study", "{f}/p_study_default.yaml"),
+        "adversarial.defaults.disc_lr: Input should be greater than 0",
+    ),
     Case("params-binary", ("check-params", D), "not a text file; expected a YAML params file"),
     Case("report-params-binary", ("report", "--params", D), "not a text file"),
     Case("minari-bad-id", ("export", X, "--to", "minari", "--out", "{o}/m", "--dataset-id",

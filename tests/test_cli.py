@@ -34,6 +34,7 @@ COMMANDS = [
     "demos import",
     "expert train",
     "check-params",
+    "generate-dvc",
 ]
 
 

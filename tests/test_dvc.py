@@ -34,18 +34,6 @@ TINY = {
                 "batch_size": 128,
             }
         },
-        "adversarial": {
-            "timesteps": 128,
-            "eval_every": 128,
-            "eval_episodes": 2,
-            "disc_hidden": "16",
-            "disc_lr": 0.001,
-            "disc_epochs": 1,
-            "fem_decay": 0.9,
-            "reward_sign": "positive",
-            "reward_features": "all",
-            "seed": 0,
-        },
         "bco_alpha": {
             "demo_counts": [1],
             "max_iterations": 2,
@@ -53,10 +41,39 @@ TINY = {
             "eval_episodes": 2,
             "refit_max_epochs": 5,
             "refit_patience": 2,
+            "refit_samples": 0,
+            "judge": "shared",
             "seed": 0,
         },
     }
 }
+
+
+STUDY = {
+    "adversarial": {
+        "defaults": {
+            "timesteps": 128, "eval_every": 128, "eval_episodes": 2, "disc_hidden": "16",
+            "disc_lr": 0.001, "disc_epochs": 1, "fem_decay": 0.9, "reward_sign": "positive",
+            "reward_features": "all", "seed": 0,
+        },
+        "domains": {"cartpole": {}},
+    }
+}  # fmt: skip
+
+
+def write_project(folder: Path, params: dict, study: dict | None = None) -> None:
+    """A project with these params, its generated dvc.yaml files and the CartPole expert."""
+    (folder / "paper").mkdir(parents=True, exist_ok=True)
+    (folder / "params.yaml").write_text(yaml.safe_dump(params))
+    (folder / "paper" / "params.yaml").write_text(yaml.safe_dump(study or STUDY))
+    (folder / "data" / "sweeps").mkdir(parents=True, exist_ok=True)
+    if not (folder / "data/experts/cartpole").exists():
+        shutil.copytree(REPO / "data" / "experts" / "cartpole", folder / "data/experts/cartpole")
+    r = subprocess.run(
+        [sys.executable, "-m", "bco", "generate-dvc", "--root", str(folder)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
 def _dvc(folder: Path, *args: str) -> str:
@@ -72,27 +89,12 @@ def _ran(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
-def _pipeline_for(domains: set[str]) -> dict:
-    """The repository's dvc.yaml without the per-domain BCO(alpha) blocks of other domains."""
-    pipeline = yaml.safe_load((REPO / "dvc.yaml").read_text())
-    pipeline["stages"] = {
-        name: stage
-        for name, stage in pipeline["stages"].items()
-        if not name.startswith("improve-") or name.removeprefix("improve-") in domains
-    }
-    report = pipeline["stages"]["report"]
-    report["deps"] = [d for d in report["deps"] if d.split("/")[1] in domains | {"sweeps"}]
-    return pipeline
-
-
 def test_repro_and_selective_rerun(tmp_path):
-    (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(_pipeline_for({"cartpole"})))
-    shutil.copytree(REPO / "data" / "experts" / "cartpole", tmp_path / "data/experts/cartpole")
     params = {"domains": TINY, "bco_alpha": {"alphas": [0.01]}}
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    (tmp_path / "data" / "sweeps").mkdir()
+    write_project(tmp_path, params)
     _dvc(tmp_path, "init", "--no-scm", "-q")
 
+    # A plain `dvc repro` is the tool: BCO(0), BC and BCO(alpha), no adversarial stage.
     first = _ran(_dvc(tmp_path, "repro"))
     assert first == {
         f"{s}@cartpole"
@@ -106,9 +108,12 @@ def test_repro_and_selective_rerun(tmp_path):
             "evaluate",
             "bc",
             "evaluate-bc",
-            *(f"{kind}{m}" for m in ("gail", "gaifo", "fem") for kind in ("", "evaluate-")),
         )
-    } | {"check-params", "improve-cartpole@0.01-1", "report"}
+    } | {"check-params", "improve-cartpole@0.01-1"}
+    # `dvc repro -P` adds the paper's study: the adversarial baselines and the report.
+    study = {f"paper/dvc.yaml:{kind}{m}@cartpole" for m in ("gail", "gaifo", "fem")
+             for kind in ("", "evaluate-")}  # fmt: skip
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == study | {"paper/dvc.yaml:report"}
     assert (tmp_path / "reports" / "figures" / "interactions.png").is_file()
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
     for key in (
@@ -120,7 +125,7 @@ def test_repro_and_selective_rerun(tmp_path):
         "normalized_score",
     ):
         assert key in metrics
-    assert _ran(_dvc(tmp_path, "repro")) == set()  # nothing changed, nothing reruns
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == set()  # nothing changed, nothing reruns
     improve = yaml.safe_load(
         (tmp_path / "data/cartpole/metrics/bco_alpha/a0.01-d1.json").read_text()
     )
@@ -131,37 +136,49 @@ def test_repro_and_selective_rerun(tmp_path):
     params["bco_alpha"]["alphas"] = [0.01, 0.02]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status")
-    assert _ran(_dvc(tmp_path, "repro")) == {"check-params", "improve-cartpole@0.02-1", "report"}
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == {
+        "check-params", "improve-cartpole@0.02-1", "paper/dvc.yaml:report"
+    }  # fmt: skip
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    second = _ran(_dvc(tmp_path, "repro"))
+    second = _ran(_dvc(tmp_path, "repro", "-P"))
     assert "fit-inverse-model@cartpole" in second
     assert "explore@cartpole" not in second and "demos@cartpole" not in second
     assert "bc@cartpole" not in second  # BC does not use the inverse model
-    assert not {"gail@cartpole", "gaifo@cartpole", "fem@cartpole"} & second  # nor GAIL & co
+    assert not {f"paper/dvc.yaml:{m}@cartpole" for m in ("gail", "gaifo", "fem")} & second
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
     assert {"improve-cartpole@0.01-1", "improve-cartpole@0.02-1"} <= second  # new BCO(0) IDM
 
     params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     # The final evaluation of BCO(alpha) follows the same protocol, so it reruns too; nothing else.
-    assert _ran(_dvc(tmp_path, "repro")) == {
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == {
         "check-params",
         "evaluate@cartpole",
         "evaluate-bc@cartpole",
-        "evaluate-gail@cartpole",
-        "evaluate-gaifo@cartpole",
-        "evaluate-fem@cartpole",
+        "paper/dvc.yaml:evaluate-gail@cartpole",
+        "paper/dvc.yaml:evaluate-gaifo@cartpole",
+        "paper/dvc.yaml:evaluate-fem@cartpole",
         "improve-cartpole@0.01-1",
         "improve-cartpole@0.02-1",
-        "report",
+        "paper/dvc.yaml:report",
     }
+
+    # One adversarial method's own setting reruns that method alone.
+    study = yaml.safe_load((tmp_path / "paper" / "params.yaml").read_text())
+    study["adversarial"]["defaults"]["fem_decay"] = 0.8
+    (tmp_path / "paper" / "params.yaml").write_text(yaml.safe_dump(study))
+    # (FEM's first update ignores the decay, so at this budget its policy, and so its
+    # evaluation, may not change: DVC then skips the evaluation.)
+    third = _ran(_dvc(tmp_path, "repro", "-P"))
+    assert {"check-params", "paper/dvc.yaml:fem@cartpole", "paper/dvc.yaml:report"} <= third
+    assert third <= {"check-params", "paper/dvc.yaml:fem@cartpole",
+                     "paper/dvc.yaml:evaluate-fem@cartpole", "paper/dvc.yaml:report"}  # fmt: skip
 
 
 def test_a_bad_params_file_stops_repro_before_any_work(tmp_path):
-    (tmp_path / "dvc.yaml").write_text(yaml.safe_dump(_pipeline_for({"cartpole"})))
-    shutil.copytree(REPO / "data" / "experts" / "cartpole", tmp_path / "data/experts/cartpole")
+    write_project(tmp_path, {"domains": TINY, "bco_alpha": {"alphas": [0.01]}})
     # A key no command reads (DVC alone would ignore it: only interpolated keys are looked up).
     domains = {"cartpole": {**TINY["cartpole"], "explore": {"steps": 400, "seed": 0, "sed": 3}}}
     (tmp_path / "params.yaml").write_text(

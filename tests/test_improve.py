@@ -10,6 +10,7 @@ import pytest
 
 from bco import io
 from bco.envs import EnvSpec
+from bco.errors import BcoError
 from bco.models import Architecture, TrainConfig
 from bco.rollout import ContinuingRollout
 from bco.stages.demos import DemoSettings, record_demos
@@ -55,6 +56,43 @@ def test_every_post_demo_interaction_is_counted(cartpole_bco0):
     evaluation = [r.evaluation_interactions for r in result.rows]
     assert all(b > a for a, b in itertools.pairwise(evaluation))  # counted apart
     assert [a.bco_iteration for a in result.inferred] == [0, 1, 2, 3]
+
+
+def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bco0, monkeypatch):
+    from bco.stages import improve as module
+
+    exploration, idm, demos, reference = cartpole_bco0
+    real, seen = module.evaluate, {}
+
+    def recording(policy, settings, ref, workers=1):
+        seen.setdefault(judge, []).append(settings.seed)
+        return real(policy, settings, ref, workers=workers)
+
+    monkeypatch.setattr(module, "evaluate", recording)
+    for judge in ("shared", "fresh"):
+        settings = ImproveSettings(
+            alpha=0.01, max_iterations=3, patience=100, eval_episodes=2, judge=judge
+        )
+        improve(
+            exploration, idm, demos, reference=reference, settings=settings,
+            training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+        )  # fmt: skip
+    assert len(seen["shared"]) == 4 and len(set(seen["shared"])) == 1
+    assert len(set(seen["fresh"])) == 4 and seen["fresh"][0] == seen["shared"][0]
+    with pytest.raises(BcoError, match="--judge must be one of shared, fresh"):
+        ImproveSettings(judge="best")
+
+
+def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
+    exploration, idm, demos, reference = cartpole_bco0
+    settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)
+    result = improve(
+        exploration, idm, demos, reference=reference, settings=settings,
+        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+    )  # fmt: skip
+    assert result.final_inverse_model.info["training"]["epoch_samples"] == 200
+    assert "epoch_samples" not in idm.info["training"]  # unset: not recorded, bytes as before
+    assert result.final_inverse_model.info["metrics"]["train_samples"] == round(1010 * 0.7)
 
 
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
@@ -135,6 +173,10 @@ def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
     assert m["iterations"] == len(io.read_iterations(out / "iterations.parquet")) - 1
     assert m["pre_demo_interactions"] == 1000 and m["episodes"] == 3
     assert m["post_demo_interactions"] == 10 * m["iterations"]
+    judged = io.read_iterations(out / "iterations.parquet")[-1].evaluation_interactions
+    assert m["evaluation_interactions"] == judged > 0
+    assert m["total_interactions"] == 1000 + m["post_demo_interactions"] + judged
+    assert m["judge"] == "shared"
     assert sorted(p.name for p in (out / "inferred").iterdir())[0] == "iteration-000.parquet"
     for name in ("policy_best", "policy_final", "inverse_model_final"):
         io.read_model(out / f"{name}.safetensors")
@@ -161,7 +203,9 @@ def test_report_lays_out_table1_beside_the_paper(cli, tmp_path):
     row = next(line for line in r.out.splitlines() if line.startswith("| 4 "))
     assert "0.800" in row and "120 (60 to best; paper 8,387)" in row
     assert "800 (400 to best; paper 31,200)" in row
-    assert "10,000 further evaluation interactions over these 2 runs" in r.out
+    # total = pre-demo 2000 + post-demo + 5000 judging (computed for files without the field)
+    assert "120 (60 to best; paper 8,387); total 7,120" in row
+    assert "10,000 judging interactions over these 2 runs" in r.out
     assert (tmp_path / "rep" / "results.md").read_text().strip() in r.out
 
 

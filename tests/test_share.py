@@ -4,18 +4,15 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
-
-import yaml
 
 from bco import io
 from bco.stages.demos import DemoSettings, record_demos
 
 from .conftest import REPO
-from .test_dvc import TINY, _pipeline_for
+from .test_dvc import TINY, write_project
 
 IDM = "data/cartpole/inverse_model.safetensors"
 GIT_ENV = {
@@ -39,13 +36,7 @@ def _dvc(folder: Path, *args: str) -> str:
 def test_share_an_inverse_model_between_clones(tmp_path, cli):
     src, remote = tmp_path / "src", tmp_path / "remote"
     src.mkdir()
-    pipeline = _pipeline_for({"cartpole"})
-    pipeline["artifacts"] = {
-        "cartpole-inverse-model": pipeline["artifacts"]["cartpole-inverse-model"]
-    }
-    (src / "dvc.yaml").write_text(yaml.safe_dump(pipeline))
-    (src / "params.yaml").write_text(yaml.safe_dump({"domains": TINY, "bco_alpha": {"alphas": []}}))
-    shutil.copytree(REPO / "data/experts/cartpole", src / "data/experts/cartpole")
+    write_project(src, {"domains": TINY, "bco_alpha": {"alphas": []}})
     _run(src, "git", "init", "-q")
     _dvc(src, "init", "-q")
     _dvc(src, "remote", "add", "-d", "store", str(remote))

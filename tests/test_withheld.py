@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shutil
 import sys
-from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -92,15 +91,16 @@ def test_audit_is_the_reader_of_withheld_actions(cli, cartpole_run, tmp_path, op
 
 
 def test_pipeline_wires_withheld_actions_only_into_audits():
-    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    stages = {}
+    for pipeline in ("dvc.yaml", "paper/dvc.yaml"):  # the tool, and the paper's study
+        stages.update(yaml.safe_load((REPO / pipeline).read_text())["stages"])
     bodies = {name: stage.get("do", stage) for name, stage in stages.items()}  # foreach or matrix
     assert any(name.startswith("improve-") for name in bodies)
     readers = {
         name
         for name, body in bodies.items()
         if WITHHELD_MARK in str(body.get("deps", []))
-        or (WITHHELD_MARK in body["cmd"] and name != "demos")
+        or (WITHHELD_MARK in str(body["cmd"]) and name != "demos")
     }
     # the audit, and by design the baselines that use actions: BC, GAIL and FEM (not GAIfO)
     assert readers == {"score-inference", "bc", "gail", "fem"}
-    assert Path(REPO / "dvc.yaml").exists()

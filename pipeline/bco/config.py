@@ -1,11 +1,13 @@
-"""params.yaml: loading and its declared schema (`bco check-params`), and access for the commands
-that read it directly: `expert train` (a domain's expert block), `imitate --generator` (a
-FILE:KEY block of TRPO settings) and `report` (demo counts).
-Pipeline stages otherwise get their values as command-line flags from dvc.yaml, so DVC sees
-every value in the command."""
+"""params.yaml and paper/params.yaml: loading, the `defaults:` block every domain inherits, the
+declared schemas (`bco check-params`), and access for the commands that read params directly:
+`expert train` (a domain's expert block), `imitate --generator` (a FILE:KEY block of TRPO
+settings) and `report` (demo counts).
+Pipeline stages otherwise get their values as command-line flags from the generated dvc.yaml
+files (bco.pipelines), so DVC sees every value in the command."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -45,9 +47,28 @@ def load_params(path: Path | str, hint: str = "--params") -> dict[str, Any]:
     return data
 
 
+def with_defaults(defaults: dict[str, Any] | None, block: dict[str, Any] | None) -> dict[str, Any]:
+    """`block` over `defaults`, mapping by mapping (a domain's value wins; lists are values)."""
+    out = dict(defaults or {})
+    for key, value in (block or {}).items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = with_defaults(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def merged_domains(params: dict[str, Any], tree: str = "") -> dict[str, dict[str, Any]]:
+    """Every domain's block with the `defaults:` it inherits filled in; `tree` names a subtree
+    that holds its own `defaults` and `domains` (paper/params.yaml's 'adversarial')."""
+    node = (params.get(tree) or {}) if tree else params
+    defaults = node.get("defaults") or {}
+    return {name: with_defaults(defaults, block) for name, block in node["domains"].items()}
+
+
 def domain(params: dict[str, Any], name: str) -> dict[str, Any]:
-    """One domain's block of the params."""
-    domains = params["domains"]
+    """One domain's block of the params, defaults filled in."""
+    domains = merged_domains(params)
     if name not in domains:
         raise BcoError(f"unknown domain {name!r}; params.yaml defines {sorted(domains)}")
     return domains[name]
@@ -61,7 +82,7 @@ def env_spec(domain_params: dict[str, Any]) -> EnvSpec:
 def demos_used(params: dict[str, Any]) -> dict[str, int]:
     """Each domain's demo count (`demos.used`), where the params give one."""
     out: dict[str, int] = {}
-    for name, dom in params["domains"].items():
+    for name, dom in merged_domains(params).items():
         used = (dom.get("demos") or {}).get("used")
         if used is not None:
             out[name] = int(used)
@@ -75,7 +96,8 @@ def resolve_block(ref: str, option: str = "--generator") -> dict[str, Any]:
         raise BcoError(
             f"{option} must be FILE:KEY (params.yaml:domains.<d>.expert.hyperparams): {ref!r}"
         )
-    node: object = load_params(Path(path), hint=f"{option} FILE:KEY")
+    loaded = load_params(Path(path), hint=f"{option} FILE:KEY")
+    node: object = {**loaded, "domains": merged_domains(loaded)}
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
             raise BcoError(f"{path}: no key {key!r} (missing {part!r})")
@@ -187,8 +209,10 @@ class BcoAlphaParams(_Strict):
     max_iterations: Count
     patience: Count
     eval_episodes: Count
+    judge: Literal["shared", "fresh"]
     refit_max_epochs: Count
     refit_patience: Count
+    refit_samples: Annotated[int, Field(ge=0, le=limits.BIG)]  # 0: every sample
     seed: Seed
 
 
@@ -218,7 +242,6 @@ class DomainParams(_Strict):
     inverse_model: InverseModelParams
     policy: TrainParams
     evaluate: EvaluateParams
-    adversarial: AdversarialParams
     bco_alpha: BcoAlphaParams
 
     @model_validator(mode="after")
@@ -234,8 +257,29 @@ class AlphaParams(_Strict):
 
 
 class Params(_Strict):
+    defaults: dict[str, Any] = Field(default_factory=dict)
+    """What every domain inherits; a domain's own block overrides it key by key."""
     domains: dict[str, DomainParams] = Field(min_length=1)
     bco_alpha: AlphaParams
+
+    @field_validator("defaults")
+    @classmethod
+    def _known_sections(cls, value: dict[str, Any]) -> dict[str, Any]:
+        unknown = sorted(set(value) - set(DomainParams.model_fields))
+        if unknown:
+            raise ValueError(f"not sections of a domain: {unknown}")
+        return value
+
+
+class StudyDomains(_Strict):
+    defaults: dict[str, Any] = Field(default_factory=dict)
+    domains: dict[str, AdversarialParams] = Field(min_length=1)
+
+
+class StudyParams(_Strict):
+    """paper/params.yaml: the settings of the paper's study that the tool's pipeline lacks."""
+
+    adversarial: StudyDomains
 
 
 def _trpo_keys() -> set[str]:
@@ -248,9 +292,67 @@ def _trpo_keys() -> set[str]:
 
 
 def check_params(path: Path | str) -> Params:
-    """The params file checked against the schema; the first problem names its key path."""
+    """The params file checked against the schema, each domain with its defaults filled in;
+    the first problem names its key path (under `defaults` where the value came from there)."""
     data = load_params(path)
+    merged = {**data, "domains": merged_domains(data)}
     try:
-        return Params.model_validate(data)
+        return Params.model_validate(merged)
     except ValidationError as exc:
-        raise BcoError(f"{path}: {first_problem(exc)}") from None
+        raise BcoError(f"{path}: {first_problem(exc, _origin(data))}") from None
+
+
+def load_study(path: Path | str) -> dict[str, Any]:
+    """paper/params.yaml as a mapping with an 'adversarial' mapping of 'domains'."""
+    path = Path(path)
+    if not path.is_file():
+        raise BcoError(f"{path}: study params file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (UnicodeDecodeError, yaml.YAMLError):
+        raise BcoError(f"{path}: not a valid YAML params file") from None
+    node = data.get("adversarial") if isinstance(data, dict) else None
+    if not isinstance(node, dict) or not isinstance(node.get("domains"), dict):
+        raise BcoError(f"{path}: expected an 'adversarial' mapping with a 'domains' mapping")
+    return data
+
+
+def check_study(path: Path | str, params: Params) -> StudyParams:
+    """paper/params.yaml checked against its schema and against the tool's params: every study
+    domain is one of params.yaml's domains."""
+    data = load_study(path)
+    node = data["adversarial"]
+    merged = {**data, "adversarial": {**node, "domains": merged_domains(data, "adversarial")}}
+    try:
+        study = StudyParams.model_validate(merged)
+    except ValidationError as exc:
+        raise BcoError(f"{path}: {first_problem(exc, _origin(node, ('adversarial',)))}") from None
+    unknown = sorted(set(study.adversarial.domains) - set(params.domains))
+    if unknown:
+        raise BcoError(f"{path}: adversarial.domains {unknown} are not domains of params.yaml")
+    return study
+
+
+def _origin(
+    node: dict[str, Any], prefix: tuple[str, ...] = ()
+) -> Callable[[tuple[Any, ...]], tuple[Any, ...]]:
+    """Maps a merged domain's error location to where the value was written: the domain's own
+    block, or `defaults` when the domain inherited it."""
+
+    def where(loc: tuple[Any, ...]) -> tuple[Any, ...]:
+        if len(loc) < len(prefix) + 3 or loc[len(prefix)] != "domains":
+            return loc
+        name, rest = loc[len(prefix) + 1], loc[len(prefix) + 2 :]
+        if not _has(node["domains"].get(name), rest) and _has(node.get("defaults"), rest):
+            return (*prefix, "defaults", *rest)
+        return loc
+
+    return where
+
+
+def _has(block: Any, path: tuple[Any, ...]) -> bool:
+    for part in path:
+        if not isinstance(block, dict) or part not in block:
+            return False
+        block = block[part]
+    return True

@@ -187,8 +187,14 @@ class TrainConfig:
     """Stop after this many epochs without a better validation loss."""
     val_fraction: float = 0.3
     """Share of the data held out for early stopping (the paper's 70/30 split)."""
+    epoch_samples: int | None = None
+    """Train on a fresh random draw of at most this many training samples per epoch
+    (None: all of them). BCO(alpha)'s refits use it: M new samples barely move a model fit on
+    |I_pre| of them, so a full pass over 500k samples per refit epoch buys nothing."""
 
     def __post_init__(self) -> None:
+        if self.epoch_samples is not None and self.epoch_samples < 1:
+            raise BcoError(f"epoch samples must be positive, got {self.epoch_samples}")
         if not 0.0 < self.val_fraction < 1.0:
             raise BcoError(f"val fraction must be in (0, 1), got {self.val_fraction}")
         if self.batch_size <= 0 or self.max_epochs <= 0 or self.patience <= 0:

@@ -165,7 +165,7 @@ def _fit(
     epoch = 0
     for epoch in range(config.max_epochs):
         model.train()
-        order = torch.randperm(len(x_tr), generator=gen)
+        order = torch.randperm(len(x_tr), generator=gen)[: config.epoch_samples]
         for start in range(0, len(order), config.batch_size):
             b = order[start : start + config.batch_size]
             loss = model.nll(x_tr[b], y_tr[b]).mean()
@@ -280,9 +280,18 @@ def fit_model(
         log_std=result.log_std,
         info={
             "training_data_sha256": data_sha256,
-            "training": {**asdict(config), "weight_decay": ADAM_WEIGHT_DECAY},
+            "training": _recorded(config),
             "metrics": result.metrics,
             **library_versions(),
         },
     )
     return model, {**result.metrics, "architecture": arch.describe(), "seed": seed}
+
+
+def _recorded(config: TrainConfig) -> dict[str, Any]:
+    """The training settings a model's header records. An unset epoch_samples is left out, so
+    models trained before the setting existed keep their bytes."""
+    settings = {**asdict(config), "weight_decay": ADAM_WEIGHT_DECAY}
+    if settings["epoch_samples"] is None:
+        del settings["epoch_samples"]
+    return settings

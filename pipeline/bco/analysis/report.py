@@ -293,18 +293,31 @@ def table1_markdown(tree: dict[str, DomainMetrics]) -> str:
                 paper_part = f"; paper {theirs:,}" if theirs is not None else ""
                 cells.append(
                     f" **{r['normalized_score']:.3f}** with {r['post_demo_interactions']:,} "
-                    f"({r['post_demo_interactions_to_best']:,} to best{paper_part}) "
+                    f"({r['post_demo_interactions_to_best']:,} to best{paper_part}); "
+                    f"total {total_interactions(r):,} "
                 )
             out.append("|" + "|".join(cells) + "|")
         episodes = runs[0]["episodes"]
         evaluation = sum(int(r["evaluation_interactions"]) for r in runs)
+        judges = sorted({str(r.get("judge", "fresh")) for r in runs})
         out.append(
-            f"\nScores: best policy of each run, normalized, {episodes} evaluation episodes; "
-            f"interactions: post-demonstration, ours (to the best iteration; the paper's mean). "
-            f"Judging iterations took {evaluation:,} further evaluation interactions over these "
-            f"{len(runs)} runs.\n"
+            f"\nScores: best policy of each run, normalized, {episodes} evaluation episodes. "
+            "Interactions: post-demonstration, ours (to the best iteration; the paper's mean, "
+            "which counts these alone); total: every interaction that chose the policy, "
+            "pre-demo + post-demo + the episodes judging each iteration "
+            f"({evaluation:,} judging interactions over these {len(runs)} runs; "
+            f"judge: {', '.join(judges)} start states).\n"
         )
     return "\n".join(out)
+
+
+def total_interactions(run: dict[str, Any]) -> int:
+    """Pre-demo + post-demo + judging interactions of a BCO(alpha) run (older metrics files
+    lack the field)."""
+    if "total_interactions" in run:
+        return int(run["total_interactions"])
+    return sum(int(run[k]) for k in ("pre_demo_interactions", "post_demo_interactions",
+                                     "evaluation_interactions"))  # fmt: skip
 
 
 README_START = "<!-- bco report: start -->"

@@ -18,6 +18,7 @@ from bco.cli.common import (
     ExpertSummaryOpt,
     Training,
     WorkersOpt,
+    doc,
     finite,
     option,
     reference_for,
@@ -85,6 +86,7 @@ def improve(
     max_post_interactions: BudgetOpt = 0,
     target_score: TargetOpt = 0.0,
     eval_episodes: Annotated[int, _opt("eval_episodes", min=1, max=MANY)] = S.eval_episodes,
+    judge: Annotated[str, _opt("judge")] = S.judge,
     final_episodes: Annotated[int, _opt("final_episodes", min=1, max=MANY)] = S.final_episodes,
     final_seed: Annotated[int, _opt("final_seed", min=0, max=SEED_MAX)] = S.final_seed,
     idm_lr: IdmLrOpt = TRAIN.learning_rate,
@@ -93,6 +95,9 @@ def improve(
         int, _opt("refit_max_epochs", min=1, max=MANY)
     ] = S.refit_max_epochs,
     refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
+    refit_samples: Annotated[
+        int, typer.Option(help=doc(S, "refit_samples") + " 0: every sample.", min=0, max=BIG)
+    ] = 0,
     workers: WorkersOpt = 0,
     out: RunOpt = None,
     metrics_out: MetricsOpt = None,
@@ -118,8 +123,10 @@ def improve(
     settings = ImproveSettings(
         alpha=alpha, max_iterations=max_iterations, patience=patience,
         max_post_interactions=max_post_interactions or None, target_score=target_score or None,
-        eval_episodes=eval_episodes, final_episodes=final_episodes, final_seed=final_seed,
-        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience, seed=training.seed,
+        eval_episodes=eval_episodes, judge=judge, final_episodes=final_episodes,
+        final_seed=final_seed,
+        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience,
+        refit_samples=refit_samples or None, seed=training.seed,
     )  # fmt: skip
     val = training.config.val_fraction
     plan = ImproveTraining(

@@ -1,4 +1,5 @@
-"""`bco check-params`: params.yaml against its declared schema, the pipeline's first stage."""
+"""`bco check-params` and `bco generate-dvc`: the params files against their declared schemas,
+and the two dvc.yaml files generated from them. Both run in the pipeline's first stage."""
 
 from __future__ import annotations
 
@@ -7,17 +8,23 @@ from typing import Annotated
 
 import typer
 
-from bco import io, layout
+from bco import io, layout, pipelines
 from bco.cli.app import app
 from bco.cli.common import wrote
 from bco.cli.ui import info
+from bco.errors import BcoError
 
 STAMP = "params.yaml checked: every key known, every value of its type and in range\n"
+StudyOpt = Annotated[
+    Path | None,
+    typer.Option(help="The study's params file (paper/params.yaml), checked against params.yaml."),
+]
 
 
 @app.command("check-params")
 def check_params(
     params: Annotated[Path, typer.Argument(help="Params file to check.")] = layout.PARAMS,
+    study: StudyOpt = None,
     stamp: Annotated[
         Path | None,
         typer.Option(
@@ -26,17 +33,63 @@ def check_params(
         ),
     ] = None,
 ) -> None:
-    """Check params.yaml: unknown or misspelled keys, wrong types and out-of-range values are
-    refused, naming the key path.
+    """Check params.yaml (and paper/params.yaml): unknown or misspelled keys, wrong types and
+    out-of-range values are refused, naming the key path.
 
-    Example: bco check-params params.yaml
+    Example: bco check-params params.yaml --study paper/params.yaml
     """
-    from bco.config import check_params as check
+    from bco import config
 
     outputs = io.Outputs(*([] if stamp is None else [stamp]))
-    checked = check(params)
+    checked = config.check_params(params)
+    studied = ""
+    if study is not None:
+        domains = config.check_study(study, checked).adversarial.domains
+        studied = f"; {study}: {len(domains)} study domains"
     with outputs.staged() as tmps:
         for tmp in tmps:
             io.write_text(tmp, STAMP)
-    info(f"{params}: {len(checked.domains)} domains, every key known and in range")
+    info(f"{params}: {len(checked.domains)} domains, every key known and in range{studied}")
+    wrote(*outputs.paths)
+
+
+@app.command("generate-dvc")
+def generate_dvc(
+    root: Annotated[
+        Path, typer.Option(help="Repository root: reads params.yaml and paper/params.yaml there.")
+    ] = Path("."),
+    check: Annotated[
+        bool,
+        typer.Option(help="Write nothing; fail if a dvc.yaml differs from the generated one."),
+    ] = False,
+) -> None:
+    """Write dvc.yaml (the tool) and paper/dvc.yaml (the paper's study) from the params files.
+
+    Needed after adding or removing a key or a domain in params.yaml or paper/params.yaml
+    (changed values need nothing: the stages read them from the params files).
+
+    Example: bco generate-dvc --check
+    """
+    from bco import config
+
+    params_file, study_file = root / pipelines.ROOT_PARAMS, root / pipelines.STUDY_PARAMS
+    config.check_study(study_file, config.check_params(params_file))
+    texts = pipelines.generated(config.load_params(params_file), config.load_study(study_file))
+    if check:
+        stale = [
+            name
+            for name, text in texts.items()
+            if not (root / name).is_file()
+            or io.read_text(root / name, "pipeline", rewritten=True) != text
+        ]
+        if stale:
+            raise BcoError(
+                f"{', '.join(stale)} out of date with the params files: run `bco generate-dvc`"
+            )
+        info(f"{', '.join(texts)}: up to date with the params files")
+        return
+    outputs = io.Outputs(*(root / name for name in texts))
+    with outputs.staged() as tmps:
+        for tmp, text in zip(tmps, texts.values(), strict=True):
+            io.write_text(tmp, text)
     wrote(*outputs.paths)

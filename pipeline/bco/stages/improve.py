@@ -38,6 +38,7 @@ STOP_TARGET = "target score reached"
 STOP_PATIENCE = "no improvement"
 STOP_ITERATIONS = "iteration budget spent"
 STOP_INTERACTIONS = "interaction budget spent"
+JUDGES = ("shared", "fresh")
 
 ModelHash = Callable[[Model], str]
 """The sha256 a model's file would have (bco.io.model_sha256): audit files name their model."""
@@ -59,6 +60,10 @@ class ImproveSettings:
     """Stop once an iteration scores this (normalized; None: never)."""
     eval_episodes: int = 20
     """Episodes judging each iteration."""
+    judge: str = "shared"
+    """Judging episodes' start states: 'shared' (the same ones every iteration, so two
+    iterations' scores differ by their policies, not by their start states) or 'fresh'
+    (new ones every iteration)."""
     final_episodes: int = 100
     """Episodes of the final evaluation of the best policy (and of BCO(0), for comparison)."""
     final_seed: int = seeds.EVALUATION_SEED
@@ -68,6 +73,9 @@ class ImproveSettings:
     so they need far fewer epochs than training from scratch."""
     refit_patience: int = 5
     """Early-stopping patience of refits."""
+    refit_samples: int | None = None
+    """Samples per epoch of the inverse model's refits, drawn afresh each epoch from all the
+    data so far (None: every sample, every epoch)."""
     seed: int = 0
     """Training seed of iteration 0; iteration i refits with seed + i."""
 
@@ -76,6 +84,12 @@ class ImproveSettings:
             raise BcoError(f"--alpha must be positive, got {self.alpha} (alpha 0 is BCO(0))")
         if self.max_iterations < 1 or self.patience < 1 or self.eval_episodes < 1:
             raise BcoError("max iterations, patience and evaluation episodes must be positive")
+        if self.judge not in JUDGES:
+            raise BcoError(f"--judge must be one of {', '.join(JUDGES)}, got {self.judge!r}")
+
+    def judging_seed(self, iteration: int) -> int:
+        """First reset seed of the episodes judging `iteration`."""
+        return seeds.improve_evaluation_seed(0 if self.judge == "shared" else iteration)
 
     def interactions_per_iteration(self, pre_demo: int) -> int:
         """M = alpha * |I_pre|, at least one interaction."""
@@ -155,7 +169,7 @@ def improve(
             f"exploration data is for {exploration.env.env_id}, the demos for {info.env_id}"
         )
     refit = {"max_epochs": settings.refit_max_epochs, "patience": settings.refit_patience}
-    idm_refit = dataclasses.replace(training.idm, **refit)
+    idm_refit = dataclasses.replace(training.idm, **refit, epoch_samples=settings.refit_samples)
     policy_refit = dataclasses.replace(training.policy, **refit)
     pre_demo = len(exploration)
     m = settings.interactions_per_iteration(pre_demo)
@@ -223,7 +237,7 @@ def _iterate(
         config=training.policy if loop.policy is None else policy_refit,
         seed=seeds.refit_seed(settings.seed, iteration), init=loop.policy,
     )  # fmt: skip
-    judging = EvaluateSettings(settings.eval_episodes, seeds.improve_evaluation_seed(iteration))
+    judging = EvaluateSettings(settings.eval_episodes, settings.judging_seed(iteration))
     returns, judged = evaluate(loop.policy, judging, reference, workers=workers)
     loop.evaluation_steps += int(returns.lengths.sum())
     assert judged.normalized_score is not None
@@ -292,6 +306,10 @@ class ImproveSummary:
     post_demo_interactions: int
     post_demo_interactions_to_best: int
     evaluation_interactions: int
+    total_interactions: int
+    """Every interaction that chose the returned policy: pre-demo + post-demo + judging
+    (the final evaluation only reports on it). The paper counts post-demo ones alone."""
+    judge: str
     iterations: int
     best_iteration: int
     stop_reason: str
@@ -333,6 +351,10 @@ def summarize(
         post_demo_interactions=result.post_demo_interactions,
         post_demo_interactions_to_best=result.post_demo_interactions_to_best,
         evaluation_interactions=result.rows[-1].evaluation_interactions,
+        total_interactions=result.pre_demo_interactions
+        + result.post_demo_interactions
+        + result.rows[-1].evaluation_interactions,
+        judge=settings.judge,
         iterations=len(result.rows) - 1,
         best_iteration=result.best_iteration,
         stop_reason=result.stop_reason,
