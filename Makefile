@@ -1,12 +1,13 @@
 # Set-up and the two everyday commands. Every target installs what it needs first.
-#   make repro   build the whole pipeline (dvc repro on params.yaml)
+#   make repro   run the tool's pipeline (dvc repro: BCO(0), BC, BCO(alpha) on params.yaml)
 #   make test    run the test suite
+#   make study   also the paper's study (dvc repro -P: GAIL, GAIfO, FEM, the report)
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.bco-installed
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup repro test lint bench
+.PHONY: setup repro study test lint bench
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml scripts/setup.sh
@@ -15,6 +16,9 @@ $(STAMP): pyproject.toml scripts/setup.sh
 
 repro: $(STAMP)
 	dvc repro
+
+study: $(STAMP)
+	dvc repro -P
 
 test: $(STAMP)
 	python -m pytest

@@ -6,22 +6,26 @@
     bco report --out-dir reports    # mean and standard error over seeds, figures
 
 Each queued experiment sets one seed and `demos.used` with `-S` and reproduces only the named
-methods' evaluation stages (and what they need), in its own temporary workspace. `collect`
-reads every finished sweep experiment from `dvc exp show --json --all-commits` and writes one
-row per (method, seed, demo count) to data/sweeps/<domain>.json, replacing older rows for the
-same cell. Written by hand because DVC queues and shows experiments but does not aggregate them.
+methods' evaluation stages (and what they need), in its own temporary workspace. The keys it
+sets are a domain's own, so the dvc.yaml files generated for those params (`bco generate-dvc`)
+are queued with it (DVC queues the workspace as it is); the committed ones are put back after.
+`collect` reads every finished sweep experiment from `dvc exp show --json --all-commits` and
+writes one row per (method, seed, demo count) to data/sweeps/<domain>.json, replacing older rows
+for the same cell. Written by hand because DVC queues and shows experiments but does not
+aggregate them.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
-from bco import methods
+from bco import config, methods, pipelines
 
 REPO = Path(__file__).resolve().parents[1]
 PREFIX = "sweep"
@@ -41,20 +45,60 @@ def _name(domain: str, names: list[str], seed: int, demos: int) -> str:
     return f"{PREFIX}-{domain}-{'+'.join(names)}-s{seed}-d{demos}"
 
 
+def _target(method: methods.Method, domain: str) -> str:
+    stage = f"{method.evaluation_stage}@{domain}"
+    return f"{pipelines.STUDY_FILE}:{stage}" if method.adversarial else stage
+
+
+def _key(method: methods.Method, param: str, domain: str) -> tuple[str, str]:
+    """(params file, dotted key) of a method's seed param for one domain."""
+    if method.adversarial:  # paper/params.yaml: adversarial.domains.<d>.<key>
+        return pipelines.STUDY_PARAMS, f"adversarial.domains.{domain}.{param.split('.')[-1]}"
+    return pipelines.ROOT_PARAMS, f"domains.{domain}.{param}"
+
+
+def _set(tree: dict[str, Any], dotted: str, value: Any) -> None:
+    *parents, last = dotted.split(".")
+    for part in parents:
+        tree = tree.setdefault(part, {})
+    tree[last] = value
+
+
 def queue(domain: str, seeds: list[int], demos: list[int], names: list[str]) -> None:
     unknown = [m for m in names if m not in METHODS]
     if unknown:
         sys.exit(f"error: unknown methods {unknown}; choose from {sorted(METHODS)}")
-    targets = [f"{METHODS[m].evaluation_stage}@{domain}" for m in names]
-    params = sorted({p for m in names for p in METHODS[m].seed_params})
-    for seed in seeds:
-        for n in demos:
-            sets = [f"domains.{domain}.{p}={seed}" for p in params]
-            sets.append(f"domains.{domain}.demos.used={n}")
-            cmd = ["dvc", "exp", "run", "--queue", "-n", _name(domain, names, seed, n)]
-            for s in sets:
-                cmd += ["-S", s]
-            subprocess.run(cmd + targets, cwd=REPO, check=True)
+    targets = [_target(METHODS[m], domain) for m in names]
+    keys = sorted({_key(METHODS[m], p, domain) for m in names for p in METHODS[m].seed_params})
+    files = {f: REPO / f for f in (pipelines.ROOT_FILE, pipelines.STUDY_FILE)}
+    committed = {name: path.read_text() for name, path in files.items()}
+    try:
+        for seed in seeds:
+            for n in demos:
+                sets = [(f, k, seed) for f, k in keys]
+                sets.append((pipelines.ROOT_PARAMS, f"domains.{domain}.demos.used", n))
+                _queue_cell(_name(domain, names, seed, n), sets, targets, files)
+    finally:
+        for name, path in files.items():
+            path.write_text(committed[name])
+
+
+def _queue_cell(
+    name: str, sets: list[tuple[str, str, int]], targets: list[str], files: dict[str, Path]
+) -> None:
+    """One experiment: its params set with -S, its dvc.yaml files generated for them."""
+    trees = {
+        pipelines.ROOT_PARAMS: copy.deepcopy(config.load_params(REPO / pipelines.ROOT_PARAMS)),
+        pipelines.STUDY_PARAMS: copy.deepcopy(config.load_study(REPO / pipelines.STUDY_PARAMS)),
+    }
+    cmd = ["dvc", "exp", "run", "--queue", "-n", name]
+    for file, key, value in sets:
+        _set(trees[file], key, value)
+        cmd += ["-S", f"{file}:{key}={value}"]
+    texts = pipelines.generated(trees[pipelines.ROOT_PARAMS], trees[pipelines.STUDY_PARAMS])
+    for file, text in texts.items():
+        files[file].write_text(text)
+    subprocess.run(cmd + targets, cwd=REPO, check=True)
 
 
 def _experiments() -> list[dict[str, Any]]:
@@ -91,8 +135,12 @@ def collect(domain: str, experiments: list[dict[str, Any]]) -> Path:
         if not name.startswith(f"{PREFIX}-{domain}-"):
             continue
         names = name.split("-")[2].split("+")
-        params = rev["data"]["params"]["params.yaml"]["data"]["domains"][domain]
-        metrics = rev["data"].get("metrics") or {}
+        files = rev["data"]["params"]
+        params = config.merged_domains(files[pipelines.ROOT_PARAMS]["data"])[domain]
+        study = files.get(pipelines.STUDY_PARAMS, {}).get("data")
+        if study:
+            params["adversarial"] = config.merged_domains(study, "adversarial").get(domain, {})
+        metrics = {k.removeprefix("../"): v for k, v in (rev["data"].get("metrics") or {}).items()}
         demos = int(params["demos"]["used"])
         for method in names:
             m = METHODS[method]

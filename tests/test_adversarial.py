@@ -64,12 +64,13 @@ def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
 
 
 def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
-    """From a policy that falls at once (seed 1: return about 9), GAIL reaches the expert."""
+    """From a policy that falls at once, GAIL reaches the expert (30k steps: at this budget
+    GAIL reaches it for some seeds only, 3 of 6 here, with the old per-step reward too)."""
     demos = io.read_demos(cartpole_run.demos)
     true = io.read_demo_actions(cartpole_run.withheld)
     reference = io.read_reference(cartpole_run.expert_summary)
     settings = AdversarialSettings(
-        method="gail", timesteps=30_000, eval_every=10_000, eval_episodes=5, seed=1
+        method="gail", timesteps=60_000, eval_every=20_000, eval_episodes=5, seed=1
     )
     model, result = train_adversarial(
         settings, demos, true, hyperparams=CARTPOLE_TRPO, reference=reference
@@ -79,7 +80,7 @@ def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
     steps = [p["post_demo_interactions"] for p in curve]
     assert steps == sorted(steps) and steps[-1] == metrics["post_demo_interactions"]
     rollout = CARTPOLE_TRPO["n_steps"] * CARTPOLE_TRPO["n_envs"]
-    assert metrics["post_demo_interactions"] == -(-30_000 // rollout) * rollout
+    assert metrics["post_demo_interactions"] == -(-60_000 // rollout) * rollout
     assert metrics["pre_demo_interactions"] == 0 and metrics["uses_true_actions"]
     assert metrics["evaluation_interactions"] == curve[-1]["evaluation_interactions"] > 0
     _, final = evaluate(model, EvaluateSettings(20, 1_000_000), reference)
@@ -142,3 +143,29 @@ def test_reward_features_hide_the_other_observation_entries():
     noisy.obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
     noisy.next_obs[:, [1, 3]] = rng.normal(size=(256, 2)) * 100
     assert np.array_equal(disc.reward(noisy), disc.reward(agent))
+
+
+def test_batched_relabelling_normalises_rewards_as_vecnormalize_does():
+    """The learned reward goes into TRPO's buffer once per rollout; its normalisation must be
+    VecNormalize's own, step by step (running variance of the discounted return, resets at
+    episode ends), as if VecNormalize had seen each reward when it happened."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from bco.baselines.adversarial import _Relabel
+
+    rng = np.random.default_rng(0)
+    steps, n_envs = 300, 2
+    rewards = rng.normal(1.0, 2.0, size=(steps, n_envs)).astype(np.float32)  # as envs hand them
+    dones = rng.random((steps, n_envs)) < 0.05
+    venv = VecNormalize(DummyVecEnv([lambda: __import__("gymnasium").make("CartPole-v1")] * 2))
+    reference = []
+    for t in range(steps):  # VecNormalize's own bookkeeping on the same reward stream
+        venv._update_reward(rewards[t])
+        reference.append(venv.normalize_reward(rewards[t]))
+        venv.returns[dones[t]] = 0
+    theirs = VecNormalize(DummyVecEnv([lambda: __import__("gymnasium").make("CartPole-v1")] * 2))
+    relabel = _Relabel(reward_model=None, vecnorm=theirs)  # type: ignore[arg-type]
+    first = relabel._normalized(rewards[:120], dones[:120])  # two rollouts carry the state over
+    second = relabel._normalized(rewards[120:], dones[120:])
+    np.testing.assert_array_equal(np.concatenate([first, second]), np.array(reference))
+    assert theirs.norm_reward is False  # VecNormalize itself now only normalises observations

@@ -115,14 +115,15 @@ def make_reward_model(s: AdversarialSettings, info: EnvInfo, expert: RewardBatch
     )
 
 
-def _reward_wrapper(reward_model: RewardModel, record: list[RewardBatch]) -> Any:
-    """A VecEnv wrapper that replaces the environment's reward with the learned one.
+def _recording_wrapper(record: list[RewardBatch], dones: list[np.ndarray]) -> Any:
+    """A VecEnv wrapper that records every transition and hands TRPO a zero reward; the learned
+    reward is put in at the end of the rollout, for all of it in one call (`_Relabel`).
 
     It sits below VecNormalize, so it sees raw observations; at episode ends it uses the
     terminal observation SB3 keeps in `info`, not the next episode's first one."""
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    class LearnedReward(VecEnvWrapper):
+    class RecordTransitions(VecEnvWrapper):
         def reset(self) -> np.ndarray:
             self._last = self.venv.reset()
             return self._last
@@ -132,18 +133,59 @@ def _reward_wrapper(reward_model: RewardModel, record: list[RewardBatch]) -> Any
             self.venv.step_async(actions)
 
         def step_wait(self) -> Any:
-            obs, env_reward, dones, infos = self.venv.step_wait()
+            obs, env_reward, done, infos = self.venv.step_wait()
             next_obs = np.array(obs, dtype=np.float64)
-            for i, done in enumerate(dones):
-                if done:
+            for i, ended in enumerate(done):
+                if ended:
                     next_obs[i] = infos[i]["terminal_observation"]
                 infos[i]["env_reward"] = float(env_reward[i])
-            batch = RewardBatch(np.array(self._last, dtype=np.float64), self._actions, next_obs)
-            record.append(batch)
+            record.append(RewardBatch(np.array(self._last, dtype=np.float64), self._actions,
+                                      next_obs))  # fmt: skip
+            dones.append(np.array(done, dtype=bool))
             self._last = obs
-            return obs, reward_model.reward(batch).astype(np.float32), dones, infos
+            return obs, np.zeros(len(done), dtype=np.float32), done, infos
 
-    return LearnedReward
+    return RecordTransitions
+
+
+class _Relabel:
+    """Writes the learned reward of a whole rollout into TRPO's buffer in one batched call and
+    recomputes its returns and advantages: the reward model only changes between rollouts, so
+    this is the reward a per-step call would give, at one torch call per rollout instead of one
+    per environment step. Reward normalisation is VecNormalize's own (a running variance of the
+    discounted return, clipped), done here over the rollout in step order, because VecNormalize
+    would only see the zeros the environment hands TRPO."""
+
+    def __init__(self, reward_model: RewardModel, vecnorm: Any) -> None:
+        from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+        self.reward_model, self.vecnorm = reward_model, vecnorm
+        if vecnorm is not None:
+            vecnorm.norm_reward = False  # its statistics would be of zeros; ours replace them
+            self.ret_rms = RunningMeanStd(shape=())
+            self.returns = np.zeros(vecnorm.num_envs)
+
+    def __call__(self, agent: RewardBatch, dones: np.ndarray, algo: Any, locals_: dict) -> None:
+        buffer = algo.rollout_buffer
+        # float32, as an environment hands rewards to VecNormalize and TRPO
+        rewards = self.reward_model.reward(agent).astype(np.float32).reshape(buffer.rewards.shape)
+        if self.vecnorm is not None:
+            rewards = self._normalized(rewards, dones)
+        # The buffer holds only SB3's bootstrap of truncated episodes (gamma * V(terminal)).
+        buffer.rewards += rewards
+        buffer.compute_returns_and_advantage(last_values=locals_["values"],
+                                             dones=locals_["dones"])  # fmt: skip
+
+    def _normalized(self, rewards: np.ndarray, dones: np.ndarray) -> np.ndarray:
+        v = self.vecnorm
+        out = np.empty_like(rewards)
+        for t in range(len(rewards)):  # VecNormalize.step_wait, step by step
+            self.returns = self.returns * v.gamma + rewards[t]
+            self.ret_rms.update(self.returns)
+            scale = np.sqrt(self.ret_rms.var + v.epsilon)
+            out[t] = np.clip(rewards[t] / scale, -v.clip_reward, v.clip_reward)
+            self.returns[dones[t]] = 0
+        return out
 
 
 def _concat(parts: list[RewardBatch]) -> RewardBatch:
@@ -246,16 +288,21 @@ def train_adversarial(
     expert = expert_transitions(settings.method, demos, true)
     reward_model = make_reward_model(settings, info, expert)
     record: list[RewardBatch] = []
-    wrapper = _reward_wrapper(reward_model, record)
+    dones: list[np.ndarray] = []
+    wrapper = _recording_wrapper(record, dones)
     algo, vecnorm = build_trpo(info.spec, hyperparams, settings.seed, wrap=wrapper)
+    relabel = _Relabel(reward_model, vecnorm)
     curve = _LearningCurve(algo, vecnorm, info, settings, reference, log)
 
     class Loop(BaseCallback):
-        """After each rollout: fit the reward model on it, and evaluate when due."""
+        """After each rollout: its learned reward, then fit the reward model on it, and
+        evaluate when due."""
 
         def _on_rollout_end(self) -> None:
             agent = _concat(record)
+            relabel(agent, np.stack(dones), self.model, self.locals)
             record.clear()
+            dones.clear()
             stats = reward_model.update(expert, agent)
             if progress is not None:
                 progress(self.num_timesteps)

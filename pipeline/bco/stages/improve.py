@@ -341,7 +341,9 @@ def summarize(
     BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on)."""
     final = EvaluateSettings(settings.final_episodes, settings.final_seed)
     _, best = evaluate(result.best_policy, final, reference, workers=workers)
-    _, bco0 = evaluate(result.bco0_policy, final, reference, workers=workers)
+    # Same policy, same episodes: where BCO(0) stayed the best, its evaluation is this one.
+    same = result.best_policy is result.bco0_policy
+    bco0 = best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
     return ImproveSummary(
         env_id=demos.env.env_id,
         alpha=settings.alpha,
