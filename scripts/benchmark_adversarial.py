@@ -106,8 +106,10 @@ def main() -> None:
             rows.append({"domain": domain, "variant": key, "steps_per_s": best,
                          "raw_env_steps_per_s": raw, "share_of_raw": best / raw,
                          "speedup": best / first})  # fmt: skip
-            print(f"{domain:10s} {key:28s} {best:8.0f} steps/s  raw env {raw:8.0f}/s  "
-                  f"{best / raw:6.3f} of raw  x{best / first:.2f} vs the first variant")
+            print(
+                f"{domain:10s} {key:28s} {best:8.0f} steps/s  raw env {raw:8.0f}/s  "
+                f"{best / raw:6.3f} of raw  x{best / first:.2f} vs the first variant"
+            )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
 

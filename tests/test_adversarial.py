@@ -64,8 +64,8 @@ def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
 
 
 def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
-    """From a policy that falls at once, GAIL reaches the expert (30k steps: at this budget
-    GAIL reaches it for some seeds only, 3 of 6 here, with the old per-step reward too)."""
+    """From a policy that falls at once (seed 1: return about 9), GAIL reaches the expert.
+    60k steps: at 30k, GAIL reached it for 3 or 4 seeds of 6 here, per-step reward or batched."""
     demos = io.read_demos(cartpole_run.demos)
     true = io.read_demo_actions(cartpole_run.withheld)
     reference = io.read_reference(cartpole_run.expert_summary)
