@@ -535,7 +535,7 @@ stages:
       --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs} --policy-patience
       ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --idm-lr ${defaults.inverse_model.lr}
       --idm-batch-size ${domains.ant.inverse_model.batch_size} --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
-      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${domains.ant.bco_alpha.refit_samples}
       --seed ${defaults.bco_alpha.seed} --out data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
       data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:

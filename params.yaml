@@ -178,6 +178,7 @@ domains:
       patience: 5
       eval_episodes: 10
       refit_max_epochs: 20
+      refit_samples: 20000     # each refit epoch a fresh draw from the 500k+ samples
 
 # BCO(alpha): the paper's Table 1 values. M = alpha * |I_pre| post-demonstration interactions per
 # iteration; each domain's bco_alpha block sets its demo counts and stopping rules.

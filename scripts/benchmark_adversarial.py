@@ -30,7 +30,7 @@ from bco import config, io
 from bco.baselines.adversarial import AdversarialSettings, train_adversarial
 domain, data, params_file, method, steps, threads = sys.argv[1:7]
 import torch
-torch.set_num_threads(int(threads))
+torch.set_num_threads(int(threads))  # bco.training also reads BCO_TORCH_THREADS
 params = config.load_params(params_file)
 folder = f"{data}/{domain}"
 demos = io.read_demos(f"{folder}/demos.parquet").first_episodes(10)
@@ -61,7 +61,7 @@ def raw_step_rate(env_id: str, steps: int) -> float:
 
 
 def loop_rate(code: str, args: argparse.Namespace, domain: str, threads: int) -> float:
-    env = {**os.environ, "PYTHONPATH": str(Path(code).resolve())}
+    env = {**os.environ, "PYTHONPATH": str(Path(code).resolve()), "BCO_TORCH_THREADS": str(threads)}
     cmd = [sys.executable, "-c", _CHILD, domain, args.data, args.params, args.method,
            str(args.timesteps), str(threads)]  # fmt: skip
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
