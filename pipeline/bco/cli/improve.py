@@ -71,6 +71,10 @@ MetricsOpt = Annotated[
     typer.Option(help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"),
 ]
 
+RefitSamplesOpt = Annotated[
+    int, typer.Option(help=doc(S, "refit_samples") + " 0: every sample.", min=0, max=BIG)
+]
+
 
 @app.command()
 @training_options(patience="policy_patience")
@@ -95,9 +99,7 @@ def improve(
         int, _opt("refit_max_epochs", min=1, max=MANY)
     ] = S.refit_max_epochs,
     refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
-    refit_samples: Annotated[
-        int, typer.Option(help=doc(S, "refit_samples") + " 0: every sample.", min=0, max=BIG)
-    ] = 0,
+    refit_samples: RefitSamplesOpt = 0,
     workers: WorkersOpt = 0,
     out: RunOpt = None,
     metrics_out: MetricsOpt = None,
