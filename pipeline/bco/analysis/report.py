@@ -211,7 +211,8 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
     out.append(
         f"\nThe paper: GAIL and FEM need at least {PAPER_INTERACTION_RATIO} times more "
         "interactions than BCO(0) for the same performance. Curve points are scored on "
-        "few episodes (params.yaml `adversarial.eval_episodes`), so first crossings are noisy. "
+        "few episodes (paper/params.yaml `adversarial`, `eval_episodes`), so first crossings "
+        "are noisy. "
         "The untrained generator (near-zero actions, deterministic) is the curve's first point: "
         "where doing nothing scores well (Reacher, Ant), normalized scores say less.\n"
     )
