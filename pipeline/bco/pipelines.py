@@ -17,7 +17,8 @@ the first stage) refuses a dvc.yaml that is out of date.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import yaml
@@ -49,7 +50,6 @@ class Stage:
     metrics: tuple[str, ...] = ()
     curves: tuple[str, ...] = ()
     params: tuple[str, ...] = ()  # keys of params.yaml a command reads itself
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class _Refs:
@@ -121,10 +121,14 @@ def _body(stage: Stage) -> dict[str, Any]:
     ):
         if value:
             body[key] = value
-    return {**body, **stage.extra}
+    return body
 
 
-def _foreach(stage: Stage, domains: list[str], refs: dict[str, _Refs]) -> dict[str, Any]:
+Ref = Callable[[str, str, str], str]
+"""(domain, dotted key, stage) -> the interpolation of where the value is written."""
+
+
+def _foreach(stage: Stage, domains: list[str], refs: dict[str, Ref]) -> dict[str, Any]:
     """The stage over every domain: each item holds the interpolations its command uses."""
     items: dict[str, Any] = {}
     for domain in domains:
@@ -290,7 +294,7 @@ def tool_pipeline(params: dict[str, Any]) -> str:
     """dvc.yaml's text for a params.yaml mapping (checked by config.check_params first)."""
     refs = _Refs(params, ROOT_PARAMS)
     domains = list(params["domains"])
-    env = {"env": _EnvRef(params)}
+    env = {"env": _env_ref}
     stages: dict[str, Any] = {
         "check-params": {
             "cmd": [
@@ -331,14 +335,9 @@ def tool_pipeline(params: dict[str, Any]) -> str:
     return _dump({"artifacts": artifacts, "stages": stages}, comments, ROOT_PARAMS)
 
 
-class _EnvRef:
+def _env_ref(domain: str, path: str, stage: str) -> str:
     """A domain's env_id, which has no default."""
-
-    def __init__(self, params: dict[str, Any]) -> None:
-        self.params = params
-
-    def __call__(self, domain: str, path: str, stage: str) -> str:
-        return f"${{domains.{domain}.env_id}}"
+    return f"${{domains.{domain}.env_id}}"
 
 
 # ------------------------------------------------------------------- the study: paper/dvc.yaml
