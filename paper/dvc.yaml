@@ -88,7 +88,7 @@ stages:
           x: post_demo_interactions
           y: normalized_score
 
-  # GAIL: policy, by the tool's evaluation protocol.
+  # The GAIL policy, by the tool's evaluation protocol.
   evaluate-gail:
     foreach:
       cartpole:
@@ -203,7 +203,7 @@ stages:
           x: post_demo_interactions
           y: normalized_score
 
-  # GAIfO policy, by the tool's evaluation protocol.
+  # The GAIfO policy, by the tool's evaluation protocol.
   evaluate-gaifo:
     foreach:
       cartpole:
@@ -311,7 +311,7 @@ stages:
           x: post_demo_interactions
           y: normalized_score
 
-  # FEM:  policy, by the tool's evaluation protocol.
+  # The FEM policy, by the tool's evaluation protocol.
   evaluate-fem:
     foreach:
       cartpole:

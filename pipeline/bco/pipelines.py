@@ -23,6 +23,7 @@ from typing import Any
 
 import yaml
 
+from bco import methods
 from bco.errors import BcoError
 
 ROOT_FILE = "dvc.yaml"
@@ -169,15 +170,18 @@ _EVALUATE = (
 )
 
 
-def _evaluation(name: str, folder: str, metrics: str, comment: str) -> Stage:
+def _evaluation(name: str, folder: str, metrics: str, comment: str, data: str = "data") -> Stage:
+    """An evaluation stage; `data` is the data folder as the stage's working folder sees it."""
     return Stage(
         name, comment,
-        _cmd(f"bco evaluate --policy data/${{key}}/{folder}policy.safetensors", _EVALUATE,
-             f"--out data/${{key}}/{folder}returns.parquet",
-             f"--metrics-out data/${{key}}/metrics/{metrics}.json"),
-        deps=(f"data/${{key}}/{folder}policy.safetensors", "data/experts/${key}/expert.json"),
-        outs=(f"data/${{key}}/{folder}returns.parquet",),
-        metrics=(f"data/${{key}}/metrics/{metrics}.json",),
+        _cmd(f"bco evaluate --policy {data}/${{key}}/{folder}policy.safetensors",
+             _EVALUATE.replace("data/", f"{data}/"),
+             f"--out {data}/${{key}}/{folder}returns.parquet",
+             f"--metrics-out {data}/${{key}}/metrics/{metrics}.json"),
+        deps=(f"{data}/${{key}}/{folder}policy.safetensors",
+              f"{data}/experts/${{key}}/expert.json"),
+        outs=(f"{data}/${{key}}/{folder}returns.parquet",),
+        metrics=(f"{data}/${{key}}/metrics/{metrics}.json",),
     )  # fmt: skip
 
 
@@ -382,17 +386,9 @@ def _adversarial(method: str, true_actions: bool) -> tuple[Stage, Stage]:
         params=("domains.${key}.expert.hyperparams",),
     )  # fmt: skip
     evaluation = _evaluation(
-        f"evaluate-{method}",
-        f"{method}/",
-        f"{method}_evaluate",
-        f"{_WHAT[method][9:14]} policy, by the tool's evaluation protocol.",
-    )
-    evaluation = Stage(
-        evaluation.name, evaluation.comment,
-        evaluation.cmd.replace("data/", "../data/"),
-        deps=tuple(p.replace("data/", "../data/") for p in evaluation.deps),
-        outs=tuple(p.replace("data/", "../data/") for p in evaluation.outs),
-        metrics=tuple(p.replace("data/", "../data/") for p in evaluation.metrics),
+        f"evaluate-{method}", f"{method}/", f"{method}_evaluate",
+        f"The {methods.label(method)} policy, by the tool's evaluation protocol.",
+        data="../data",
     )  # fmt: skip
     return train, evaluation
 
