@@ -2,12 +2,13 @@
 #   make repro   run the tool's pipeline (dvc repro: BCO(0), BC, BCO(alpha) on params.yaml)
 #   make test    run the test suite
 #   make study   also the paper's study (dvc repro -P: GAIL, GAIfO, FEM, the report)
+#   make sweep   the study's seed sweeps on Ray (bco sweep)
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.bco-installed
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup repro study test lint bench
+.PHONY: setup repro study sweep test lint bench
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml scripts/setup.sh
@@ -19,6 +20,12 @@ repro: $(STAMP)
 
 study: $(STAMP)
 	dvc repro -P
+
+# The seed sweeps of paper/params.yaml `sweep:` on Ray (resumable). Ray's servers run in a
+# network namespace of their own here (root): only loopback may be reached on these machines.
+sweep: $(STAMP)
+	dvc repro $(foreach d,cartpole mountaincar reacher,demos@$(d))
+	unshare -n sh -c 'ip link set lo up; exec bco sweep'
 
 test: $(STAMP)
 	python -m pytest

@@ -31,3 +31,21 @@ adversarial:
       timesteps: 500000        # full: 5000000
       eval_every: 25000
       eval_episodes: 5
+
+# `bco sweep` (Ray): every listed demo count of each method at seeds 0..seeds-1; bco_alpha runs
+# every alpha of params.yaml's bco_alpha.alphas. Seed 0 is the pipeline's own run. Finished
+# cells are kept in data/sweeps/cells/, so a rerun runs only new or changed cells.
+sweep:
+  seeds: 20
+  domains:
+    cartpole:
+      bco0: [1, 5, 10]
+      bc: [1, 5, 10]
+      bco_alpha: [10]
+    mountaincar:
+      bco0: [1, 4, 7, 10]
+      bc: [1, 4, 7, 10]
+      bco_alpha: [10]
+    reacher:
+      bco0: [1, 5, 10, 15]
+      bc: [1, 5, 10, 15]

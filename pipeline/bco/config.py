@@ -276,10 +276,23 @@ class StudyDomains(_Strict):
     domains: dict[str, AdversarialParams] = Field(min_length=1)
 
 
+SWEPT_METHODS = ("bco0", "bc", "bco_alpha", "gail", "gaifo", "fem")
+SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
+
+
+class SweepParams(_Strict):
+    """`bco sweep`'s grid: per domain, each method's demo counts, every one run at seeds
+    0..seeds-1 (bco_alpha at every alpha of params.yaml's bco_alpha.alphas)."""
+
+    seeds: Annotated[int, Field(ge=1, le=limits.MANY)]
+    domains: dict[str, dict[SweptMethod, list[Count]]] = Field(min_length=1)
+
+
 class StudyParams(_Strict):
     """paper/params.yaml: the settings of the paper's study that the tool's pipeline lacks."""
 
     adversarial: StudyDomains
+    sweep: SweepParams | None = None
 
 
 def _trpo_keys() -> set[str]:
@@ -330,7 +343,29 @@ def check_study(path: Path | str, params: Params) -> StudyParams:
     unknown = sorted(set(study.adversarial.domains) - set(params.domains))
     if unknown:
         raise BcoError(f"{path}: adversarial.domains {unknown} are not domains of params.yaml")
+    if study.sweep is not None:
+        _check_sweep(path, study.sweep, params, set(study.adversarial.domains))
     return study
+
+
+def _check_sweep(
+    path: Path | str, sweep: SweepParams, params: Params, adversarial: set[str]
+) -> None:
+    """Every swept domain is a domain of params.yaml, with the demos its counts ask for."""
+    for name, grid in sweep.domains.items():
+        where = f"{path}: sweep.domains.{name}"
+        if name not in params.domains:
+            raise BcoError(f"{where}: not a domain of params.yaml")
+        recorded = params.domains[name].demos.episodes
+        for method, counts in grid.items():
+            too_many = [n for n in counts if n > recorded]
+            if too_many:
+                raise BcoError(
+                    f"{where}.{method}: demo counts {too_many} exceed the {recorded} recorded "
+                    f"(demos.episodes)"
+                )
+            if method in ("gail", "gaifo", "fem") and name not in adversarial:
+                raise BcoError(f"{where}.{method}: no adversarial settings for {name}")
 
 
 def _origin(

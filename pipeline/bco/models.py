@@ -55,6 +55,18 @@ class Architecture:
             return "linear"
         return "x".join(str(h) for h in self.hidden) + f" {self.activation}"
 
+    @classmethod
+    def parse(cls, hidden: str, activation: str) -> Architecture:
+        """From hidden sizes written as in params.yaml and --hidden (8,8, or 'linear')."""
+        text = str(hidden).strip().lower()
+        if text in ("", "linear", "none"):
+            return cls((), activation)
+        try:
+            sizes = tuple(int(h) for h in text.split(","))
+        except ValueError:
+            raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
+        return cls(sizes, activation)
+
 
 @dataclass
 class Model:

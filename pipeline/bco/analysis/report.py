@@ -3,13 +3,13 @@ the paper's Table 1 layout for BCO(alpha), seed sweeps, and the data behind the 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from bco import methods
 from bco.errors import BcoError
 from bco.methods import EVALUATED
+from bco.sweeps.aggregate import aggregate_sweep
 from bco.types import DomainMetrics
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).
@@ -130,24 +130,6 @@ def _method_result(
     )
 
 
-def aggregate_sweep(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Mean and standard error over seeds of each (method, demo count) in a sweep's runs."""
-    groups: dict[tuple[str, int], list[float]] = {}
-    for r in runs:
-        groups.setdefault((r["method"], int(r["demos"])), []).append(float(r["normalized_score"]))
-    rows = []
-    order = {name: i for i, name in enumerate(EVALUATED)}
-    for (method, demos), scores in sorted(
-        groups.items(), key=lambda kv: (order.get(kv[0][0], len(order)), kv[0])
-    ):
-        n = len(scores)
-        mean = sum(scores) / n
-        var = sum((x - mean) ** 2 for x in scores) / (n - 1) if n > 1 else 0.0
-        rows.append({"method": method, "demos": demos, "seeds": n, "mean": mean,
-                     "stderr": math.sqrt(var / n), "scores": scores})  # fmt: skip
-    return rows
-
-
 def interactions_to_reach(curve: list[dict[str, Any]], score: float) -> int | None:
     """Post-demo interactions at the first curve point scoring at least `score`."""
     for point in curve:
@@ -227,12 +209,18 @@ def sweep_markdown(results: dict[str, DomainResults]) -> str:
     for r in results.values():
         for row in r.sweep:
             out.append(
-                f"| {r.env_id} | {methods.label(row['method'])} "
+                f"| {r.env_id} | {_swept_label(row)} "
                 f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f}"
                 + (f" ± {row['stderr']:.3f} |" if row["seeds"] > 1 else " (one seed) |")
             )
             rows += 1
     return "\n".join(out) + "\n" if rows else ""
+
+
+def _swept_label(row: dict[str, Any]) -> str:
+    if row.get("alpha") is not None:
+        return f"BCO(alpha={row['alpha']:g})"
+    return methods.label(row["method"])
 
 
 def plot_rows(results: dict[str, DomainResults]) -> dict[str, list[dict[str, Any]]]:
@@ -242,7 +230,8 @@ def plot_rows(results: dict[str, DomainResults]) -> dict[str, list[dict[str, Any
     for r in results.values():
         swept = {(row["method"], row["demos"]) for row in r.sweep}
         for row in r.sweep:
-            by_demos.append({"domain": r.domain, "method": row["method"], "demos": row["demos"],
+            name = row["method"] if row.get("alpha") is None else f"bco_alpha{row['alpha']:g}"
+            by_demos.append({"domain": r.domain, "method": name, "demos": row["demos"],
                              "normalized_score": row["mean"], "stderr": row["stderr"],
                              "seeds": row["seeds"]})  # fmt: skip
         for name, m in r.methods.items():

@@ -28,6 +28,7 @@ from bco.cli import (  # noqa: F401
     improve,
     params,
     stages,
+    sweep,
 )
 from bco.cli.app import app
 from bco.errors import BcoError

@@ -130,14 +130,7 @@ TRAIN = TrainConfig()
 
 def architecture(hidden: str, activation: str) -> Architecture:
     """An Architecture from --hidden (sizes like 8,8, or 'linear') and --activation."""
-    text = hidden.strip().lower()
-    if text in ("", "linear", "none"):
-        return Architecture((), activation)
-    try:
-        sizes = tuple(int(h) for h in text.split(","))
-    except ValueError:
-        raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
-    return Architecture(sizes, activation)
+    return Architecture.parse(hidden, activation)
 
 
 @dataclass(frozen=True)

@@ -27,3 +27,23 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[[int], None]
 
 def info(message: str) -> None:
     console.print(message, highlight=False)
+
+
+@contextlib.contextmanager
+def sweep_progress(total: int) -> Iterator[Callable[[int, int, int], None]]:
+    """A sweep's bar: cells finished of `total`, failed and running, time left; yields
+    update(done, failed, running)."""
+    columns = (
+        TextColumn("[bold]sweep"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[failed]} failed, {task.fields[running]} running"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console, disable=not console.is_terminal) as progress:
+        task = progress.add_task("sweep", total=total, failed=0, running=0)
+
+        def update(done: int, failed: int, running: int) -> None:
+            progress.update(task, completed=done + failed, failed=failed, running=running)
+
+        yield update

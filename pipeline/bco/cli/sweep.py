@@ -1,0 +1,159 @@
+"""`bco sweep`: the study's seed sweeps as Ray tasks, resumable, on this machine or a cluster."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from bco import layout, pipelines
+from bco.cli.app import app
+from bco.cli.common import wrote
+from bco.cli.ui import info, sweep_progress
+from bco.errors import BcoError
+from bco.limits import MANY
+
+if TYPE_CHECKING:
+    from bco.io.sweeps import CellStore
+    from bco.sweeps.cells import DomainInputs
+    from bco.sweeps.grid import CellPlan
+
+SCRATCH = Path(tempfile.gettempdir()) / "bco-sweep"
+
+
+def _names(text: str | None) -> list[str] | None:
+    return [n.strip() for n in text.split(",") if n.strip()] if text else None
+
+
+@app.command()
+def sweep(
+    params: Annotated[Path, typer.Option(help="The tool's params file.")] = layout.PARAMS,
+    study: Annotated[
+        Path, typer.Option(help="The study's params file; its `sweep:` block is the grid.")
+    ] = Path(pipelines.STUDY_PARAMS),
+    data: Annotated[
+        Path, typer.Option(help="Data folder: <domain>/demos.parquet, experts/<domain>/.")
+    ] = layout.DATA,
+    out: Annotated[
+        Path, typer.Option(help="Sweep folder: cells/ (finished cells) and <domain>.json.")
+    ] = layout.DATA / "sweeps",
+    domains: Annotated[str | None, typer.Option(help="Only these domains, e.g. cartpole.")] = None,
+    methods: Annotated[
+        str | None, typer.Option(help="Only these methods (bco0,bc,bco_alpha,gail,gaifo,fem).")
+    ] = None,
+    seeds: Annotated[
+        int | None, typer.Option(help="Seeds 0..N-1 instead of the grid's.", min=1, max=MANY)
+    ] = None,
+    address: Annotated[
+        str | None, typer.Option(help="A running Ray cluster (ray://host:10001 or host:6379).")
+    ] = None,
+    num_cpus: Annotated[
+        int | None, typer.Option(help="CPUs of the local Ray instance (default: every CPU).", min=1)
+    ] = None,
+    retries: Annotated[
+        int, typer.Option(help="Reruns of a cell whose worker died.", min=0, max=100)
+    ] = 3,
+    scratch: Annotated[
+        Path, typer.Option(help="Each cell's scratch folder goes under this (on its node).")
+    ] = SCRATCH,
+    dry_run: Annotated[bool, typer.Option(help="Print the plan, run nothing.")] = False,
+) -> None:
+    """Run the study's seed sweeps: every cell of the grid in paper/params.yaml `sweep:`
+    (domain x method x demo count x alpha x seed) as a Ray task.
+
+    A finished cell is stored under --out/cells/ by the hash of its settings, inputs and code,
+    so a rerun runs only what is missing or changed. Writes --out/<domain>.json (every seed's
+    row, and mean and standard error per setting) for the report. On a cluster, install bco on
+    every node and pass --address.
+
+    Example: bco sweep --domains cartpole --methods bco0,bc --seeds 20
+    """
+    from bco import config
+    from bco.io import sweeps as store_io
+    from bco.sweeps import grid
+
+    checked = config.check_params(params)
+    studied = config.check_study(study, checked)
+    if studied.sweep is None:
+        raise BcoError(f"{study}: no `sweep:` block, so no grid to run")
+    wanted = _names(domains)
+    for name in _names(methods) or []:
+        if name not in config.SWEPT_METHODS:
+            known = ",".join(config.SWEPT_METHODS)
+            raise BcoError(f"--methods: unknown method {name!r}; choose from {known}")
+    swept = [d for d in studied.sweep.domains if not wanted or d in wanted]
+    loaded = {d: store_io.read_domain_inputs(data, d) for d in swept}
+    plans = grid.expand(
+        checked, studied, inputs={d: digest for d, (_, digest) in loaded.items()},
+        code=store_io.code_version(), domains=wanted, methods=_names(methods), seeds=seeds,
+    )  # fmt: skip
+    store = store_io.CellStore(out)
+    finished = store.finished(plans)
+    todo = [p for p in plans if p.key not in finished]
+    info(f"{len(plans)} cells: {len(finished)} finished, {len(todo)} to run")
+    if dry_run:
+        for plan in todo:
+            typer.echo(plan.cell.label)
+        return
+    rows = dict(finished)
+    try:
+        if todo:
+            _run(todo, {d: inputs for d, (inputs, _) in loaded.items()}, store, rows,
+                 address=address, num_cpus=num_cpus, retries=retries, scratch=scratch)  # fmt: skip
+    finally:
+        written = [
+            store_io.write_domain_sweep(out, d, [rows[p.key] for p in plans
+                                                 if p.cell.domain == d and p.key in rows])
+            for d in swept
+        ]  # fmt: skip
+        wrote(*written)
+
+
+def _run(
+    todo: list[CellPlan],
+    inputs: dict[str, DomainInputs],
+    store: CellStore,
+    rows: dict[str, dict[str, Any]],
+    *,
+    address: str | None,
+    num_cpus: int | None,
+    retries: int,
+    scratch: Path,
+) -> None:
+    """Connect to Ray, run the cells with a progress bar, store each as it finishes."""
+    from bco.sweeps import driver
+
+    resources = driver.connect(address, num_cpus)
+    info(f"Ray: {int(resources.get('CPU', 0))} CPUs on {len(_nodes())} nodes")
+
+    def save(plan: CellPlan, row: dict[str, Any]) -> None:
+        store.save(plan, row)
+        rows[plan.key] = row
+
+    started = time.perf_counter()
+    with sweep_progress(len(todo)) as update:
+        outcome = driver.run_sweep(
+            todo, inputs, save=save, scratch=scratch, retries=retries,
+            progress=lambda p: update(p.done, p.failed, p.running),
+        )  # fmt: skip
+    hours = (time.perf_counter() - started) / 3600
+    info(
+        f"{len(outcome.rows)} cells finished, {len(outcome.failures)} failed in "
+        f"{hours * 60:.1f} min ({len(outcome.rows) / hours:.0f} cells/hour)"
+    )
+    for failure in outcome.failures:
+        info(f"failed: {failure.plan.cell.label}: {failure.message}")
+    if outcome.failures:
+        raise BcoError(
+            f"{len(outcome.failures)} of {len(todo)} cells failed (listed above); the others are "
+            "stored: fix the settings and rerun to run only those"
+        )
+
+
+def _nodes() -> list[object]:
+    import ray
+
+    return [n for n in ray.nodes() if n.get("Alive")]

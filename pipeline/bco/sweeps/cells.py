@@ -1,0 +1,202 @@
+"""Running one sweep cell from the stage cores, as the pipeline's stages run it: the same
+settings give the same numbers as `dvc repro` (seed 0 is the pipeline's own run). Pure: inputs
+in, one result row out; no files, no Ray."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from bco.analysis.audit import score_inferred_actions
+from bco.envs import EnvSpec, parse_indices
+from bco.models import Architecture, Model, TrainConfig
+from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.sweeps.grid import ADVERSARIAL, BC, BCO0, BCO_ALPHA, CellPlan
+from bco.types import DemoActions, Demos, ExpertReference, Transitions
+
+ModelHash = Any  # Callable[[Model], str]: bco.io.model_sha256, passed in by the driver
+
+
+@dataclass(frozen=True)
+class DomainInputs:
+    """What every cell of a domain reads: the pipeline's demos, their withheld true actions
+    (BC, GAIL and FEM train on them; BCO's inference is scored against them) and the expert's
+    and random policy's returns."""
+
+    demos: Demos
+    true_actions: DemoActions
+    reference: ExpertReference
+
+
+@dataclass(frozen=True)
+class PreDemo:
+    """BCO's pre-demonstration work for one domain and seed: I_pre and the inverse model."""
+
+    transitions: Transitions
+    inverse_model: Model
+    metrics: dict[str, Any]
+
+
+def _train(section: dict[str, Any]) -> tuple[Architecture, TrainConfig]:
+    arch = Architecture.parse(section["hidden"], section["activation"])
+    config = TrainConfig(
+        learning_rate=section["lr"], batch_size=section["batch_size"],
+        max_epochs=section["max_epochs"], patience=section["patience"],
+        val_fraction=section["val_fraction"],
+    )  # fmt: skip
+    return arch, config
+
+
+def pre_demo(settings: dict[str, Any]) -> PreDemo:
+    """`bco explore` then `bco fit-inverse-model`, with a cell's settings."""
+    from bco.stages.explore import ExploreSettings, explore
+    from bco.stages.inverse_model import fit_inverse_model
+
+    spec = EnvSpec(settings["env_id"], settings["env_kwargs"])
+    ex, im = settings["explore"], settings["inverse_model"]
+    transitions = explore(spec, ExploreSettings(ex["steps"], ex["seed"]), workers=1)
+    indices = parse_indices(im["agent_features"], transitions.env.obs_dim)
+    arch, config = _train(im)
+    model, metrics = fit_inverse_model(
+        transitions, indices, arch=arch, config=config, seed=im["seed"]
+    )
+    return PreDemo(transitions, model, metrics)
+
+
+def run_cell(
+    plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, model_hash: ModelHash
+) -> dict[str, Any]:
+    """The cell's result row: its final evaluation, interaction counts and what it ran."""
+    started = time.perf_counter()
+    s = plan.settings
+    demos = inputs.demos.first_episodes(plan.cell.demos)
+    method = plan.cell.method
+    if method == BCO0:
+        assert pre is not None
+        row = _bco0(s, demos, inputs, pre)
+    elif method == BC:
+        row = _bc(s, demos, inputs)
+    elif method == BCO_ALPHA:
+        assert pre is not None
+        row = _bco_alpha(s, demos, inputs, pre, model_hash)
+    elif method in ADVERSARIAL:
+        row = _adversarial(method, s, demos, inputs)
+    else:  # the params schema admits no other method
+        raise AssertionError(method)
+    return {
+        **dataclasses.asdict(plan.cell),
+        **row,
+        "cell": plan.key,
+        "seconds": round(time.perf_counter() - started, 3),
+    }
+
+
+def _evaluated(policy: Model, s: dict[str, Any], reference: ExpertReference) -> dict[str, Any]:
+    ev = s["evaluate"]
+    _, result = evaluate(policy, EvaluateSettings(ev["episodes"], ev["seed"]), reference, workers=1)
+    return {
+        "normalized_score": result.normalized_score,
+        "mean_return": result.mean_return,
+        "stderr_return": result.stderr_return,
+        "episodes": result.episodes,
+    }
+
+
+def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -> dict[str, Any]:
+    from bco.stages.clone import behavioral_clone
+    from bco.stages.infer import infer_demo_actions
+
+    inferred = infer_demo_actions(demos, pre.inverse_model, model_sha256="", iteration=0)
+    score = score_inferred_actions(inferred, inputs.true_actions)
+    arch, config = _train(s["policy"])
+    policy, _ = behavioral_clone(
+        demos.env, inferred.obs, inferred.actions, arch=arch, config=config,
+        seed=s["policy"]["seed"],
+    )  # fmt: skip
+    quality = {k: score[k] for k in ("accuracy", "mae") if k in score}
+    return {
+        **_evaluated(policy, s, inputs.reference),
+        "pre_demo_interactions": len(pre.transitions),
+        "post_demo_interactions": 0,
+        **{f"inference_{k}": v for k, v in quality.items()},
+    }
+
+
+def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]:
+    from bco.baselines.bc import behavioral_cloning_baseline
+
+    arch, config = _train(s["policy"])
+    policy, _ = behavioral_cloning_baseline(
+        demos, inputs.true_actions, arch=arch, config=config, seed=s["policy"]["seed"]
+    )
+    return {
+        **_evaluated(policy, s, inputs.reference),
+        "pre_demo_interactions": 0,
+        "post_demo_interactions": 0,
+    }
+
+
+def _bco_alpha(
+    s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo, model_hash: ModelHash
+) -> dict[str, Any]:
+    from bco.stages.improve import ImproveSettings, ImproveTraining, improve, summarize
+
+    a = s["bco_alpha"]
+    settings = ImproveSettings(
+        alpha=s["alpha"], max_iterations=a["max_iterations"], patience=a["patience"],
+        eval_episodes=a["eval_episodes"], judge=a["judge"],
+        final_episodes=s["evaluate"]["episodes"], final_seed=s["evaluate"]["seed"],
+        refit_max_epochs=a["refit_max_epochs"], refit_patience=a["refit_patience"],
+        refit_samples=a["refit_samples"] or None, seed=a["seed"],
+    )  # fmt: skip
+    arch, policy = _train(s["policy"])
+    idm = dataclasses.replace(
+        _train(s["inverse_model"])[1], max_epochs=a["refit_max_epochs"],
+        patience=a["refit_patience"], val_fraction=s["policy"]["val_fraction"],
+    )  # fmt: skip
+    plan = ImproveTraining(policy_arch=arch, policy=policy, idm=idm)
+    result = improve(
+        pre.transitions, pre.inverse_model, demos, reference=inputs.reference,
+        settings=settings, training=plan, model_hash=model_hash, workers=1,
+    )  # fmt: skip
+    m = summarize(result, demos, settings=settings, reference=inputs.reference, workers=1)
+    return {
+        "normalized_score": m.normalized_score,
+        "mean_return": m.mean_return,
+        "stderr_return": m.stderr_return,
+        "episodes": m.episodes,
+        "pre_demo_interactions": m.pre_demo_interactions,
+        "post_demo_interactions": m.post_demo_interactions,
+        "post_demo_interactions_to_best": m.post_demo_interactions_to_best,
+        "total_interactions": m.total_interactions,
+        "bco0_normalized_score": m.bco0_normalized_score,
+        "best_iteration": m.best_iteration,
+        "iterations": m.iterations,
+    }
+
+
+def _adversarial(
+    method: str, s: dict[str, Any], demos: Demos, inputs: DomainInputs
+) -> dict[str, Any]:
+    from bco.baselines.adversarial import NEEDS_ACTIONS, AdversarialSettings, train_adversarial
+
+    a = s["adversarial"]
+    features = str(a["reward_features"]).strip().lower()
+    settings = AdversarialSettings(
+        method=method, timesteps=a["timesteps"], eval_every=a["eval_every"],
+        eval_episodes=a["eval_episodes"], seed=a["seed"],
+        disc_hidden=Architecture.parse(a["disc_hidden"], "tanh").hidden, disc_lr=a["disc_lr"],
+        disc_epochs=a["disc_epochs"], fem_decay=a["fem_decay"], reward_sign=a["reward_sign"],
+        reward_features=None if features == "all" else parse_indices(features, demos.env.obs_dim),
+    )  # fmt: skip
+    policy, result = train_adversarial(
+        settings, demos, inputs.true_actions if NEEDS_ACTIONS[method] else None,
+        hyperparams=s["generator"], reference=inputs.reference,
+    )  # fmt: skip
+    return {
+        **_evaluated(policy, s, inputs.reference),
+        "pre_demo_interactions": 0,
+        "post_demo_interactions": int(result.metrics["post_demo_interactions"]),
+    }

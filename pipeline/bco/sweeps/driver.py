@@ -1,0 +1,155 @@
+"""Running a sweep's cells as Ray tasks, on this machine or on a Ray cluster.
+
+Ray schedules, retries and moves data; this module only submits the cells, hands each finished
+row to `save` as it arrives (so an interrupted sweep keeps what it finished) and reports
+progress. BCO(0) and BCO(alpha) cells of one domain and seed share one pre-demonstration task
+(exploration and the inverse model), passed to them as a Ray object: it is computed once, and
+Ray recomputes it from its lineage if the node holding it is lost.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from bco.sweeps.cells import DomainInputs, PreDemo, pre_demo, run_cell
+from bco.sweeps.grid import CellPlan
+
+ATTEMPTS = "attempts"
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where a sweep stands: cells to run, finished, failed, and how many are running now."""
+
+    total: int
+    done: int
+    failed: int
+    running: int
+
+
+@dataclass
+class Failure:
+    plan: CellPlan
+    message: str
+
+
+@dataclass
+class Outcome:
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    failures: list[Failure] = field(default_factory=list)
+
+
+def connect(address: str | None = None, num_cpus: int | None = None) -> dict[str, float]:
+    """ray.init on this machine (address None) or on the cluster at `address`; its resources."""
+    import ray
+
+    from bco.errors import BcoError
+
+    if not ray.is_initialized():
+        # "local" starts a fresh instance even where RAY_ADDRESS names another. The dashboard is
+        # a web server nobody here reads; workers' output would interleave with the progress bar.
+        try:
+            ray.init(
+                address=address or "local", num_cpus=None if address else num_cpus,
+                include_dashboard=False, log_to_driver=False,
+            )  # fmt: skip
+        except (ConnectionError, ValueError, RuntimeError) as exc:
+            where = f"--address {address}" if address else "local Ray"
+            raise BcoError(f"{where}: Ray did not start ({' '.join(str(exc).split())})") from None
+    return dict(ray.cluster_resources())
+
+
+def _start_attempt(scratch: str, name: str) -> tuple[Path, int]:
+    """The cell's scratch folder with one line per attempt (the process that ran it)."""
+    folder = Path(scratch) / name
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ATTEMPTS, "a") as f:
+        f.write(f"{os.getpid()}\n")
+    return folder, len((folder / ATTEMPTS).read_text().split())
+
+
+def _pre_demo_task(settings: dict[str, Any]) -> PreDemo:
+    import torch
+
+    torch.set_num_threads(1)  # one CPU per task, as Ray schedules them
+    return pre_demo(settings)
+
+
+def _cell_task(
+    plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, scratch: str
+) -> dict[str, Any]:
+    import ray
+    import torch
+
+    from bco.io import model_sha256
+
+    torch.set_num_threads(1)
+    folder, attempt = _start_attempt(scratch, plan.key)
+    row = run_cell(plan, inputs, pre, model_sha256)
+    row.update(attempts=attempt, node=ray.get_runtime_context().get_node_id())
+    shutil.rmtree(folder, ignore_errors=True)
+    return row
+
+
+def run_sweep(
+    plans: list[CellPlan],
+    inputs: dict[str, DomainInputs],
+    *,
+    save: Callable[[CellPlan, dict[str, Any]], None],
+    scratch: Path,
+    retries: int = 3,
+    progress: Callable[[Progress], None] | None = None,
+) -> Outcome:
+    """Run every cell of `plans` on the connected Ray cluster (see `connect`).
+
+    A worker that dies mid-cell has its task rerun by Ray, up to `retries` times; a cell that
+    raises (a bad setting) is not retried, and is reported in the outcome, not raised.
+    """
+    import ray
+
+    options = {"num_cpus": 1, "max_retries": retries, "retry_exceptions": False}
+    cell_task = ray.remote(**options)(_cell_task)
+    pre_task = ray.remote(**options)(_pre_demo_task)
+    shared = {d: ray.put(inputs[d]) for d in sorted({p.cell.domain for p in plans})}
+    pre_refs: dict[str, Any] = {}
+    pending: dict[Any, CellPlan] = {}
+    for plan in plans:
+        pre = None
+        if plan.pre_demo_key is not None:
+            if plan.pre_demo_key not in pre_refs:
+                pre_refs[plan.pre_demo_key] = pre_task.remote(plan.settings)
+            pre = pre_refs[plan.pre_demo_key]
+        ref = cell_task.remote(plan, shared[plan.cell.domain], pre, str(scratch))
+        pending[ref] = plan
+    outcome = Outcome()
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
+        for ref in ready:
+            plan = pending.pop(ref)
+            try:
+                row = ray.get(ref)
+            except ray.exceptions.RayError as exc:
+                outcome.failures.append(Failure(plan, failure_line(exc)))
+            else:
+                save(plan, row)
+                outcome.rows.append(row)
+        if progress is not None:
+            done, failed = len(outcome.rows), len(outcome.failures)
+            progress(Progress(len(plans), done, failed, min(len(pending), cpus)))
+    return outcome
+
+
+def failure_line(exc: Exception) -> str:
+    """One line for a failed cell: the cell's own exception where Ray kept it."""
+    cause = getattr(exc, "cause", None)
+    if isinstance(cause, Exception):
+        exc = cause
+    text = " ".join(str(exc).split())
+    first = text.split(" Traceback ")[0]
+    return f"{type(exc).__name__}: {first[:300]}"

@@ -1,0 +1,137 @@
+"""A sweep's cells: the grid of paper/params.yaml's `sweep:` block expanded into one cell per
+(domain, method, demo count, alpha, seed), each with exactly the settings its run reads and a
+key that changes when any of them, the domain's input files or the code that runs it change."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from bco.config import Params, StudyParams
+from bco.errors import BcoError
+from bco.methods import EVALUATED
+
+BCO0, BC, BCO_ALPHA = "bco0", "bc", "bco_alpha"
+ADVERSARIAL = ("gail", "gaifo", "fem")
+
+SEED_KEYS: dict[str, tuple[str, ...]] = {
+    **{name: m.seed_params for name, m in EVALUATED.items()},
+    BCO_ALPHA: ("explore.seed", "inverse_model.seed", "bco_alpha.seed"),
+}
+"""What a cell's seed sets, as the pipeline's stages read them: seed 0 is the pipeline's run."""
+
+SECTIONS: dict[str, tuple[str, ...]] = {
+    BCO0: ("explore", "inverse_model", "policy", "evaluate"),
+    BC: ("policy", "evaluate"),
+    BCO_ALPHA: ("explore", "inverse_model", "policy", "evaluate", "bco_alpha"),
+    **{m: ("adversarial", "generator", "evaluate") for m in ADVERSARIAL},
+}
+"""The params sections each method's run reads (and so its key covers)."""
+
+PRE_DEMO_SECTIONS = ("explore", "inverse_model")
+"""What BCO(0) and BCO(alpha) cells of one domain and seed share: I_pre and the inverse model."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a method: a point of the grid."""
+
+    domain: str
+    method: str
+    demos: int
+    seed: int
+    alpha: float | None = None
+
+    @property
+    def label(self) -> str:
+        alpha = f" alpha={self.alpha:g}" if self.alpha is not None else ""
+        return f"{self.domain} {self.method}{alpha} demos={self.demos} seed={self.seed}"
+
+
+@dataclass(frozen=True)
+class CellPlan:
+    """A cell with the settings its run reads and the key it is stored under."""
+
+    cell: Cell
+    settings: dict[str, Any]
+    key: str
+    pre_demo_key: str | None
+    """Key of the pre-demonstration work it shares with other cells (BCO(0), BCO(alpha))."""
+
+
+def digest(value: Any) -> str:
+    """sha256 of a JSON value written canonically (sorted keys, no spaces)."""
+    text = json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def domain_settings(params: Params, study: StudyParams, domain: str) -> dict[str, Any]:
+    """Every section a cell of `domain` may read, from the validated params files."""
+    d = params.domains[domain]
+    out = d.model_dump(exclude={"expert", "demos"})
+    out["generator"] = copy.deepcopy(d.expert.hyperparams)
+    adversarial = study.adversarial.domains.get(domain)
+    out["adversarial"] = adversarial.model_dump() if adversarial is not None else None
+    return out
+
+
+def cell_settings(base: dict[str, Any], cell: Cell) -> dict[str, Any]:
+    """The sections `cell.method` reads, with the cell's seed and demo count (and alpha) set."""
+    out: dict[str, Any] = {"env_id": base["env_id"], "env_kwargs": base["env_kwargs"]}
+    for section in SECTIONS[cell.method]:
+        out[section] = copy.deepcopy(base[section])
+    for dotted in SEED_KEYS[cell.method]:
+        section, key = dotted.split(".")
+        out[section][key] = cell.seed
+    out["demos_used"] = cell.demos
+    if cell.alpha is not None:
+        out["alpha"] = cell.alpha
+    return out
+
+
+def expand(
+    params: Params,
+    study: StudyParams,
+    *,
+    inputs: dict[str, str],
+    code: str,
+    domains: list[str] | None = None,
+    methods: list[str] | None = None,
+    seeds: int | None = None,
+) -> list[CellPlan]:
+    """The sweep's cells in a fixed order; `inputs` maps each domain to the digest of its input
+    files (demos, withheld actions, expert summary), `code` is the code version."""
+    sweep = study.sweep
+    if sweep is None:
+        raise BcoError("the study params have no `sweep:` block (see paper/params.yaml)")
+    for name in domains or []:
+        if name not in sweep.domains:
+            raise BcoError(f"--domains: {name!r} is not swept; choose from {sorted(sweep.domains)}")
+    plans = []
+    for domain, grid in sweep.domains.items():
+        if domains and domain not in domains:
+            continue
+        base = domain_settings(params, study, domain)
+        for method, counts in grid.items():
+            if methods and method not in methods:
+                continue
+            alphas = params.bco_alpha.alphas if method == BCO_ALPHA else [None]
+            for alpha in alphas:
+                for demos in counts:
+                    for seed in range(seeds if seeds is not None else sweep.seeds):
+                        cell = Cell(domain, method, demos, seed, alpha)
+                        plans.append(_plan(cell, base, inputs[domain], code))
+    return plans
+
+
+def _plan(cell: Cell, base: dict[str, Any], inputs: str, code: str) -> CellPlan:
+    settings = cell_settings(base, cell)
+    key = digest({"cell": asdict(cell), "settings": settings, "inputs": inputs, "code": code})
+    pre = None
+    if cell.method in (BCO0, BCO_ALPHA):
+        shared = {s: settings[s] for s in ("env_id", "env_kwargs", *PRE_DEMO_SECTIONS)}
+        pre = digest({"pre_demo": shared, "code": code})
+    return CellPlan(cell, settings, key, pre)

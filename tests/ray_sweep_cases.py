@@ -1,0 +1,147 @@
+"""The sweep on Ray: a two-node cluster (ray.cluster_utils.Cluster) gives the serial results, a
+worker killed mid-cell is rerun, a bad setting fails its cells only, an interrupted `bco sweep`
+resumes with just the missing cells.
+
+Not collected by itself: test_sweep_ray.py runs this file inside a network namespace of its
+own, where Ray's servers can bind (see the README)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from bco.sweeps import driver
+
+from .sweep_project import CELLS, computed, make_project, plans_and_inputs, serial_rows
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    return make_project(tmp_path_factory.mktemp("sweep"), broken=True)
+
+
+@pytest.fixture(scope="module")
+def reference(project):
+    plans, inputs = plans_and_inputs(project)
+    return serial_rows([p for p in plans if p.cell.domain == "cartpole"], inputs)
+
+
+@pytest.fixture(scope="module")
+def two_nodes():
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    cluster.add_node(num_cpus=1)
+    cluster.wait_for_nodes()
+    driver.connect(cluster.address)
+    yield cluster
+    ray.shutdown()
+    cluster.shutdown()
+
+
+def _sweep(project, scratch, **kwargs):
+    plans, inputs = plans_and_inputs(project)
+    saved = {}
+    outcome = driver.run_sweep(
+        plans, inputs, save=lambda plan, row: saved.update({plan.key: row}), scratch=scratch,
+        **kwargs,
+    )  # fmt: skip
+    return plans, saved, outcome
+
+
+def test_two_nodes_give_the_serial_results_and_a_bad_setting_fails_alone(
+    project, reference, two_nodes, tmp_path
+):
+    plans, saved, outcome = _sweep(project, tmp_path)
+    cartpole = [p for p in plans if p.cell.domain == "cartpole"]
+    assert len(cartpole) == CELLS
+    assert {k: computed(r) for k, r in saved.items()} == reference
+    assert len({r["node"] for r in saved.values()}) == 2  # both nodes ran cells
+    broken = [f for f in outcome.failures if f.plan.cell.domain == "broken"]
+    assert len(broken) == len(outcome.failures) == 2  # its two seeds, nothing else
+    for failure in broken:
+        assert failure.message.startswith("BcoError: ") and "kwargs" in failure.message
+        assert "\n" not in failure.message
+    assert not any((tmp_path / key).exists() for key in saved)  # finished: scratch removed
+
+
+def test_a_worker_killed_mid_cell_is_rerun_and_the_sweep_completes(
+    project, reference, two_nodes, tmp_path
+):
+    killed: list[int] = []
+
+    def kill_first_worker() -> None:
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            for attempts in tmp_path.glob("*/attempts"):
+                pids = attempts.read_text().split()
+                if pids:
+                    os.kill(int(pids[0]), signal.SIGKILL)
+                    killed.append(int(pids[0]))
+                    return
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_first_worker)
+    killer.start()
+    _, saved, outcome = _sweep(project, tmp_path, retries=2)
+    killer.join()
+    assert killed, "no cell started"
+    assert {k: computed(r) for k, r in saved.items()} == reference  # every cell, same numbers
+    assert max(r["attempts"] for r in saved.values()) == 2
+    assert all(f.plan.cell.domain == "broken" for f in outcome.failures)
+
+
+def _bco_sweep(project: Path, out: Path) -> subprocess.Popen:
+    args = ["--params", str(project / "params.yaml"), "--study",
+            str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
+            "--out", str(out), "--num-cpus", "1", "--domains", "cartpole"]  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "bco", "sweep", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+
+
+def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(project, reference, tmp_path):
+    cells_dir = tmp_path / "cells" / "cartpole"
+    first = _bco_sweep(project, tmp_path)
+    deadline = time.monotonic() + 180
+    while not list(cells_dir.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    first.send_signal(signal.SIGINT)  # Ctrl-C
+    out, _ = first.communicate(timeout=120)
+    done_before = len(list(cells_dir.glob("*.json")))
+    assert first.returncode == 130, out
+    assert 1 <= done_before < CELLS, out
+    second = _bco_sweep(project, tmp_path)
+    out, _ = second.communicate(timeout=300)
+    assert second.returncode == 0, out
+    assert f"{CELLS} cells: {done_before} finished, {CELLS - done_before} to run" in out
+    assert f"{CELLS - done_before} cells finished, 0 failed in " in out
+    rows = {p.stem: json.loads(p.read_text())["row"] for p in cells_dir.glob("*.json")}
+    assert len(rows) == CELLS and all(row["cell"] == key for key, row in rows.items())
+    # The command keys cells by the real code version, the reference by a test one.
+    plans, _ = plans_and_inputs(project)
+    expected = {p.cell: _without_key(reference[p.key]) for p in plans if p.key in reference}
+    assert {_cell(row): _without_key(computed(row)) for row in rows.values()} == expected
+    summary = json.loads((tmp_path / "cartpole.json").read_text())["summary"]
+    assert sum(s["seeds"] for s in summary) == CELLS
+
+
+def _without_key(row):
+    return {k: v for k, v in row.items() if k != "cell"}
+
+
+def _cell(row):
+    from bco.sweeps.grid import Cell
+
+    return Cell(row["domain"], row["method"], row["demos"], row["seed"], row["alpha"])

@@ -1,0 +1,203 @@
+"""`bco sweep` without Ray: the grid and its keys, a cell against the pipeline's own run, the
+stored files, the aggregate over seeds, and one-line refusals. Ray's part: test_sweep_ray.py."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from bco import config, io
+from bco.io import sweeps as sweep_io
+from bco.stages.demos import DemoSettings, record_demos
+from bco.sweeps import cells, grid
+from bco.sweeps.aggregate import aggregate_sweep
+
+from .conftest import REPO
+from .sweep_project import CELLS, make_project, plans_and_inputs, serial_rows
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    return make_project(tmp_path_factory.mktemp("sweep"))
+
+
+def test_grid_expands_every_method_demo_count_alpha_and_seed(project):
+    plans, _ = plans_and_inputs(project)
+    cells_ = [p.cell for p in plans]
+    assert len(cells_) == CELLS
+    assert {(c.method, c.demos, c.alpha) for c in cells_} == {
+        ("bco0", 1, None), ("bco0", 2, None), ("bc", 2, None), ("bco_alpha", 1, 0.01),
+    }  # fmt: skip
+    assert {c.seed for c in cells_} == {0, 1}
+    assert len({p.key for p in plans}) == CELLS
+    for p in plans:  # the seed is set where each method's stages read it, nothing else changes
+        s, seed = p.settings, p.cell.seed
+        if p.cell.method == "bco0":
+            assert (s["explore"]["seed"], s["inverse_model"]["seed"], s["policy"]["seed"]) == (
+                seed, seed, seed,
+            )  # fmt: skip
+        if p.cell.method == "bc":
+            assert s["policy"]["seed"] == seed and "explore" not in s
+        if p.cell.method == "bco_alpha":
+            assert s["bco_alpha"]["seed"] == seed and s["alpha"] == 0.01
+        assert s["evaluate"] == {"episodes": 3, "seed": 5}
+    by = {(p.cell.method, p.cell.demos, p.cell.seed): p for p in plans}
+    # BCO(0) at both demo counts and BCO(alpha) share one seed's exploration and inverse model
+    assert by["bco0", 1, 0].pre_demo_key == by["bco0", 2, 0].pre_demo_key
+    assert by["bco0", 1, 0].pre_demo_key == by["bco_alpha", 1, 0].pre_demo_key
+    assert by["bco0", 1, 0].pre_demo_key != by["bco0", 1, 1].pre_demo_key
+    assert by["bc", 2, 0].pre_demo_key is None
+
+
+def test_keys_change_with_settings_inputs_and_code_only(project):
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+
+    def keys(p=params, inputs="i", code="c"):
+        return [x.key for x in grid.expand(p, study, inputs={"cartpole": inputs}, code=code)]
+
+    base = keys()
+    assert keys() == base  # stable: a rerun finds its cells
+    assert keys(code="d") != base and keys(inputs="j") != base
+    changed = params.model_copy(deep=True)
+    changed.domains["cartpole"].evaluate.episodes = 4
+    assert all(a != b for a, b in zip(keys(changed), base, strict=True))
+    changed = params.model_copy(deep=True)
+    changed.domains["cartpole"].explore.steps = 500  # BC does not explore: its keys stay
+    plans = grid.expand(changed, study, inputs={"cartpole": "i"}, code="c")
+    for plan, old in zip(plans, base, strict=True):
+        assert (plan.key == old) == (plan.cell.method == "bc")
+
+
+def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypatch):
+    import bco
+
+    package = Path(bco.__file__).parent
+    fake = tmp_path / "bco"
+    for rel in ("__init__.py", "training.py", "cli/app.py", "sweeps/driver.py"):
+        (fake / rel).parent.mkdir(parents=True, exist_ok=True)
+        (fake / rel).write_text((package / rel).read_text())
+    monkeypatch.setattr(bco, "__file__", str(fake / "__init__.py"))
+    before = sweep_io.code_version()
+    (fake / "cli/app.py").write_text("# a new help text\n")
+    (fake / "sweeps/driver.py").write_text("# another scheduler\n")
+    assert sweep_io.code_version() == before
+    (fake / "training.py").write_text("# another optimiser\n")
+    assert sweep_io.code_version() != before
+
+
+def test_a_cell_reproduces_the_pipelines_own_run():
+    """Seed 0 of MountainCar BCO(0) and BC at 10 demos, run as sweep cells from the committed
+    params and expert, give exactly the committed pipeline metrics."""
+    params = config.check_params(REPO / "params.yaml")
+    study = config.check_study(REPO / "paper" / "params.yaml", params)
+    d = params.domains["mountaincar"]
+    expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors", role="expert")
+    demos, actions = record_demos(
+        expert, DemoSettings(d.demos.episodes, d.demos.max_transitions, d.demos.seed)
+    )
+    reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
+    inputs = cells.DomainInputs(demos, actions, reference)
+    plans = grid.expand(
+        params, study, inputs={"mountaincar": "-"}, code="-", domains=["mountaincar"],
+        methods=["bco0", "bc"], seeds=1,
+    )  # fmt: skip
+    by = {(p.cell.method, p.cell.demos): p for p in plans}
+    rows = serial_rows([by["bco0", 10], by["bc", 10]], {"mountaincar": inputs})
+    bco0, bc = (rows[by[m, 10].key] for m in ("bco0", "bc"))
+    metrics = REPO / "data" / "mountaincar" / "metrics"
+    for row, name in ((bco0, "evaluate"), (bc, "bc_evaluate")):
+        committed = json.loads((metrics / f"{name}.json").read_text())
+        assert row["mean_return"] == committed["mean_return"]
+        assert row["normalized_score"] == committed["normalized_score"]
+    inference = json.loads((metrics / "inference.json").read_text())
+    assert bco0["inference_accuracy"] == inference["accuracy"]
+    assert bco0["pre_demo_interactions"] == d.explore.steps
+
+
+def test_store_keeps_finished_cells_and_the_sweep_file_keeps_other_methods(project, tmp_path):
+    plans, _ = plans_and_inputs(project)
+    store = sweep_io.CellStore(tmp_path)
+    row = {**dataclasses.asdict(plans[0].cell), "normalized_score": 0.5, "cell": plans[0].key}
+    store.save(plans[0], row)
+    assert store.finished(plans) == {plans[0].key: row}
+    old = {"method": "gail", "demos": 2, "seed": 0, "normalized_score": 0.1}
+    io.write_json(tmp_path / "cartpole.json", {"domain": "cartpole", "runs": [old]})
+    path = sweep_io.write_domain_sweep(tmp_path, "cartpole", [row])
+    written = json.loads(path.read_text())
+    assert written["runs"] == [row, old] or written["runs"] == [old, row]
+    assert {s["method"] for s in written["summary"]} == {"gail", row["method"]}
+
+
+def test_aggregate_gives_mean_standard_error_and_seeds_per_setting():
+    runs = [
+        {"method": "bco0", "demos": 1, "seed": s, "normalized_score": v}
+        for s, v in ((1, 0.5), (0, 0.3), (2, 0.4))
+    ] + [
+        {"method": "bco_alpha", "alpha": a, "demos": 10, "seed": 0, "normalized_score": a * 10}
+        for a in (0.01, 0.002)
+    ]  # fmt: skip
+    rows = aggregate_sweep(runs)
+    assert [(r["method"], r["alpha"]) for r in rows] == [
+        ("bco0", None), ("bco_alpha", 0.002), ("bco_alpha", 0.01),
+    ]  # fmt: skip
+    first = rows[0]
+    assert first["seeds"] == 3 and first["seed_values"] == [0, 1, 2]
+    assert first["scores"] == [0.3, 0.5, 0.4]
+    assert math.isclose(first["mean"], 0.4) and math.isclose(first["stderr"], 0.1 / math.sqrt(3))
+
+
+def _study_with(project: Path, tmp_path: Path, sweep: dict) -> Path:
+    study = yaml.safe_load((project / "paper" / "params.yaml").read_text())
+    study["sweep"] = sweep
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("sweep", "message"),
+    [
+        ({"seeds": 2, "domains": {"cartpole": {"bco0": [3]}}},
+         "sweep.domains.cartpole.bco0: demo counts [3] exceed the 2 recorded"),
+        ({"seeds": 2, "domains": {"hopper": {"bco0": [1]}}},
+         "sweep.domains.hopper: not a domain of params.yaml"),
+        ({"seeds": 2, "domains": {"cartpole": {"bco1": [1]}}}, "sweep.domains.cartpole.bco1"),
+        ({"seeds": 0, "domains": {"cartpole": {"bc": [1]}}}, "sweep.seeds"),
+    ],
+)  # fmt: skip
+def test_bad_sweep_grids_are_refused_naming_the_key(cli, project, tmp_path, sweep, message):
+    study = _study_with(project, tmp_path, sweep)
+    r = cli("sweep", "--params", str(project / "params.yaml"), "--study", str(study), "--data",
+            str(project / "data"), "--out", str(tmp_path / "out"), "--dry-run")  # fmt: skip
+    assert r.code == 2
+    assert r.err.startswith("error: ") and message in r.err and len(r.err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_refuses_unknown_methods_and_missing_demos_in_one_line(cli, project, tmp_path):
+    common = ("--params", str(project / "params.yaml"), "--study",
+              str(project / "paper" / "params.yaml"), "--out", str(tmp_path / "out"))  # fmt: skip
+    r = cli("sweep", *common, "--data", str(project / "data"), "--methods", "bco0,gial")
+    assert r.code == 2 and "unknown method 'gial'" in r.err and len(r.err.splitlines()) == 1
+    r = cli("sweep", *common, "--data", str(tmp_path / "nowhere"))
+    assert r.code == 2 and "dvc repro demos@cartpole" in r.err and len(r.err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_dry_run_lists_what_is_left_to_run(cli, project, tmp_path):
+    plans, _ = plans_and_inputs(project, code=sweep_io.code_version())
+    store = sweep_io.CellStore(tmp_path)
+    store.save(plans[0], {**dataclasses.asdict(plans[0].cell), "normalized_score": 1.0})
+    r = cli("sweep", "--params", str(project / "params.yaml"), "--study",
+            str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
+            "--out", str(tmp_path), "--dry-run")  # fmt: skip
+    assert r.code == 0, r.err
+    assert f"{CELLS} cells: 1 finished, {CELLS - 1} to run" in r.err
+    listed = r.out.strip().splitlines()
+    assert len(listed) == CELLS - 1 and plans[0].cell.label not in listed
