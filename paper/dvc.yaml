@@ -345,7 +345,7 @@ stages:
           cache: false
 
   # Tables and figures from every metrics file and the seed sweeps (data/sweeps, written by
-  # scripts/sweep.py). Committed in git: reports/results.md, reports/figures/*.png.
+  # `bco sweep`). Committed in git: reports/results.md, reports/figures/*.png.
   report:
     cmd: bco report --data ../data --params ../params.yaml --out-dir ../reports
     deps:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from bco import io
 from bco.sweeps import driver
 
 from .sweep_project import CELLS, computed, make_project, plans_and_inputs, serial_rows
@@ -54,7 +55,7 @@ def _sweep(project, scratch, **kwargs):
     saved = {}
     outcome = driver.run_sweep(
         plans, inputs, save=lambda plan, row: saved.update({plan.key: row}), scratch=scratch,
-        **kwargs,
+        model_hash=io.model_sha256, **kwargs,
     )  # fmt: skip
     return plans, saved, outcome
 

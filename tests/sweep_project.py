@@ -58,10 +58,11 @@ def plans_and_inputs(
     params = config.check_params(root / "params.yaml")
     study = config.check_study(root / "paper" / "params.yaml", params)
     assert study.sweep is not None
-    loaded = {d: sweep_io.read_domain_inputs(root / "data", d) for d in study.sweep.domains}
-    digests = {d: digest for d, (_, digest) in loaded.items()}
-    plans = grid.expand(params, study, inputs=digests, code=code)
-    return plans, {d: inputs for d, (inputs, _) in loaded.items()}
+    inputs, digests = {}, {}
+    for d in study.sweep.domains:
+        demos, actions, reference, hashes = sweep_io.read_domain_inputs(root / "data", d)
+        inputs[d], digests[d] = cells.DomainInputs(demos, actions, reference), grid.digest(hashes)
+    return grid.expand(params, study, inputs=digests, code=code), inputs
 
 
 def computed(row: dict[str, Any]) -> dict[str, Any]:

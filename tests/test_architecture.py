@@ -40,10 +40,11 @@ ALLOWED = {
     "stages": set(),
     "baselines": {"stages"},
     "analysis": set(),
+    "sweeps": {"stages", "baselines", "analysis"},
     "io": set(),
-    "cli": {"io", "stages", "baselines", "analysis"},
+    "cli": {"io", "stages", "baselines", "analysis", "sweeps"},
 }
-PARTS = {"cli", "io", "stages", "baselines", "analysis"}
+PARTS = {"cli", "io", "stages", "baselines", "analysis", "sweeps"}
 
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))

@@ -35,6 +35,7 @@ COMMANDS = [
     "expert train",
     "check-params",
     "generate-dvc",
+    "sweep",
 ]
 
 

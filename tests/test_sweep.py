@@ -12,10 +12,10 @@ import pytest
 import yaml
 
 from bco import config, io
+from bco.analysis.sweeps import aggregate_sweep, merge_runs
 from bco.io import sweeps as sweep_io
 from bco.stages.demos import DemoSettings, record_demos
 from bco.sweeps import cells, grid
-from bco.sweeps.aggregate import aggregate_sweep
 
 from .conftest import REPO
 from .sweep_project import CELLS, make_project, plans_and_inputs, serial_rows
@@ -120,18 +120,23 @@ def test_a_cell_reproduces_the_pipelines_own_run():
     assert bco0["pre_demo_interactions"] == d.explore.steps
 
 
-def test_store_keeps_finished_cells_and_the_sweep_file_keeps_other_methods(project, tmp_path):
+def test_store_keeps_finished_cells_and_sweeps_keep_other_methods_rows(project, tmp_path):
     plans, _ = plans_and_inputs(project)
-    store = sweep_io.CellStore(tmp_path)
-    row = {**dataclasses.asdict(plans[0].cell), "normalized_score": 0.5, "cell": plans[0].key}
-    store.save(plans[0], row)
-    assert store.finished(plans) == {plans[0].key: row}
-    old = {"method": "gail", "demos": 2, "seed": 0, "normalized_score": 0.1}
-    io.write_json(tmp_path / "cartpole.json", {"domain": "cartpole", "runs": [old]})
-    path = sweep_io.write_domain_sweep(tmp_path, "cartpole", [row])
-    written = json.loads(path.read_text())
-    assert written["runs"] == [row, old] or written["runs"] == [old, row]
-    assert {s["method"] for s in written["summary"]} == {"gail", row["method"]}
+    store = sweep_io.CellStore(tmp_path, "v1")
+    first = plans[0]
+    row = {**dataclasses.asdict(first.cell), "normalized_score": 0.5, "cell": first.key}
+    store.save("cartpole", first.key, row, first.settings)
+    cells_ = [(p.cell.domain, p.key) for p in plans]
+    assert store.finished(cells_) == {first.key: row}
+    record = json.loads(store.path("cartpole", first.key).read_text())
+    assert record["settings"] == first.settings and record["code_version"] == "v1"
+    earlier = [
+        {"method": "gail", "demos": 2, "seed": 0, "normalized_score": 0.1},
+        {"method": row["method"], "demos": 1, "seed": 9, "normalized_score": 0.9},
+    ]
+    merged = merge_runs(earlier, [row])  # gail kept; the swept method's old row replaced
+    assert sorted(r["method"] for r in merged) == sorted(["gail", row["method"]])
+    assert row in merged and earlier[1] not in merged
 
 
 def test_aggregate_gives_mean_standard_error_and_seeds_per_setting():
@@ -193,7 +198,8 @@ def test_sweep_refuses_unknown_methods_and_missing_demos_in_one_line(cli, projec
 def test_dry_run_lists_what_is_left_to_run(cli, project, tmp_path):
     plans, _ = plans_and_inputs(project, code=sweep_io.code_version())
     store = sweep_io.CellStore(tmp_path)
-    store.save(plans[0], {**dataclasses.asdict(plans[0].cell), "normalized_score": 1.0})
+    row = {**dataclasses.asdict(plans[0].cell), "normalized_score": 1.0}
+    store.save("cartpole", plans[0].key, row, plans[0].settings)
     r = cli("sweep", "--params", str(project / "params.yaml"), "--study",
             str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
             "--out", str(tmp_path), "--dry-run")  # fmt: skip

@@ -425,7 +425,7 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
     }  # fmt: skip
     comments["report"] = (
         "Tables and figures from every metrics file and the seed sweeps (data/sweeps, written by"
-        "\nscripts/sweep.py). Committed in git: reports/results.md, reports/figures/*.png."
+        "\n`bco sweep`). Committed in git: reports/results.md, reports/figures/*.png."
     )
     figures = [f"../reports/figures/{n}.png" for n in ("interactions", "demos", "bco_alpha")]
     document = {"vars": ["../params.yaml"], "stages": stages, "plots": figures}

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bco import methods
+from bco.analysis.sweeps import aggregate_sweep
 from bco.errors import BcoError
 from bco.methods import EVALUATED
-from bco.sweeps.aggregate import aggregate_sweep
 from bco.types import DomainMetrics
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from bco import layout, pipelines
+from bco import io, layout, pipelines
 from bco.cli.app import app
 from bco.cli.common import wrote
 from bco.cli.ui import info, sweep_progress
@@ -71,27 +71,11 @@ def sweep(
 
     Example: bco sweep --domains cartpole --methods bco0,bc --seeds 20
     """
-    from bco import config
-    from bco.io import sweeps as store_io
-    from bco.sweeps import grid
+    from bco.io.sweeps import CellStore
 
-    checked = config.check_params(params)
-    studied = config.check_study(study, checked)
-    if studied.sweep is None:
-        raise BcoError(f"{study}: no `sweep:` block, so no grid to run")
-    wanted = _names(domains)
-    for name in _names(methods) or []:
-        if name not in config.SWEPT_METHODS:
-            known = ",".join(config.SWEPT_METHODS)
-            raise BcoError(f"--methods: unknown method {name!r}; choose from {known}")
-    swept = [d for d in studied.sweep.domains if not wanted or d in wanted]
-    loaded = {d: store_io.read_domain_inputs(data, d) for d in swept}
-    plans = grid.expand(
-        checked, studied, inputs={d: digest for d, (_, digest) in loaded.items()},
-        code=store_io.code_version(), domains=wanted, methods=_names(methods), seeds=seeds,
-    )  # fmt: skip
-    store = store_io.CellStore(out)
-    finished = store.finished(plans)
+    plans, inputs, code = _plan(params, study, data, _names(domains), _names(methods), seeds)
+    store = CellStore(out, code)
+    finished = store.finished([(p.cell.domain, p.key) for p in plans])
     todo = [p for p in plans if p.key not in finished]
     info(f"{len(plans)} cells: {len(finished)} finished, {len(todo)} to run")
     if dry_run:
@@ -101,15 +85,59 @@ def sweep(
     rows = dict(finished)
     try:
         if todo:
-            _run(todo, {d: inputs for d, (inputs, _) in loaded.items()}, store, rows,
-                 address=address, num_cpus=num_cpus, retries=retries, scratch=scratch)  # fmt: skip
+            _run(todo, inputs, store, rows, address=address, num_cpus=num_cpus,
+                 retries=retries, scratch=scratch)  # fmt: skip
     finally:
-        written = [
-            store_io.write_domain_sweep(out, d, [rows[p.key] for p in plans
-                                                 if p.cell.domain == d and p.key in rows])
-            for d in swept
-        ]  # fmt: skip
-        wrote(*written)
+        wrote(*_write_sweeps(out, plans, rows))
+
+
+def _plan(
+    params: Path,
+    study: Path,
+    data: Path,
+    domains: list[str] | None,
+    methods: list[str] | None,
+    seeds: int | None,
+) -> tuple[list[CellPlan], dict[str, DomainInputs], str]:
+    """The cells to sweep, each domain's inputs, and the code version keying the cells."""
+    from bco import config
+    from bco.io import sweeps as store_io
+    from bco.sweeps import grid
+    from bco.sweeps.cells import DomainInputs
+
+    checked = config.check_params(params)
+    studied = config.check_study(study, checked)
+    if studied.sweep is None:
+        raise BcoError(f"{study}: no `sweep:` block, so no grid to run")
+    for name in methods or []:
+        if name not in config.SWEPT_METHODS:
+            known = ",".join(config.SWEPT_METHODS)
+            raise BcoError(f"--methods: unknown method {name!r}; choose from {known}")
+    swept = [d for d in studied.sweep.domains if not domains or d in domains]
+    inputs, digests = {}, {}
+    for d in swept:
+        demos, actions, reference, hashes = store_io.read_domain_inputs(data, d)
+        inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
+    code = store_io.code_version()
+    plans = grid.expand(
+        checked, studied, inputs=digests, code=code, domains=domains, methods=methods, seeds=seeds
+    )
+    return plans, inputs, code
+
+
+def _write_sweeps(out: Path, plans: list[CellPlan], rows: dict[str, dict[str, Any]]) -> list[Path]:
+    """Each swept domain's file: its finished cells' rows (and earlier sweeps' rows of methods
+    this grid does not sweep), with mean and standard error over seeds."""
+    from bco.analysis.sweeps import aggregate_sweep, merge_runs
+    from bco.io.results import read_sweep
+    from bco.io.sweeps import domain_sweep_file, write_domain_sweep
+
+    written = []
+    for domain in dict.fromkeys(p.cell.domain for p in plans):
+        new = [rows[p.key] for p in plans if p.cell.domain == domain and p.key in rows]
+        runs = merge_runs(read_sweep(domain_sweep_file(out, domain)), new)
+        written.append(write_domain_sweep(out, domain, runs, aggregate_sweep(runs)))
+    return written
 
 
 def _run(
@@ -130,13 +158,13 @@ def _run(
     info(f"Ray: {int(resources.get('CPU', 0))} CPUs on {len(_nodes())} nodes")
 
     def save(plan: CellPlan, row: dict[str, Any]) -> None:
-        store.save(plan, row)
+        store.save(plan.cell.domain, plan.key, row, plan.settings)
         rows[plan.key] = row
 
     started = time.perf_counter()
     with sweep_progress(len(todo)) as update:
         outcome = driver.run_sweep(
-            todo, inputs, save=save, scratch=scratch, retries=retries,
+            todo, inputs, save=save, scratch=scratch, model_hash=io.model_sha256, retries=retries,
             progress=lambda p: update(p.done, p.failed, p.running),
         )  # fmt: skip
     hours = (time.perf_counter() - started) / 3600

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bco.sweeps.cells import DomainInputs, PreDemo, pre_demo, run_cell
+from bco.sweeps.cells import DomainInputs, ModelHash, PreDemo, pre_demo, run_cell
 from bco.sweeps.grid import CellPlan
 
 ATTEMPTS = "attempts"
@@ -81,16 +81,14 @@ def _pre_demo_task(settings: dict[str, Any]) -> PreDemo:
 
 
 def _cell_task(
-    plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, scratch: str
+    plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, scratch: str, model_hash: ModelHash
 ) -> dict[str, Any]:
     import ray
     import torch
 
-    from bco.io import model_sha256
-
     torch.set_num_threads(1)
     folder, attempt = _start_attempt(scratch, plan.key)
-    row = run_cell(plan, inputs, pre, model_sha256)
+    row = run_cell(plan, inputs, pre, model_hash)
     row.update(attempts=attempt, node=ray.get_runtime_context().get_node_id())
     shutil.rmtree(folder, ignore_errors=True)
     return row
@@ -102,11 +100,13 @@ def run_sweep(
     *,
     save: Callable[[CellPlan, dict[str, Any]], None],
     scratch: Path,
+    model_hash: ModelHash,
     retries: int = 3,
     progress: Callable[[Progress], None] | None = None,
 ) -> Outcome:
     """Run every cell of `plans` on the connected Ray cluster (see `connect`).
 
+    `model_hash` names in-memory models in BCO(alpha)'s iteration rows (`bco.io.model_sha256`).
     A worker that dies mid-cell has its task rerun by Ray, up to `retries` times; a cell that
     raises (a bad setting) is not retried, and is reported in the outcome, not raised.
     """
@@ -124,7 +124,7 @@ def run_sweep(
             if plan.pre_demo_key not in pre_refs:
                 pre_refs[plan.pre_demo_key] = pre_task.remote(plan.settings)
             pre = pre_refs[plan.pre_demo_key]
-        ref = cell_task.remote(plan, shared[plan.cell.domain], pre, str(scratch))
+        ref = cell_task.remote(plan, shared[plan.cell.domain], pre, str(scratch), model_hash)
         pending[ref] = plan
     outcome = Outcome()
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))

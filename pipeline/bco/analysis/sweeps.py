@@ -1,5 +1,6 @@
-"""A sweep's runs summarised over seeds: mean, standard error and the per-seed values of each
-(method, demo count, alpha). The report and `bco sweep` both read it from here."""
+"""A sweep's runs: merged with the rows of earlier sweeps, and summarised over seeds (mean,
+standard error and the per-seed values of each method, demo count and alpha). `bco sweep` writes
+the summary; the report reads it from here."""
 
 from __future__ import annotations
 
@@ -38,3 +39,16 @@ def aggregate_sweep(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "stderr": math.sqrt(var / n), "seed_values": [s for s, _ in pairs],
                      "scores": scores})  # fmt: skip
     return rows
+
+
+def merge_runs(earlier: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """`rows`, plus the `earlier` rows of methods they do not include (sweeps of other
+    methods), sorted by method, demo count, alpha and seed."""
+    methods = {r["method"] for r in rows}
+    kept = [r for r in earlier if r["method"] not in methods]
+
+    def order(r: dict[str, Any]) -> tuple[str, int, float, int]:
+        method, demos, alpha = group_key(r)
+        return method, demos, -1.0 if alpha is None else alpha, int(r["seed"])
+
+    return sorted([*kept, *rows], key=order)
