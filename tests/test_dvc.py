@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 import re
 import shutil
@@ -90,7 +91,7 @@ def _ran(output: str) -> set[str]:
 
 
 def test_repro_and_selective_rerun(tmp_path):
-    params = {"domains": TINY, "bco_alpha": {"alphas": [0.01]}}
+    params = {"domains": copy.deepcopy(TINY), "bco_alpha": {"alphas": [0.01]}}
     write_project(tmp_path, params)
     _dvc(tmp_path, "init", "--no-scm", "-q")
 
