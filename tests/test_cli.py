@@ -154,3 +154,17 @@ def test_bad_option_value_is_one_line(cli):
 def test_version(cli):
     r = cli("--version")
     assert r.code == 0 and r.out.startswith("bco ")
+
+
+def test_ctrl_c_exits_130_with_one_line(cli, monkeypatch, tmp_path):
+    """typer returns Ctrl-C's status instead of raising it outside standalone mode; the
+    command line still ends with status 130, 'aborted', and no output file."""
+    import bco.stages.explore
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bco.stages.explore, "explore", interrupted)
+    r = cli("explore", "--steps", "10", "--out", str(tmp_path / "e.parquet"))
+    assert r.code == 130 and r.err.strip() == "aborted"
+    assert not (tmp_path / "e.parquet").exists()

@@ -8,6 +8,7 @@ the cases without the namespace."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -32,4 +33,4 @@ def test_sweeps_on_ray_clusters():
     r = subprocess.run(_command(), cwd=REPO, capture_output=True, text=True, timeout=900)
     tail = (r.stdout + r.stderr)[-6000:]
     assert r.returncode == 0, tail
-    assert " 3 passed" in r.stdout, tail
+    assert re.search(r"\b3 passed\b", r.stdout), tail

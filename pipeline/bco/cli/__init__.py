@@ -57,7 +57,13 @@ def main(argv: list[str] | None = None) -> None:
     """Entry point: every user error becomes one `error:` line on stderr and exit status 2."""
     try:
         with io.reading_inputs():
-            app(args=argv, prog_name="bco", standalone_mode=False)
+            code = app(args=argv, prog_name="bco", standalone_mode=False)
+        # Outside standalone mode typer 0.29 returns Ctrl-C (130) and ctx.exit codes instead of
+        # raising them.
+        if isinstance(code, int) and code != 0:
+            if code == 130:
+                typer.echo("aborted", err=True)
+            sys.exit(code)
     except BcoError as exc:
         if os.environ.get("BCO_DEBUG"):
             raise

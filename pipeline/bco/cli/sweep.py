@@ -129,13 +129,12 @@ def _write_sweeps(out: Path, plans: list[CellPlan], rows: dict[str, dict[str, An
     """Each swept domain's file: its finished cells' rows (and earlier sweeps' rows of methods
     this grid does not sweep), with mean and standard error over seeds."""
     from bco.analysis.sweeps import aggregate_sweep, merge_runs
-    from bco.io.results import read_sweep
-    from bco.io.sweeps import domain_sweep_file, write_domain_sweep
+    from bco.io.sweeps import read_domain_sweep, write_domain_sweep
 
     written = []
     for domain in dict.fromkeys(p.cell.domain for p in plans):
         new = [rows[p.key] for p in plans if p.cell.domain == domain and p.key in rows]
-        runs = merge_runs(read_sweep(domain_sweep_file(out, domain)), new)
+        runs = merge_runs(read_domain_sweep(out, domain), new)
         written.append(write_domain_sweep(out, domain, runs, aggregate_sweep(runs)))
     return written
 

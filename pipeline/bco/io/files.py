@@ -210,9 +210,14 @@ def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
         raise BcoError(f"{path}: not a text ({what}) file") from None
 
 
-def read_json(path: Path | str, what: str = "JSON") -> dict[str, Any]:
-    """A JSON object from a file; anything else is refused naming `what` was expected."""
-    path = require_file(path, what)
+def read_json(path: Path | str, what: str = "JSON", *, rewritten: bool = False) -> dict[str, Any]:
+    """A JSON object from a file; anything else is refused naming `what` was expected.
+    `rewritten`: the command reads it to write it back (a sweep's file), not as an input."""
+    path = Path(path)
+    if rewritten and not path.is_file():
+        raise BcoError(f"{path}: {what} file not found")
+    if not rewritten:
+        require_file(path, what)
     try:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:

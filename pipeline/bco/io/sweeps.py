@@ -84,6 +84,15 @@ def domain_sweep_file(sweeps: Path, domain: str) -> Path:
     return sweeps / f"{domain}.json"
 
 
+def read_domain_sweep(sweeps: Path, domain: str) -> list[dict[str, Any]]:
+    """The runs already in data/sweeps/<domain>.json (none if there is no file), read to be
+    rewritten."""
+    path = domain_sweep_file(sweeps, domain)
+    if not path.is_file():
+        return []
+    return list(read_json(path, "sweep", rewritten=True).get("runs", []))
+
+
 def write_domain_sweep(
     sweeps: Path, domain: str, runs: list[dict[str, Any]], summary: list[dict[str, Any]]
 ) -> Path:

@@ -112,7 +112,9 @@ def run_sweep(
     """
     import ray
 
-    options = {"num_cpus": 1, "max_retries": retries, "retry_exceptions": False}
+    options: dict[str, Any] = {"num_cpus": 1, "max_retries": retries, "retry_exceptions": False}
+    # SPREAD: independent CPU-bound tasks over every node, not packed where their inputs are.
+    options["scheduling_strategy"] = "SPREAD"
     cell_task = ray.remote(**options)(_cell_task)
     pre_task = ray.remote(**options)(_pre_demo_task)
     shared = {d: ray.put(inputs[d]) for d in sorted({p.cell.domain for p in plans})}
