@@ -2,9 +2,11 @@
 
 Every model is an MLP over normalised input features with either a softmax head (discrete
 actions) or a Gaussian head whose standard deviation is a learned, input-independent parameter
-(continuous actions), as in the paper. Acting uses this numpy forward pass, because a torch call
-per environment step costs far more than the arithmetic of a small MLP; training lives in
-`bco.training`, so commands that only act never import torch.
+(continuous actions), as in the paper, or (inverse models, `std_head="input"`) a further output
+of the network: a per-input standard deviation, which the audit reports as uncertainty.
+Acting uses this numpy forward pass, because a torch call per environment step costs far more
+than the arithmetic of a small MLP; training lives in `bco.training`, so commands that only act
+never import torch.
 """
 
 from __future__ import annotations
@@ -20,6 +22,11 @@ from bco.errors import BcoError
 from bco.limits import HIDDEN_MAX
 
 ACTIVATIONS = ("leaky_relu", "relu", "tanh")
+STD_FIXED, STD_INPUT = "fixed", "input"
+STD_HEADS = (STD_FIXED, STD_INPUT)
+# An input-dependent log std is kept in this range (nats), in training and in use: a model
+# cannot claim certainty (or ignorance) without bound on inputs it saw few of.
+LOG_STD_MIN, LOG_STD_MAX = -7.0, 2.0
 
 # What a model reads: a state, or an agent-specific transition (s^a_t, s^a_t+1 - s^a_t). The
 # difference is an invertible linear re-parametrisation of the pair (s, s'), so the model class is
@@ -41,8 +48,13 @@ class Architecture:
     """Hidden layer sizes; () is a linear model."""
     activation: str = "leaky_relu"
     """leaky_relu, relu or tanh."""
+    std_head: str = "fixed"
+    """Continuous actions: 'fixed' (the paper's: one learned std for every input) or 'input'
+    (the network also outputs each input's log std: heteroscedastic)."""
 
     def __post_init__(self) -> None:
+        if self.std_head not in STD_HEADS:
+            raise BcoError(f"unknown std head {self.std_head!r}; choose one of {list(STD_HEADS)}")
         if self.activation not in ACTIVATIONS:
             raise BcoError(
                 f"unknown activation {self.activation!r}; choose one of {sorted(ACTIVATIONS)}"
@@ -51,21 +63,22 @@ class Architecture:
             raise BcoError(f"hidden layer sizes must be 1..{HIDDEN_MAX}, got {list(self.hidden)}")
 
     def describe(self) -> str:
+        head = ", input-dependent std" if self.std_head == STD_INPUT else ""
         if not self.hidden:
-            return "linear"
-        return "x".join(str(h) for h in self.hidden) + f" {self.activation}"
+            return "linear" + head
+        return "x".join(str(h) for h in self.hidden) + f" {self.activation}{head}"
 
     @classmethod
-    def parse(cls, hidden: str, activation: str) -> Architecture:
+    def parse(cls, hidden: str, activation: str, std_head: str = "fixed") -> Architecture:
         """From hidden sizes written as in params.yaml and --hidden (8,8, or 'linear')."""
         text = str(hidden).strip().lower()
         if text in ("", "linear", "none"):
-            return cls((), activation)
+            return cls((), activation, std_head)
         try:
             sizes = tuple(int(h) for h in text.split(","))
         except ValueError:
             raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
-        return cls(sizes, activation)
+        return cls(sizes, activation, std_head)
 
 
 @dataclass
@@ -114,8 +127,33 @@ class Model:
             high=None if bounds.is_discrete else np.asarray(bounds.high, dtype=np.float32),
         )
 
+    @property
+    def std_from_input(self) -> bool:
+        return self.architecture.std_head == STD_INPUT and not self.action_space.is_discrete
+
+    @property
+    def output_dim(self) -> int:
+        """Width of the last layer: logits or means, and the log stds of an 'input' head."""
+        return self.action_space.dim * (2 if self.std_from_input else 1)
+
     def forward(self, features: np.ndarray) -> np.ndarray:
         """Logits (discrete) or Gaussian means (continuous), computed in numpy."""
+        out = self._raw(features)
+        return out[..., : self.action_space.dim] if self.std_from_input else out
+
+    def forward_with_std(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Gaussian means and standard deviations (continuous actions), one row per input."""
+        if self.action_space.is_discrete:
+            raise BcoError("a discrete-action model has no standard deviation")
+        out = self._raw(features)
+        dim = self.action_space.dim
+        if self.std_from_input:
+            log_std = np.clip(out[..., dim:], LOG_STD_MIN, LOG_STD_MAX)
+            return out[..., :dim], np.exp(log_std).astype(np.float32)
+        assert self.log_std is not None
+        return out, np.broadcast_to(np.exp(self.log_std), out.shape).astype(np.float32)
+
+    def _raw(self, features: np.ndarray) -> np.ndarray:
         plan = self._plan
         x = (np.asarray(features, dtype=np.float32) - self.input_mean) / self.input_std
         if self.input_clip is not None:
@@ -141,7 +179,8 @@ class Model:
             probs = softmax(out)
             u = rng.random((*probs.shape[:-1], 1))
             return np.minimum((np.cumsum(probs, axis=-1) < u).sum(axis=-1), probs.shape[-1] - 1)
-        assert self.log_std is not None
+        if self.log_std is None:
+            raise BcoError("sampling actions needs a fixed std head (the policies' own)")
         noise = rng.standard_normal(out.shape).astype(np.float32)
         a = out + np.exp(self.log_std) * noise
         return np.minimum(np.maximum(a, plan.low), plan.high).astype(np.float32, copy=False)

@@ -13,7 +13,7 @@ from torch import nn
 
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig
+from bco.models import LOG_STD_MAX, LOG_STD_MIN, STD_INPUT, Architecture, Model, TrainConfig
 from bco.types import EpochFn
 
 # One thread unless told otherwise: these MLPs are too small to gain from more, extra threads
@@ -43,25 +43,39 @@ class TrainResult:
 class _TorchMlp(nn.Module):
     def __init__(self, in_dim: int, out_dim: int, arch: Architecture, gaussian: bool) -> None:
         super().__init__()
-        sizes = [in_dim, *arch.hidden, out_dim]
+        self.std_from_input = gaussian and arch.std_head == STD_INPUT
+        self.out_dim = out_dim
+        sizes = [in_dim, *arch.hidden, out_dim * (2 if self.std_from_input else 1)]
         mods: list[nn.Module] = []
         for i in range(len(sizes) - 1):
             mods.append(nn.Linear(sizes[i], sizes[i + 1]))
             if i < len(sizes) - 2:
                 mods.append(_ACTIVATIONS[arch.activation]())
         self.net = nn.Sequential(*mods)
-        self.log_std = nn.Parameter(torch.zeros(out_dim)) if gaussian else None
+        fixed = gaussian and not self.std_from_input
+        self.log_std = nn.Parameter(torch.zeros(out_dim)) if fixed else None
+        self.gaussian = gaussian
 
     def linears(self) -> list[nn.Linear]:
         return [m for m in self.net if isinstance(m, nn.Linear)]
 
+    def mean(self, x: torch.Tensor) -> torch.Tensor:
+        """Logits, or the Gaussian means."""
+        return self.net(x)[:, : self.out_dim]
+
     def nll(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Per-sample negative log-likelihood of the targets."""
         out = self.net(x)
-        if self.log_std is None:
+        if not self.gaussian:
             return nn.functional.cross_entropy(out, y, reduction="none")
-        var = torch.exp(2 * self.log_std)
-        per_dim = 0.5 * ((y - out) ** 2 / var + 2 * self.log_std + math.log(2 * math.pi))
+        if self.std_from_input:
+            out, log_std = out[:, : self.out_dim], out[:, self.out_dim :]
+            log_std = log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        else:
+            assert self.log_std is not None
+            log_std = self.log_std
+        var = torch.exp(2 * log_std)
+        per_dim = 0.5 * ((y - out) ** 2 / var + 2 * log_std + math.log(2 * math.pi))
         return per_dim.sum(dim=-1)
 
 
@@ -75,8 +89,12 @@ def train_max_likelihood(
     seed: int,
     progress: EpochFn | None = None,
     init: Model | None = None,
+    weights: np.ndarray | None = None,
 ) -> TrainResult:
     """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
+
+    `weights` (one per sample, >= 0) weight each sample's log-likelihood, in training and in
+    the validation loss that stops it.
 
     The split is a seeded permutation: the first val_fraction of it validates. With `init`,
     training continues from that model's weights and input normalisation (BCO(alpha)'s
@@ -99,8 +117,11 @@ def train_max_likelihood(
         _load_weights(model, init)
     x_tr, y_tr = x[train_idx], y[train_idx]
     x_va, y_va = x[val_idx], y[val_idx]
+    w = None if weights is None else torch.from_numpy(np.asarray(weights, dtype=np.float32))
+    sample_weights = None if w is None else (w[train_idx], w[val_idx])
     epochs, best_epoch, best_loss = _fit(model, x_tr, y_tr, x_va, y_va, config, seed,
-                                         progress, start_from_model=init is not None)  # fmt: skip
+                                         progress, start_from_model=init is not None,
+                                         weights=sample_weights)  # fmt: skip
     final = _final_metrics(model, x_tr, y_tr, x_va, y_va, action_space.is_discrete)
     metrics: dict[str, Any] = {
         "train_samples": len(train_idx), "val_samples": len(val_idx), "epochs_run": epochs,
@@ -149,10 +170,17 @@ def _fit(
     progress: EpochFn | None,
     *,
     start_from_model: bool,
+    weights: tuple[torch.Tensor, torch.Tensor] | None = None,
 ) -> tuple[int, int, float]:
     """Adam epochs until patience runs out; loads the best weights; (epochs, best, best loss).
 
     Starting from a given model, its own validation loss is the one to beat (best epoch -1)."""
+    w_tr, w_va = weights if weights is not None else (None, None)
+
+    def loss_of(x: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None) -> torch.Tensor:
+        nll = model.nll(x, y)
+        return nll.mean() if w is None else (nll * w).sum() / w.sum().clamp_min(1e-12)
+
     opt = torch.optim.Adam(
         model.parameters(), lr=config.learning_rate, weight_decay=ADAM_WEIGHT_DECAY
     )
@@ -160,7 +188,7 @@ def _fit(
     best_loss, best_epoch, best_state = math.inf, -1, None
     if start_from_model:
         with torch.no_grad():
-            best_loss = float(model.nll(x_va, y_va).mean())
+            best_loss = float(loss_of(x_va, y_va, w_va))
         best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
     epoch = 0
     for epoch in range(config.max_epochs):
@@ -168,13 +196,13 @@ def _fit(
         order = torch.randperm(len(x_tr), generator=gen)[: config.epoch_samples]
         for start in range(0, len(order), config.batch_size):
             b = order[start : start + config.batch_size]
-            loss = model.nll(x_tr[b], y_tr[b]).mean()
+            loss = loss_of(x_tr[b], y_tr[b], None if w_tr is None else w_tr[b])
             opt.zero_grad()
             loss.backward()
             opt.step()
         model.eval()
         with torch.no_grad():
-            val_loss = float(model.nll(x_va, y_va).mean())
+            val_loss = float(loss_of(x_va, y_va, w_va))
         if not math.isfinite(val_loss):
             raise BcoError(
                 "training diverged (non-finite validation loss); lower the learning rate"
@@ -206,7 +234,10 @@ def _final_metrics(
             metrics["train_accuracy"] = _accuracy(model, x_tr, y_tr)
             metrics["val_accuracy"] = _accuracy(model, x_va, y_va)
         else:
-            metrics["val_rmse"] = float(((model.net(x_va) - y_va) ** 2).mean().sqrt())
+            metrics["val_rmse"] = float(((model.mean(x_va) - y_va) ** 2).mean().sqrt())
+            if model.std_from_input:
+                log_std = model.net(x_va)[:, model.out_dim :].clamp(LOG_STD_MIN, LOG_STD_MAX)
+                metrics["val_mean_std"] = float(log_std.exp().mean())
     return metrics
 
 
@@ -260,13 +291,14 @@ def fit_model(
     data_sha256: str = "",
     progress: EpochFn | None = None,
     init: Model | None = None,
+    weights: np.ndarray | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Train a model and package it with its provenance (data hash, settings, versions).
 
     Returns the model and its training metrics (with the architecture and seed)."""
     result = train_max_likelihood(
         inputs, targets, action_space=env.action_space, arch=arch, config=config, seed=seed,
-        progress=progress, init=init,
+        progress=progress, init=init, weights=weights,
     )  # fmt: skip
     model = Model(
         role=role,

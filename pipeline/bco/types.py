@@ -156,6 +156,16 @@ class InferredActions:
     model_sha256: str
     meta: Meta = field(default_factory=dict)
 
+    def uncertainty(self) -> np.ndarray:
+        """Per transition, how unsure the inverse model was: 1 - the softmax probability of the
+        inferred action (discrete), or the model's standard deviation as a share of the action
+        range, averaged over dimensions (continuous; input-independent for the paper's model)."""
+        if self.probs is not None or self.std is None:
+            return 1.0 - self.confidence.astype(np.float64)
+        space = self.env.action_space
+        span = np.asarray(space.high, np.float64) - np.asarray(space.low, np.float64)
+        return (self.std.astype(np.float64) / span).mean(axis=1)
+
 
 @dataclass
 class Episode:

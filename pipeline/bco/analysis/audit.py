@@ -24,6 +24,7 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
         "model_sha256": inferred.model_sha256,
         "mean_confidence": float(inferred.confidence.mean()),
     }
+    out.update(uncertainty_scores(inferred, truth))
     if inferred.env.action_space.is_discrete:
         correct = inferred.actions == truth
         n = inferred.env.action_space.n
@@ -47,6 +48,57 @@ def score_inferred_actions(inferred: InferredActions, true: DemoActions) -> dict
             mae=float(np.abs(err).mean()),
         )
     return out
+
+
+LEAST_CERTAIN = 0.1
+"""The share of transitions the uncertainty report singles out as least certain."""
+
+
+def row_errors(inferred: InferredActions, truth: np.ndarray) -> np.ndarray:
+    """Per transition: 1 where a discrete label is wrong, else 0; or the mean absolute error
+    over the action's dimensions (continuous)."""
+    if inferred.env.action_space.is_discrete:
+        return (inferred.actions != truth).astype(np.float64)
+    return np.abs(inferred.actions - truth).mean(axis=1).astype(np.float64)
+
+
+def uncertainty_scores(inferred: InferredActions, truth: np.ndarray) -> dict[str, Any]:
+    """How well the audit's uncertainty (`InferredActions.uncertainty`) predicts the actual error:
+    Spearman's
+    rank correlation, and the error of the least certain 10% against the rest (for discrete
+    actions also the share of the wrong labels that lie in those 10%)."""
+    error = row_errors(inferred, truth)
+    uncertainty = inferred.uncertainty()
+    n_least = max(1, round(LEAST_CERTAIN * len(error)))
+    # stable order: ties keep file order, so the report does not depend on the sort algorithm
+    order = np.argsort(-uncertainty, kind="stable")
+    least, rest = error[order[:n_least]], error[order[n_least:]]
+    out: dict[str, Any] = {
+        "uncertainty_error_spearman": spearman(uncertainty, error),
+        "least_certain_share": LEAST_CERTAIN,
+        "least_certain_error": float(least.mean()),
+        "rest_error": float(rest.mean()) if len(rest) else None,
+    }
+    if inferred.env.action_space.is_discrete:
+        wrong = error.sum()
+        out["least_certain_wrong_share"] = float(least.sum() / wrong) if wrong else None
+    return out
+
+
+def spearman(x: np.ndarray, y: np.ndarray) -> float | None:
+    """Spearman's rank correlation (ties take their average rank); None where either side is
+    constant. Written here because numpy has no rank correlation and scipy is not a dependency."""
+    rx, ry = _ranks(x), _ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return None
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def _ranks(values: np.ndarray) -> np.ndarray:
+    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    ends = np.cumsum(counts)
+    average = ends - (counts - 1) / 2.0  # 1-based average rank of each distinct value
+    return average[inverse]
 
 
 def audit_inferred_actions(
@@ -113,7 +165,26 @@ def audit_inferred_actions(
     }
     if true is not None:
         report["score"] = score_inferred_actions(inferred, true)
+        report["error_by_uncertainty"] = error_by_uncertainty(
+            inferred, _aligned_truth(inferred, true)
+        )
     return report
+
+
+def error_by_uncertainty(
+    inferred: InferredActions, truth: np.ndarray, bins: int = 10
+) -> list[dict[str, Any]]:
+    """The transitions in `bins` equal groups from most to least certain: each group's mean
+    uncertainty and mean error (error rate, or mean absolute error)."""
+    error = row_errors(inferred, truth)
+    uncertainty = inferred.uncertainty()
+    order = np.argsort(uncertainty, kind="stable")
+    out = []
+    for i, rows in enumerate(np.array_split(order, min(bins, len(order)))):
+        out.append({"group": i, "transitions": len(rows),
+                    "mean_uncertainty": float(uncertainty[rows].mean()),
+                    "mean_error": float(error[rows].mean())})  # fmt: skip
+    return out
 
 
 def _aligned_truth(inferred: InferredActions, true: DemoActions) -> np.ndarray:

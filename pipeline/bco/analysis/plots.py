@@ -14,7 +14,9 @@ Figure = Any  # matplotlib.figure.Figure, imported lazily
 def audit_figure(report: dict[str, Any]) -> Figure:
     """Confidence histogram and per-episode confidence (and accuracy or error, if known)."""
     plt = _pyplot()
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    groups = report.get("error_by_uncertainty")
+    fig, axes = plt.subplots(1, 3 if groups else 2, figsize=(16.5 if groups else 11, 4))
+    left, right = axes[0], axes[1]
     hist = report["confidence"]["histogram"]
     edges, counts = hist["edges"], hist["counts"]
     left.bar(edges[:-1], counts, width=edges[1] - edges[0], align="edge", edgecolor="black")
@@ -31,7 +33,20 @@ def audit_figure(report: dict[str, Any]) -> Figure:
     right.set_xlabel("demo episode")
     right.legend()
     right.set_title("per episode")
+    if groups:
+        _uncertainty_panel(axes[2], groups, report)
     return fig
+
+
+def _uncertainty_panel(ax: Any, groups: list[dict[str, Any]], report: dict[str, Any]) -> None:
+    """Mean error against mean uncertainty, per tenth of the transitions by uncertainty."""
+    ax.plot([g["mean_uncertainty"] for g in groups], [g["mean_error"] for g in groups], "o-")
+    discrete = "accuracy" in report.get("score", {})
+    ax.set_xlabel("uncertainty, per tenth of the transitions")
+    ax.set_ylabel("share of wrong labels" if discrete else "mean absolute error")
+    rho = report.get("score", {}).get("uncertainty_error_spearman")
+    shown = f" (Spearman {rho:.2f})" if rho is not None else ""
+    ax.set_title(f"error against uncertainty{shown}")
 
 
 def _pyplot() -> Any:

@@ -3,6 +3,7 @@ evaluate. Each reads its inputs, calls its stage core, writes its outputs and pr
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Annotated
 
@@ -74,6 +75,13 @@ def fit_inverse_model(
     agent_features: Annotated[
         str, typer.Option(help="Agent-specific observation indices (0,1,6-7) or 'all'.")
     ] = "all",
+    std_head: Annotated[
+        str,
+        typer.Option(
+            help="Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, "
+            "the audit's uncertainty)."
+        ),
+    ] = "fixed",
     out: Annotated[
         Path | None,
         typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
@@ -90,7 +98,8 @@ def fit_inverse_model(
 
     data = io.read_transitions(transitions)
     indices = parse_indices(agent_features, data.env.obs_dim)
-    arch, cfg, seed = training.arch, training.config, training.seed
+    arch = dataclasses.replace(training.arch, std_head=std_head)
+    cfg, seed = training.config, training.seed
     outputs = io.Outputs(
         out or transitions.parent / layout.INVERSE_MODEL,
         metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
@@ -164,6 +173,17 @@ def behavioral_clone(
     inferred: Annotated[
         Path, typer.Option(help="Inferred demo actions (the audit file).")
     ] = CARTPOLE / layout.INFERRED,
+    weighting: Annotated[
+        str,
+        typer.Option(
+            help="How each transition counts: none (the paper's), its confidence, or drop the "
+            "--drop-fraction least confident."
+        ),
+    ] = "none",
+    drop_fraction: Annotated[
+        float,
+        typer.Option(help="Share of transitions --weighting drop leaves out.", min=0.0, max=0.99),
+    ] = 0.1,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
     ] = None,
@@ -175,8 +195,10 @@ def behavioral_clone(
 ) -> None:
     """Clone the policy pi(a | s) from the demo states and their inferred actions."""
     from bco.stages.clone import behavioral_clone as clone
+    from bco.stages.clone import sample_weights
 
     x = io.read_inferred(inferred)
+    weights = sample_weights(x, weighting, drop_fraction)
     arch, cfg, seed = training.arch, training.config, training.seed
     outputs = io.Outputs(
         out or inferred.parent / layout.POLICY,
@@ -186,6 +208,7 @@ def behavioral_clone(
         model, metrics = clone(
             x.env, x.obs, x.actions, arch=arch, config=cfg, seed=seed,
             data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
+            weights=weights,
         )  # fmt: skip
     write_model_and_metrics(outputs, model, metrics)
     info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")

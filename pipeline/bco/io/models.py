@@ -57,6 +57,8 @@ def model_bytes(m: Model) -> bytes:
         "architecture": {
             "hidden": list(m.architecture.hidden),
             "activation": m.architecture.activation,
+            # written only where it is not the paper's head, so other models keep their bytes
+            **({"std_head": m.architecture.std_head} if m.architecture.std_head != "fixed" else {}),
         },
         "input_kind": m.input_kind,
         "input_indices": list(m.input_indices),
@@ -99,7 +101,9 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
         role=header.role,
         env=EnvInfo.from_dict(data["env"]),
         architecture=Architecture(
-            hidden=tuple(header.architecture.hidden), activation=header.architecture.activation
+            hidden=tuple(header.architecture.hidden),
+            activation=header.architecture.activation,
+            std_head=header.architecture.std_head,
         ),
         input_kind=header.input_kind,
         input_indices=tuple(header.input_indices),
@@ -132,7 +136,7 @@ def _tensor(tensors: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray
 def _check_tensors(model: Model, path: Path) -> None:
     """Every tensor's shape follows from the architecture and the spaces; nothing else."""
     space = model.env.action_space
-    sizes = [model.input_dim, *model.architecture.hidden, space.dim]
+    sizes = [model.input_dim, *model.architecture.hidden, model.output_dim]
     expected = {"input.mean": (model.input_dim,), "input.std": (model.input_dim,)}
     for i in range(len(sizes) - 1):
         expected[f"layers.{i}.weight"] = (sizes[i + 1], sizes[i])
@@ -140,7 +144,10 @@ def _check_tensors(model: Model, path: Path) -> None:
     found = {"input.mean": model.input_mean, "input.std": model.input_std}
     for i, (w, b) in enumerate(model.layers):
         found[f"layers.{i}.weight"], found[f"layers.{i}.bias"] = w, b
-    if not space.is_discrete:
+    if model.std_from_input:
+        if model.log_std is not None:
+            raise BcoError(f"{path}: a model with an input-dependent std has a 'head.log_std'")
+    elif not space.is_discrete:
         if model.log_std is None:
             raise BcoError(f"{path}: a continuous-action model needs the tensor 'head.log_std'")
         expected["head.log_std"] = (space.dim,)

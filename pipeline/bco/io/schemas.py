@@ -62,6 +62,7 @@ class TableMeta(_Schema):
 class ArchitectureMeta(_Schema):
     hidden: list[int]
     activation: Literal["leaky_relu", "relu", "tanh"]
+    std_head: Literal["fixed", "input"] = "fixed"
 
     @field_validator("hidden")
     @classmethod

@@ -7,6 +7,7 @@ Its output is the audit file: per transition the inferred action, the model's pr
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -36,15 +37,19 @@ def infer_demo_actions(
     check_model_fits(model, demos.env, demos_name, "inverse model")
     rows_t, rows_t1 = demos.transition_rows()
     obs, next_obs = demos.obs[rows_t], demos.obs[rows_t1]
-    out = model.forward(model.features(obs, next_obs))
     space = model.action_space
+    features = model.features(obs, next_obs)
     probs = std = None
     if space.is_discrete:
-        probs = softmax(out).astype(np.float32)
+        probs = softmax(model.forward(features)).astype(np.float32)
         actions = probs.argmax(axis=1)
         confidence = probs.max(axis=1)
+    elif model.std_from_input:
+        mean, std = model.forward_with_std(features)
+        actions, confidence = _gaussian_confidence(mean, std, space.low, space.high)
     else:
         assert model.log_std is not None
+        out = model.forward(features)
         low, high = np.asarray(space.low), np.asarray(space.high)
         actions = np.clip(out, low, high).astype(np.float32)  # the Gaussian mean, as Model.act
         sd = np.exp(model.log_std).astype(np.float32)
@@ -70,3 +75,20 @@ def infer_demo_actions(
         bco_iteration=iteration,
         model_sha256=model_sha256,
     )
+
+
+_ERF = np.frompyfunc(math.erf, 1, 1)
+
+
+def _gaussian_confidence(
+    mean: np.ndarray, std: np.ndarray, low: Any, high: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clipped means, and per row the mean over dimensions of the probability that the true
+    action lies within CONFIDENCE_BAND of the range around the mean (0 where it was clipped):
+    with an input-dependent std this differs from row to row."""
+    low, high = np.asarray(low, np.float32), np.asarray(high, np.float32)
+    actions = np.clip(mean, low, high).astype(np.float32)
+    band = CONFIDENCE_BAND * (high - low)
+    per_dim = _ERF(band / (std.astype(np.float64) * math.sqrt(2))).astype(np.float64)
+    inside = (mean >= low) & (mean <= high)
+    return actions, (inside * per_dim).mean(axis=1)

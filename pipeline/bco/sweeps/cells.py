@@ -59,6 +59,7 @@ def pre_demo(settings: dict[str, Any]) -> PreDemo:
     transitions = explore(spec, ExploreSettings(ex["steps"], ex["seed"]), workers=1)
     indices = parse_indices(im["agent_features"], transitions.env.obs_dim)
     arch, config = _train(im)
+    arch = dataclasses.replace(arch, std_head=im.get("std_head", "fixed"))
     model, metrics = fit_inverse_model(
         transitions, indices, arch=arch, config=config, seed=im["seed"]
     )
@@ -105,17 +106,21 @@ def _evaluated(policy: Model, s: dict[str, Any], reference: ExpertReference) -> 
 
 
 def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -> dict[str, Any]:
-    from bco.stages.clone import behavioral_clone
+    from bco.stages.clone import behavioral_clone, sample_weights
     from bco.stages.infer import infer_demo_actions
 
     inferred = infer_demo_actions(demos, pre.inverse_model, model_sha256="", iteration=0)
     score = score_inferred_actions(inferred, inputs.true_actions)
-    arch, config = _train(s["policy"])
+    p = s["policy"]
+    arch, config = _train(p)
+    weights = sample_weights(inferred, p.get("weighting", "none"), p.get("drop_fraction", 0.1))
     policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, arch=arch, config=config,
-        seed=s["policy"]["seed"],
+        demos.env, inferred.obs, inferred.actions, arch=arch, config=config, seed=p["seed"],
+        weights=weights,
     )  # fmt: skip
-    quality = {k: score[k] for k in ("accuracy", "mae") if k in score}
+    keys = ("accuracy", "mae", "uncertainty_error_spearman", "least_certain_error", "rest_error",
+            "least_certain_wrong_share")  # fmt: skip
+    quality = {k: score[k] for k in keys if k in score}
     return {
         **_evaluated(policy, s, inputs.reference),
         "pre_demo_interactions": len(pre.transitions),

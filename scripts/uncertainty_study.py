@@ -1,0 +1,119 @@
+"""BCO(0) with and without the inverse model's uncertainty, over seeds, as sweep cells on Ray.
+
+    unshare -n sh -c 'ip link set lo up; exec python scripts/uncertainty_study.py \\
+        --domains mountaincar,reacher,ant --seeds 5 --out reports/uncertainty.json'
+
+Variants: the paper's model and cloning; an input-dependent std head (continuous actions);
+cloning weighted by confidence; cloning without the 10% least confident transitions. Each is a
+params override of inverse_model.std_head / policy.weighting, run as BCO(0) cells of the demo
+count the pipeline uses (demos.used) at seeds 0..N-1; the cells of one domain, seed and head
+share their exploration and inverse model. Prints, per domain and variant, the normalized
+score (mean and standard error over seeds), the Spearman correlation of uncertainty with the
+actual error of the inferred actions, and the error of the 10% least certain against the rest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from bco import config, io
+from bco.io import sweeps as sweep_io
+from bco.sweeps import driver, grid
+from bco.sweeps.cells import DomainInputs
+
+REPO = Path(__file__).resolve().parents[1]
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "confidence": {"policy": {"weighting": "confidence"}},
+    "drop10": {"policy": {"weighting": "drop", "drop_fraction": 0.1}},
+    "input-std": {"inverse_model": {"std_head": "input"}},
+    "input-std+confidence": {
+        "inverse_model": {"std_head": "input"},
+        "policy": {"weighting": "confidence"},
+    },
+    "input-std+drop10": {
+        "inverse_model": {"std_head": "input"},
+        "policy": {"weighting": "drop", "drop_fraction": 0.1},
+    },
+}
+
+
+def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPlan]], dict]:
+    params = config.check_params(REPO / "params.yaml")
+    study = config.check_study(REPO / "paper" / "params.yaml", params)
+    inputs, digests = {}, {}
+    for d in domains:
+        demos, actions, reference, hashes = sweep_io.read_domain_inputs(REPO / "data", d)
+        inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
+    out = []
+    for name, override in VARIANTS.items():
+        for d in domains:
+            discrete = inputs[d].demos.env.action_space.is_discrete
+            if discrete and "inverse_model" in override:
+                continue  # a softmax head's confidence already depends on the input
+            if not discrete and name == "drop10":
+                continue  # the paper's fixed std ranks no transition above another
+            varied = params.model_copy(deep=True)
+            block = varied.domains[d]
+            for section, values in override.items():
+                setattr(block, section, getattr(block, section).model_copy(update=values))
+            base = grid.domain_settings(varied, study, d)
+            for seed in range(seeds):
+                cell = grid.Cell(d, grid.BCO0, block.demos.used, seed)
+                out.append((name, grid._plan(cell, base, digests[d], "uncertainty-study")))
+    return out, inputs
+
+
+def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    def mean_se(key: str) -> tuple[float | None, float | None]:
+        values = [r[key] for r in rows if r.get(key) is not None]
+        if not values:
+            return None, None
+        m = sum(values) / len(values)
+        var = sum((v - m) ** 2 for v in values) / (len(values) - 1) if len(values) > 1 else 0.0
+        return m, math.sqrt(var / len(values))
+
+    out: dict[str, Any] = {"seeds": len(rows)}
+    for key in ("normalized_score", "uncertainty_error_spearman", "least_certain_error",
+                "rest_error", "least_certain_wrong_share", "inference_accuracy",
+                "inference_mae"):  # fmt: skip
+        m, se = mean_se(key if key.startswith(("normalized", "inference")) else f"inference_{key}")
+        if m is not None:
+            out[key] = {"mean": m, "stderr": se}
+    out["scores"] = [r["normalized_score"] for r in sorted(rows, key=lambda r: r["seed"])]
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--domains", default="mountaincar,reacher")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=REPO / "reports" / "uncertainty.json")
+    args = parser.parse_args()
+    named, inputs = _plans(args.domains.split(","), args.seeds)
+    variant_of = {plan.key: name for name, plan in named}
+    driver.connect()
+    outcome = driver.run_sweep(
+        [plan for _, plan in named], inputs, save=lambda *_: None,
+        scratch=Path("/tmp/bco-uncertainty"), model_hash=io.model_sha256,
+    )  # fmt: skip
+    assert not outcome.failures, outcome.failures[0].message
+    results: dict[str, dict[str, Any]] = {}
+    for row in outcome.rows:
+        results.setdefault(row["domain"], {}).setdefault(variant_of[row["cell"]], []).append(row)
+    table = {d: {v: _summary(rows) for v, rows in by.items()} for d, by in results.items()}
+    io.write_json(args.out, {"seeds": args.seeds, "domains": table})
+    for d, by in table.items():
+        for v, s in by.items():
+            score, rho = s["normalized_score"], s.get("uncertainty_error_spearman")
+            rho_text = f"{rho['mean']:.3f}" if rho else "-"
+            print(f"{d:12} {v:22} score {score['mean']:.3f} ± {score['stderr']:.3f} "
+                  f"({s['seeds']} seeds)  spearman {rho_text}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
