@@ -122,7 +122,6 @@ stages:
       cartpole:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
-          std_head: ${defaults.inverse_model.std_head}
           hidden: ${domains.cartpole.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${domains.cartpole.inverse_model.lr}
@@ -134,7 +133,6 @@ stages:
       mountaincar:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
-          std_head: ${defaults.inverse_model.std_head}
           hidden: ${domains.mountaincar.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${domains.mountaincar.inverse_model.lr}
@@ -146,7 +144,6 @@ stages:
       reacher:
         inverse_model:
           agent_features: ${domains.reacher.inverse_model.agent_features}
-          std_head: ${defaults.inverse_model.std_head}
           hidden: ${defaults.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${defaults.inverse_model.lr}
@@ -158,7 +155,6 @@ stages:
       ant:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
-          std_head: ${defaults.inverse_model.std_head}
           hidden: ${defaults.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${defaults.inverse_model.lr}
@@ -170,11 +166,11 @@ stages:
     do:
       cmd: >-
         bco fit-inverse-model --transitions data/${key}/exploration.parquet --agent-features ${item.inverse_model.agent_features}
-        --std-head ${item.inverse_model.std_head} --hidden ${item.inverse_model.hidden} --activation
-        ${item.inverse_model.activation} --lr ${item.inverse_model.lr} --batch-size ${item.inverse_model.batch_size}
-        --max-epochs ${item.inverse_model.max_epochs} --patience ${item.inverse_model.patience} --val-fraction
-        ${item.inverse_model.val_fraction} --seed ${item.inverse_model.seed} --out data/${key}/inverse_model.safetensors
-        --metrics-out data/${key}/metrics/inverse_model.json
+        --hidden ${item.inverse_model.hidden} --activation ${item.inverse_model.activation} --lr ${item.inverse_model.lr}
+        --batch-size ${item.inverse_model.batch_size} --max-epochs ${item.inverse_model.max_epochs}
+        --patience ${item.inverse_model.patience} --val-fraction ${item.inverse_model.val_fraction}
+        --seed ${item.inverse_model.seed} --out data/${key}/inverse_model.safetensors --metrics-out
+        data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:
@@ -232,8 +228,6 @@ stages:
     foreach:
       cartpole:
         policy:
-          weighting: ${defaults.policy.weighting}
-          drop_fraction: ${defaults.policy.drop_fraction}
           hidden: ${domains.cartpole.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${domains.cartpole.policy.lr}
@@ -244,8 +238,6 @@ stages:
           seed: ${defaults.policy.seed}
       mountaincar:
         policy:
-          weighting: ${defaults.policy.weighting}
-          drop_fraction: ${defaults.policy.drop_fraction}
           hidden: ${domains.mountaincar.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${domains.mountaincar.policy.lr}
@@ -256,8 +248,6 @@ stages:
           seed: ${defaults.policy.seed}
       reacher:
         policy:
-          weighting: ${defaults.policy.weighting}
-          drop_fraction: ${defaults.policy.drop_fraction}
           hidden: ${defaults.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${defaults.policy.lr}
@@ -268,8 +258,6 @@ stages:
           seed: ${defaults.policy.seed}
       ant:
         policy:
-          weighting: ${defaults.policy.weighting}
-          drop_fraction: ${defaults.policy.drop_fraction}
           hidden: ${defaults.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${defaults.policy.lr}
@@ -280,11 +268,10 @@ stages:
           seed: ${defaults.policy.seed}
     do:
       cmd: >-
-        bco behavioral-clone --inferred data/${key}/inferred_actions.parquet --weighting ${item.policy.weighting}
-        --drop-fraction ${item.policy.drop_fraction} --hidden ${item.policy.hidden} --activation ${item.policy.activation}
-        --lr ${item.policy.lr} --batch-size ${item.policy.batch_size} --max-epochs ${item.policy.max_epochs}
-        --patience ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --seed ${item.policy.seed}
-        --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
+        bco behavioral-clone --inferred data/${key}/inferred_actions.parquet --hidden ${item.policy.hidden}
+        --activation ${item.policy.activation} --lr ${item.policy.lr} --batch-size ${item.policy.batch_size}
+        --max-epochs ${item.policy.max_epochs} --patience ${item.policy.patience} --val-fraction ${item.policy.val_fraction}
+        --seed ${item.policy.seed} --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
       deps:
       - data/${key}/inferred_actions.parquet
       outs:

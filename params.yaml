@@ -15,7 +15,6 @@ defaults:
     seed: 0
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
-    std_head: fixed            # continuous actions: fixed (paper) or input (per-input std)
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
     activation: leaky_relu
     lr: 0.001
@@ -26,8 +25,6 @@ defaults:
     seed: 0
   policy:
     hidden: 32,32              # paper: 2 x 32 LeakyReLU, on the full state (MuJoCo)
-    weighting: none            # BCO(0)'s cloning: none (paper), confidence, or drop
-    drop_fraction: 0.1         # the least confident share `drop` leaves out
     activation: leaky_relu
     lr: 0.001
     batch_size: 64

@@ -4,8 +4,9 @@
         --domains mountaincar,reacher,ant --seeds 5 --out reports/uncertainty.json'
 
 Variants: the paper's model and cloning; an input-dependent std head (continuous actions);
-cloning weighted by confidence; cloning without the 10% least confident transitions. Each is a
-params override of inverse_model.std_head / policy.weighting, run as BCO(0) cells of the demo
+cloning weighted by confidence; cloning without the 10% most uncertain transitions. Each
+overrides the cells' settings (inverse_model.std_head, policy.weighting; not params.yaml keys
+yet), run as BCO(0) cells of the demo
 count the pipeline uses (demos.used) at seeds 0..N-1; the cells of one domain, seed and head
 share their exploration and inverse model. Prints, per domain and variant, the normalized
 score (mean and standard error over seeds), the Spearman correlation of uncertainty with the
@@ -57,13 +58,11 @@ def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPla
                 continue  # a softmax head's confidence already depends on the input
             if not discrete and name == "drop10":
                 continue  # the paper's fixed std ranks no transition above another
-            varied = params.model_copy(deep=True)
-            block = varied.domains[d]
+            base = grid.domain_settings(params, study, d)
             for section, values in override.items():
-                setattr(block, section, getattr(block, section).model_copy(update=values))
-            base = grid.domain_settings(varied, study, d)
+                base[section] = {**base[section], **values}
             for seed in range(seeds):
-                cell = grid.Cell(d, grid.BCO0, block.demos.used, seed)
+                cell = grid.Cell(d, grid.BCO0, params.domains[d].demos.used, seed)
                 out.append((name, grid._plan(cell, base, digests[d], "uncertainty-study")))
     return out, inputs
 

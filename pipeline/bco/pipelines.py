@@ -206,7 +206,6 @@ TOOL_STAGES: tuple[Stage, ...] = (
         "fit-inverse-model", "The inverse dynamics model M(a | s, s') on the exploration data.",
         _cmd("bco fit-inverse-model --transitions data/${key}/exploration.parquet",
              "--agent-features ${item.inverse_model.agent_features}",
-             "--std-head ${item.inverse_model.std_head}",
              _TRAINING.replace(".S.", ".inverse_model."),
              "--out data/${key}/inverse_model.safetensors",
              "--metrics-out data/${key}/metrics/inverse_model.json"),
@@ -234,7 +233,6 @@ TOOL_STAGES: tuple[Stage, ...] = (
     Stage(
         "behavioral-clone", "BCO(0)'s policy, cloned from the demo states and inferred actions.",
         _cmd("bco behavioral-clone --inferred data/${key}/inferred_actions.parquet",
-             "--weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}",
              _TRAINING.replace(".S.", ".policy."),
              "--out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json"),
         deps=("data/${key}/inferred_actions.parquet",), outs=("data/${key}/policy.safetensors",),
