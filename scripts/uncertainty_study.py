@@ -63,7 +63,7 @@ def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPla
                 base[section] = {**base[section], **values}
             for seed in range(seeds):
                 cell = grid.Cell(d, grid.BCO0, params.domains[d].demos.used, seed)
-                out.append((name, grid._plan(cell, base, digests[d], "uncertainty-study")))
+                out.append((name, grid.plan_cell(cell, base, digests[d], "uncertainty-study")))
     return out, inputs
 
 

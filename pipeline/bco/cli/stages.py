@@ -30,7 +30,8 @@ from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
 from bco.limits import MANY, SEED_MAX, STEPS_MAX
-from bco.models import ROLE_INVERSE_MODEL
+from bco.models import ROLE_INVERSE_MODEL, Architecture
+from bco.stages.clone import DROP_FRACTION, WEIGHTING
 from bco.stages.evaluate import EvaluateSettings
 from bco.stages.explore import ExploreSettings
 
@@ -81,7 +82,7 @@ def fit_inverse_model(
             help="Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, "
             "the audit's uncertainty)."
         ),
-    ] = "fixed",
+    ] = Architecture().std_head,
     out: Annotated[
         Path | None,
         typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
@@ -177,13 +178,13 @@ def behavioral_clone(
         str,
         typer.Option(
             help="How each transition counts: none (the paper's), its confidence, or drop the "
-            "--drop-fraction least confident."
+            "--drop-fraction most uncertain."
         ),
-    ] = "none",
+    ] = WEIGHTING,
     drop_fraction: Annotated[
         float,
         typer.Option(help="Share of transitions --weighting drop leaves out.", min=0.0, max=0.99),
-    ] = 0.1,
+    ] = DROP_FRACTION,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
     ] = None,

@@ -12,10 +12,14 @@ from bco.models import INPUT_STATE, ROLE_POLICY, Architecture, Model, TrainConfi
 from bco.types import EpochFn, InferredActions
 
 WEIGHTINGS = ("none", "confidence", "drop")
+WEIGHTING = "none"
+"""The paper's cloning: every inferred label counts alike."""
+DROP_FRACTION = 0.1
+"""The share of transitions `drop` leaves out."""
 
 
 def sample_weights(
-    inferred: InferredActions, weighting: str = "none", drop_fraction: float = 0.1
+    inferred: InferredActions, weighting: str = WEIGHTING, drop_fraction: float = DROP_FRACTION
 ) -> np.ndarray | None:
     """Per demo transition, how much its inferred action counts in cloning: all alike (none,
     the paper's), its confidence, or 0 for the `drop_fraction` most uncertain and 1 else."""

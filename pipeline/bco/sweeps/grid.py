@@ -123,11 +123,11 @@ def expand(
                 for demos in counts:
                     for seed in range(seeds if seeds is not None else sweep.seeds):
                         cell = Cell(domain, method, demos, seed, alpha)
-                        plans.append(_plan(cell, base, inputs[domain], code))
+                        plans.append(plan_cell(cell, base, inputs[domain], code))
     return plans
 
 
-def _plan(cell: Cell, base: dict[str, Any], inputs: str, code: str) -> CellPlan:
+def plan_cell(cell: Cell, base: dict[str, Any], inputs: str, code: str) -> CellPlan:
     settings = cell_settings(base, cell)
     key = digest({"cell": asdict(cell), "settings": settings, "inputs": inputs, "code": code})
     pre = None
