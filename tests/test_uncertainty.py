@@ -77,7 +77,8 @@ def test_reacher_uncertainty_varies_and_ranks_the_errors(reacher_audit):
     _, fixed = audits["fixed"]
     _, varied = audits["input"]
     assert np.ptp(fixed.uncertainty()) == 0  # the paper's model: one std for every transition
-    assert score_inferred_actions(fixed, true)["uncertainty_error_spearman"] is None
+    flat = score_inferred_actions(fixed, true)
+    assert flat["uncertainty_error_spearman"] is None and flat["least_certain_error"] is None
     assert np.ptp(varied.uncertainty()) > 0
     assert len(np.unique(varied.std.round(6), axis=0)) > len(varied.std) // 2
     score = score_inferred_actions(varied, true)

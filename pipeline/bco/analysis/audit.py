@@ -69,6 +69,9 @@ def uncertainty_scores(inferred: InferredActions, truth: np.ndarray) -> dict[str
     actions also the share of the wrong labels that lie in those 10%)."""
     error = row_errors(inferred, truth)
     uncertainty = inferred.uncertainty()
+    if np.ptp(uncertainty) == 0:  # the paper's fixed std: no transition is less certain
+        return {"uncertainty_error_spearman": None, "least_certain_share": LEAST_CERTAIN,
+                "least_certain_error": None, "rest_error": None}  # fmt: skip
     n_least = max(1, round(LEAST_CERTAIN * len(error)))
     # stable order: ties keep file order, so the report does not depend on the sort algorithm
     order = np.argsort(-uncertainty, kind="stable")
