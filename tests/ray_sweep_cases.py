@@ -100,26 +100,35 @@ def test_two_nodes_give_the_serial_results_and_a_bad_setting_fails_alone(
 def test_a_worker_killed_mid_cell_is_rerun_and_the_sweep_completes(
     project, reference, two_nodes, tmp_path
 ):
-    killed: list[int] = []
+    killed: list[str] = []  # the key of a cell whose worker died mid-cell
 
-    def kill_first_worker() -> None:
-        deadline = time.monotonic() + 120
+    def kill_a_worker_mid_cell() -> None:
+        # A cell removes its scratch folder when it finishes: a folder still there after its
+        # process was killed means the kill landed mid-cell (else try the next cell).
+        deadline, tried = time.monotonic() + 120, set()
         while not killed and time.monotonic() < deadline:
             for attempts in tmp_path.glob("*/attempts"):
                 pids = attempts.read_text().split()
-                if pids:
+                if not pids or attempts in tried:
+                    continue
+                tried.add(attempts)
+                try:
                     os.kill(int(pids[0]), signal.SIGKILL)
-                    killed.append(int(pids[0]))
+                except ProcessLookupError:
+                    continue
+                time.sleep(0.3)
+                if attempts.parent.exists():
+                    killed.append(attempts.parent.name)
                     return
             time.sleep(0.01)
 
-    killer = threading.Thread(target=kill_first_worker)
+    killer = threading.Thread(target=kill_a_worker_mid_cell)
     killer.start()
     _, saved, outcome = _sweep(project, tmp_path, retries=2)
     killer.join()
-    assert killed, "no cell started"
+    assert killed, "no kill landed mid-cell"
     assert {k: computed(r) for k, r in saved.items()} == reference  # every cell, same numbers
-    assert max(r["attempts"] for r in saved.values()) == 2
+    assert saved[killed[0]]["attempts"] >= 2  # the killed cell ran again
     assert all(f.plan.cell.domain == "broken" for f in outcome.failures)
 
 
