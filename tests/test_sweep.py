@@ -207,3 +207,12 @@ def test_dry_run_lists_what_is_left_to_run(cli, project, tmp_path):
     assert f"{CELLS} cells: 1 finished, {CELLS - 1} to run" in r.err
     listed = r.out.strip().splitlines()
     assert len(listed) == CELLS - 1 and plans[0].cell.label not in listed
+
+
+def test_an_address_without_a_cluster_is_refused_in_one_line(cli, project, tmp_path):
+    """Ray itself retries for minutes; the sweep says at once, and writes nothing."""
+    r = cli("sweep", "--params", str(project / "params.yaml"), "--study",
+            str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
+            "--out", str(tmp_path / "out"), "--address", "127.0.0.1:1")  # fmt: skip
+    assert r.code == 2 and "--address 127.0.0.1:1: no Ray cluster answers there" in r.err
+    assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -73,6 +73,10 @@ def sweep(
     """
     from bco.io.sweeps import CellStore
 
+    if address and not dry_run:
+        from bco.sweeps.driver import check_address
+
+        check_address(address)  # before minutes of planning, not after
     plans, inputs, code = _plan(params, study, data, _names(domains), _names(methods), seeds)
     store = CellStore(out, code)
     finished = store.finished([(p.cell.domain, p.key) for p in plans])
@@ -134,7 +138,10 @@ def _write_sweeps(out: Path, plans: list[CellPlan], rows: dict[str, dict[str, An
     written = []
     for domain in dict.fromkeys(p.cell.domain for p in plans):
         new = [rows[p.key] for p in plans if p.cell.domain == domain and p.key in rows]
-        runs = merge_runs(read_domain_sweep(out, domain), new)
+        earlier = read_domain_sweep(out, domain)
+        if not new and not earlier:
+            continue  # nothing finished, nothing to keep: no empty file
+        runs = merge_runs(earlier, new)
         written.append(write_domain_sweep(out, domain, runs, aggregate_sweep(runs)))
     return written
 

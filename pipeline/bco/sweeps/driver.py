@@ -50,6 +50,8 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> dict[str
 
     from bco.errors import BcoError
 
+    if address:
+        check_address(address)
     if not ray.is_initialized():
         # "local" starts a fresh instance even where RAY_ADDRESS names another. The dashboard is
         # a web server nobody here reads; workers' output would interleave with the progress bar.
@@ -62,6 +64,24 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> dict[str
             where = f"--address {address}" if address else "local Ray"
             raise BcoError(f"{where}: Ray did not start ({' '.join(str(exc).split())})") from None
     return dict(ray.cluster_resources())
+
+
+def check_address(address: str) -> None:
+    """Refuse an address where nothing listens, in seconds: Ray itself keeps retrying for
+    minutes before it gives up."""
+    import socket
+
+    from bco.errors import BcoError
+
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise BcoError(f"--address {address}: expected HOST:PORT, ray://HOST:PORT or auto")
+    try:
+        socket.create_connection((host, int(port)), timeout=5).close()
+    except OSError as exc:
+        raise BcoError(f"--address {address}: no Ray cluster answers there ({exc})") from None
 
 
 def _start_attempt(scratch: str, name: str) -> tuple[Path, int]:
