@@ -76,7 +76,7 @@ def sweep(
     if address and not dry_run:
         from bco.sweeps.driver import check_address
 
-        check_address(address)  # before minutes of planning, not after
+        check_address(address)  # before reading the inputs and planning
     plans, inputs, code = _plan(params, study, data, _names(domains), _names(methods), seeds)
     store = CellStore(out, code)
     finished = store.finished([(p.cell.domain, p.key) for p in plans])
