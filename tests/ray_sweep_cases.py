@@ -109,7 +109,8 @@ def test_a_worker_killed_mid_cell_is_rerun_and_the_sweep_completes(
         while not killed and time.monotonic() < deadline:
             for attempts in tmp_path.glob("*/attempts"):
                 pids = attempts.read_text().split()
-                if not pids or attempts in tried:
+                # only cells that should finish: a failing cell keeps its folder anyway
+                if not pids or attempts in tried or attempts.parent.name not in reference:
                     continue
                 tried.add(attempts)
                 try:
