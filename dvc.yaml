@@ -130,6 +130,7 @@ stages:
           patience: ${domains.cartpole.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          std_head: ${defaults.inverse_model.std_head}
       mountaincar:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
@@ -141,6 +142,7 @@ stages:
           patience: ${defaults.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          std_head: ${defaults.inverse_model.std_head}
       reacher:
         inverse_model:
           agent_features: ${domains.reacher.inverse_model.agent_features}
@@ -152,6 +154,7 @@ stages:
           patience: ${defaults.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          std_head: ${defaults.inverse_model.std_head}
       ant:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
@@ -163,14 +166,15 @@ stages:
           patience: ${domains.ant.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          std_head: ${defaults.inverse_model.std_head}
     do:
       cmd: >-
         bco fit-inverse-model --transitions data/${key}/exploration.parquet --agent-features ${item.inverse_model.agent_features}
         --hidden ${item.inverse_model.hidden} --activation ${item.inverse_model.activation} --lr ${item.inverse_model.lr}
         --batch-size ${item.inverse_model.batch_size} --max-epochs ${item.inverse_model.max_epochs}
         --patience ${item.inverse_model.patience} --val-fraction ${item.inverse_model.val_fraction}
-        --seed ${item.inverse_model.seed} --out data/${key}/inverse_model.safetensors --metrics-out
-        data/${key}/metrics/inverse_model.json
+        --seed ${item.inverse_model.seed} --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors
+        --metrics-out data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:
@@ -236,6 +240,8 @@ stages:
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
       mountaincar:
         policy:
           hidden: ${domains.mountaincar.policy.hidden}
@@ -246,6 +252,8 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
       reacher:
         policy:
           hidden: ${defaults.policy.hidden}
@@ -256,6 +264,8 @@ stages:
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
       ant:
         policy:
           hidden: ${defaults.policy.hidden}
@@ -266,12 +276,15 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
     do:
       cmd: >-
         bco behavioral-clone --inferred data/${key}/inferred_actions.parquet --hidden ${item.policy.hidden}
         --activation ${item.policy.activation} --lr ${item.policy.lr} --batch-size ${item.policy.batch_size}
         --max-epochs ${item.policy.max_epochs} --patience ${item.policy.patience} --val-fraction ${item.policy.val_fraction}
-        --seed ${item.policy.seed} --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
+        --seed ${item.policy.seed} --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}
+        --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
       deps:
       - data/${key}/inferred_actions.parquet
       outs:

@@ -23,6 +23,7 @@ defaults:
     patience: 30
     val_fraction: 0.3
     seed: 0
+    std_head: fixed            # continuous actions: fixed (the paper's) or input (per-input std)
   policy:
     hidden: 32,32              # paper: 2 x 32 LeakyReLU, on the full state (MuJoCo)
     activation: leaky_relu
@@ -32,6 +33,8 @@ defaults:
     patience: 30
     val_fraction: 0.3
     seed: 0
+    weighting: none            # BCO(0)'s cloning: none (the paper's), confidence, or drop
+    drop_fraction: 0.1         # the most uncertain share that `weighting: drop` leaves out
   evaluate:
     episodes: 100              # the paper used 5000
     seed: 1000000

@@ -43,7 +43,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 
 
-def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPlan]], dict]:
+def _plans(
+    domains: list[str], seeds: range, variants: list[str]
+) -> tuple[list[tuple[str, grid.CellPlan]], dict]:
     params = config.check_params(REPO / "params.yaml")
     study = config.check_study(REPO / "paper" / "params.yaml", params)
     inputs, digests = {}, {}
@@ -51,7 +53,8 @@ def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPla
         demos, actions, reference, hashes = sweep_io.read_domain_inputs(REPO / "data", d)
         inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
     out = []
-    for name, override in VARIANTS.items():
+    for name in variants:
+        override = VARIANTS[name]
         for d in domains:
             discrete = inputs[d].demos.env.action_space.is_discrete
             if discrete and "inverse_model" in override:
@@ -61,7 +64,7 @@ def _plans(domains: list[str], seeds: int) -> tuple[list[tuple[str, grid.CellPla
             base = grid.domain_settings(params, study, d)
             for section, values in override.items():
                 base[section] = {**base[section], **values}
-            for seed in range(seeds):
+            for seed in seeds:
                 cell = grid.Cell(d, grid.BCO0, params.domains[d].demos.used, seed)
                 out.append((name, grid.plan_cell(cell, base, digests[d], "uncertainty-study")))
     return out, inputs
@@ -84,16 +87,29 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         if m is not None:
             out[key] = {"mean": m, "stderr": se}
     out["scores"] = [r["normalized_score"] for r in sorted(rows, key=lambda r: r["seed"])]
+    out["rows"] = sorted(rows, key=lambda r: r["seed"])
     return out
+
+
+def _earlier_rows(path: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
+    """The per-seed rows of an earlier output of this script, by domain and variant."""
+    table = io.read_json(path)["domains"]
+    return {d: {v: s["rows"] for v, s in by.items()} for d, by in table.items()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--domains", default="mountaincar,reacher")
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument(
+        "--merge", type=Path, help="an earlier output whose rows (other seeds) join these"
+    )
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "uncertainty.json")
     args = parser.parse_args()
-    named, inputs = _plans(args.domains.split(","), args.seeds)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    named, inputs = _plans(args.domains.split(","), seeds, args.variants.split(","))
     variant_of = {plan.key: name for name, plan in named}
     driver.connect()
     outcome = driver.run_sweep(
@@ -101,11 +117,14 @@ def main() -> None:
         scratch=Path("/tmp/bco-uncertainty"), model_hash=io.model_sha256,
     )  # fmt: skip
     assert not outcome.failures, outcome.failures[0].message
-    results: dict[str, dict[str, Any]] = {}
+    results = _earlier_rows(args.merge) if args.merge else {}
     for row in outcome.rows:
-        results.setdefault(row["domain"], {}).setdefault(variant_of[row["cell"]], []).append(row)
+        by_variant = results.setdefault(row["domain"], {})
+        name = variant_of[row["cell"]]
+        by_variant[name] = [r for r in by_variant.get(name, []) if r["seed"] != row["seed"]]
+        by_variant[name].append(row)
     table = {d: {v: _summary(rows) for v, rows in by.items()} for d, by in results.items()}
-    io.write_json(args.out, {"seeds": args.seeds, "domains": table})
+    io.write_json(args.out, {"domains": table})
     for d, by in table.items():
         for v, s in by.items():
             score, rho = s["normalized_score"], s.get("uncertainty_error_spearman")

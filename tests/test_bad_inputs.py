@@ -182,6 +182,7 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_trpo.yaml").write_text(params.replace("n_critic_updates: 20", "n_critic_update: 20", 1))
     (f / "p_hidden.yaml").write_text(params.replace("hidden: 8,8", "hidden: 8,x", 1))
     (f / "p_features.yaml").write_text(params.replace("0-3,6-7", "3-0", 1))
+    (f / "p_weighting.yaml").write_text(params.replace("weighting: none", "weighting: most", 1))
     (f / "p_alpha.yaml").write_text(params.replace("alphas: [0.002", "alphas: [-0.002", 1))
     (f / "p_not_yaml.yaml").write_text("domains: [unclosed\n")
     (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
@@ -604,6 +605,11 @@ CASES = [
     Case("params-trpo-key", ("check-params", "{f}/p_trpo.yaml"), "not TRPO settings"),
     Case("params-hidden", ("check-params", "{f}/p_hidden.yaml"), "inverse_model.hidden"),
     Case("params-features", ("check-params", "{f}/p_features.yaml"), "ends before it starts"),
+    Case(
+        "params-weighting",
+        ("check-params", "{f}/p_weighting.yaml"),
+        "p_weighting.yaml: defaults.policy.weighting: Input should be 'none', 'confidence' or",
+    ),
     Case("params-alpha", ("check-params", "{f}/p_alpha.yaml"), "bco_alpha.alphas.0"),
     Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
     Case("params-no-domains", ("check-params", "{f}/p_no_domains.yaml"), "'domains' mapping"),

@@ -23,8 +23,8 @@ TINY = {
         "env_id": "CartPole-v1",
         "demos": {"episodes": 2, "used": 2, "max_transitions": 100, "seed": 1},
         "explore": {"steps": 400, "seed": 0},
-        "inverse_model": {"agent_features": "all", **_TRAIN},
-        "policy": dict(_TRAIN),
+        "inverse_model": {"agent_features": "all", "std_head": "fixed", **_TRAIN},
+        "policy": {"weighting": "none", "drop_fraction": 0.1, **_TRAIN},
         "evaluate": {"episodes": 3, "seed": 5},
         "expert": {
             "hyperparams": {

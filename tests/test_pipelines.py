@@ -62,11 +62,14 @@ def test_values_come_from_the_domain_or_its_defaults(tmp_path):
         del params["domains"]["cartpole"]["inverse_model"][key]
     del params["domains"]["cartpole"]["bco_alpha"]["judge"]
     params["domains"]["cartpole"]["policy"]["lr"] = 0.03  # the domain's own value
+    params["domains"]["cartpole"]["policy"]["weighting"] = "confidence"
     write_project(tmp_path, params)
     cmds = _stage_commands(tmp_path)
     fit = cmds["fit-inverse-model@cartpole"]
-    assert "--lr 0.05 " in fit and "--seed 7 " in fit
-    assert "--lr 0.03 " in cmds["behavioral-clone@cartpole"]
+    assert "--lr 0.05 " in fit and "--seed 7 " in fit and "--std-head fixed" in fit
+    clone = cmds["behavioral-clone@cartpole"]
+    assert "--lr 0.03 " in clone and "--weighting confidence --drop-fraction 0.1" in clone
+    assert "--weighting" not in cmds["bc@cartpole"]  # BC clones the true actions
     assert "--judge fresh " in cmds["improve-cartpole@0.01-1"]
     # The study's adversarial stages live in paper/dvc.yaml with their own flags only.
     gail, fem = cmds["paper/dvc.yaml:gail@cartpole"], cmds["paper/dvc.yaml:fem@cartpole"]

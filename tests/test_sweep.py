@@ -74,6 +74,33 @@ def test_keys_change_with_settings_inputs_and_code_only(project):
         assert (plan.key == old) == (plan.cell.method == "bc")
 
 
+def test_keys_cover_the_uncertainty_options_only_where_they_change_the_run(project):
+    """The paper's choices (fixed std, unweighted cloning) key a cell as if the options did not
+    exist, so finished cells stay valid; BC, which clones the true actions, ignores weighting."""
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+
+    def plans(p):
+        return {x.cell: x for x in grid.expand(p, study, inputs={"cartpole": "i"}, code="c")}
+
+    base = plans(params)
+    for plan in base.values():
+        assert "std_head" not in plan.settings.get("inverse_model", {})
+        assert not {"weighting", "drop_fraction"} & set(plan.settings["policy"])
+    changed = params.model_copy(deep=True)
+    changed.domains["cartpole"].policy.drop_fraction = 0.3  # weighting none: nothing dropped
+    assert {c: x.key for c, x in plans(changed).items()} == {c: x.key for c, x in base.items()}
+    changed.domains["cartpole"].policy.weighting = "drop"
+    for cell, plan in plans(changed).items():
+        assert (plan.key == base[cell].key) == (cell.method != "bco0"), cell
+        if cell.method == "bco0":
+            assert plan.settings["policy"]["drop_fraction"] == 0.3
+    changed = params.model_copy(deep=True)
+    changed.domains["cartpole"].inverse_model.std_head = "input"
+    for cell, plan in plans(changed).items():
+        assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
+
+
 def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypatch):
     import bco
 

@@ -184,6 +184,12 @@ class TrainParams(_Strict):
 
 class InverseModelParams(TrainParams):
     agent_features: Features
+    std_head: Literal["fixed", "input"]
+
+
+class PolicyParams(TrainParams):
+    weighting: Literal["none", "confidence", "drop"]
+    drop_fraction: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
 
 
 class EvaluateParams(_Strict):
@@ -240,7 +246,7 @@ class DomainParams(_Strict):
     demos: DemosParams
     explore: ExploreParams
     inverse_model: InverseModelParams
-    policy: TrainParams
+    policy: PolicyParams
     evaluate: EvaluateParams
     bco_alpha: BcoAlphaParams
 

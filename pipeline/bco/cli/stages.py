@@ -211,6 +211,10 @@ def behavioral_clone(
             data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
             weights=weights,
         )  # fmt: skip
+    # How the inferred labels counted, for the audit: with `drop`, how many were left out.
+    metrics = {**metrics, "weighting": weighting}
+    if weights is not None and weighting == "drop":
+        metrics["dropped_transitions"] = int((weights == 0).sum())
     write_model_and_metrics(outputs, model, metrics)
     info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")
     wrote(*outputs.paths)

@@ -89,7 +89,23 @@ def cell_settings(base: dict[str, Any], cell: Cell) -> dict[str, Any]:
     out["demos_used"] = cell.demos
     if cell.alpha is not None:
         out["alpha"] = cell.alpha
+    _leave_out_unused_options(out, cell.method)
     return out
+
+
+def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
+    """Remove options that do not change what the cell computes: the paper's own choices (so
+    cells finished before an option existed keep their keys), the drop fraction of a cloning
+    that drops nothing, and the inferred labels' weighting where no labels are inferred (BC
+    clones the true actions; BCO(alpha)'s cloning does not weight)."""
+    inverse_model, policy = settings.get("inverse_model"), settings.get("policy")
+    if inverse_model is not None and inverse_model.get("std_head") == "fixed":
+        del inverse_model["std_head"]
+    if policy is not None:
+        if method != BCO0 or policy.get("weighting") == "none":
+            policy.pop("weighting", None)
+        if "weighting" not in policy or policy["weighting"] != "drop":
+            policy.pop("drop_fraction", None)
 
 
 def expand(
