@@ -427,142 +427,143 @@ stages:
       - data/${key}/metrics/bc_evaluate.json:
           cache: false
 
-  # BCO(alpha) for cartpole: one run per alpha x demo count, named improve-cartpole@<alpha>-<demos>.
-  # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-cartpole:
-    matrix:
-      alpha: ${bco_alpha.alphas}
-      demos: ${defaults.bco_alpha.demo_counts}
-    cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration data/cartpole/exploration.parquet
-      --inverse-model data/cartpole/inverse_model.safetensors --demos data/cartpole/demos.parquet --expert-summary
-      data/experts/cartpole/expert.json --max-iterations ${defaults.bco_alpha.max_iterations} --patience
-      ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes} --judge ${defaults.bco_alpha.judge}
-      --final-episodes ${defaults.evaluate.episodes} --final-seed ${defaults.evaluate.seed} --hidden
-      ${domains.cartpole.policy.hidden} --activation ${defaults.policy.activation} --lr ${domains.cartpole.policy.lr}
-      --batch-size ${defaults.policy.batch_size} --max-epochs ${domains.cartpole.policy.max_epochs}
-      --policy-patience ${domains.cartpole.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${domains.cartpole.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
-      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
-    deps:
-    - data/cartpole/exploration.parquet
-    - data/cartpole/inverse_model.safetensors
-    - data/cartpole/demos.parquet
-    - data/experts/cartpole/expert.json
-    outs:
-    - data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
-    metrics:
-    - data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
-        cache: false
-    plots:
-    - data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
-        cache: false
-        x: post_demo_interactions
-        y: normalized_score
-
-  # BCO(alpha) for mountaincar: one run per alpha x demo count, named improve-mountaincar@<alpha>-<demos>.
-  # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-mountaincar:
-    matrix:
-      alpha: ${bco_alpha.alphas}
-      demos: ${domains.mountaincar.bco_alpha.demo_counts}
-    cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration data/mountaincar/exploration.parquet
-      --inverse-model data/mountaincar/inverse_model.safetensors --demos data/mountaincar/demos.parquet
-      --expert-summary data/experts/mountaincar/expert.json --max-iterations ${domains.mountaincar.bco_alpha.max_iterations}
-      --patience ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes}
-      --judge ${defaults.bco_alpha.judge} --final-episodes ${defaults.evaluate.episodes} --final-seed
-      ${defaults.evaluate.seed} --hidden ${domains.mountaincar.policy.hidden} --activation ${defaults.policy.activation}
-      --lr ${domains.mountaincar.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs
-      ${defaults.policy.max_epochs} --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
-      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
-    deps:
-    - data/mountaincar/exploration.parquet
-    - data/mountaincar/inverse_model.safetensors
-    - data/mountaincar/demos.parquet
-    - data/experts/mountaincar/expert.json
-    outs:
-    - data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
-    metrics:
-    - data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
-        cache: false
-    plots:
-    - data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
-        cache: false
-        x: post_demo_interactions
-        y: normalized_score
-
-  # BCO(alpha) for reacher: one run per alpha x demo count, named improve-reacher@<alpha>-<demos>.
-  # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-reacher:
-    matrix:
-      alpha: ${bco_alpha.alphas}
-      demos: ${domains.reacher.bco_alpha.demo_counts}
-    cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration data/reacher/exploration.parquet
-      --inverse-model data/reacher/inverse_model.safetensors --demos data/reacher/demos.parquet --expert-summary
-      data/experts/reacher/expert.json --max-iterations ${defaults.bco_alpha.max_iterations} --patience
-      ${domains.reacher.bco_alpha.patience} --eval-episodes ${domains.reacher.bco_alpha.eval_episodes}
-      --judge ${defaults.bco_alpha.judge} --final-episodes ${domains.reacher.evaluate.episodes} --final-seed
-      ${defaults.evaluate.seed} --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation}
-      --lr ${defaults.policy.lr} --batch-size ${domains.reacher.policy.batch_size} --max-epochs ${domains.reacher.policy.max_epochs}
-      --policy-patience ${domains.reacher.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${defaults.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs
-      ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples
-      ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
-    deps:
-    - data/reacher/exploration.parquet
-    - data/reacher/inverse_model.safetensors
-    - data/reacher/demos.parquet
-    - data/experts/reacher/expert.json
-    outs:
-    - data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
-    metrics:
-    - data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
-        cache: false
-    plots:
-    - data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
-        cache: false
-        x: post_demo_interactions
-        y: normalized_score
-
-  # BCO(alpha) for ant: one run per alpha x demo count, named improve-ant@<alpha>-<demos>.
-  # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-ant:
-    matrix:
-      alpha: ${bco_alpha.alphas}
-      demos: ${defaults.bco_alpha.demo_counts}
-    cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration data/ant/exploration.parquet
-      --inverse-model data/ant/inverse_model.safetensors --demos data/ant/demos.parquet --expert-summary
-      data/experts/ant/expert.json --max-iterations ${domains.ant.bco_alpha.max_iterations} --patience
-      ${domains.ant.bco_alpha.patience} --eval-episodes ${domains.ant.bco_alpha.eval_episodes} --judge
-      ${defaults.bco_alpha.judge} --final-episodes ${defaults.evaluate.episodes} --final-seed ${defaults.evaluate.seed}
-      --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation} --lr ${defaults.policy.lr}
-      --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs} --policy-patience
-      ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --idm-lr ${defaults.inverse_model.lr}
-      --idm-batch-size ${domains.ant.inverse_model.batch_size} --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
-      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${domains.ant.bco_alpha.refit_samples}
-      --seed ${defaults.bco_alpha.seed} --out data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
-      data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
-    deps:
-    - data/ant/exploration.parquet
-    - data/ant/inverse_model.safetensors
-    - data/ant/demos.parquet
-    - data/experts/ant/expert.json
-    outs:
-    - data/ant/bco_alpha/a${item.alpha}-d${item.demos}
-    metrics:
-    - data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
-        cache: false
-    plots:
-    - data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
-        cache: false
-        x: post_demo_interactions
-        y: normalized_score
+  # BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts.
+  # The paper's Table 1 grid (every alpha x demo count) is the study's (paper/dvc.yaml).
+  improve:
+    foreach:
+      cartpole:
+        bco_alpha:
+          alpha: ${defaults.bco_alpha.alpha}
+          max_iterations: ${defaults.bco_alpha.max_iterations}
+          patience: ${defaults.bco_alpha.patience}
+          eval_episodes: ${defaults.bco_alpha.eval_episodes}
+          judge: ${defaults.bco_alpha.judge}
+          refit_max_epochs: ${defaults.bco_alpha.refit_max_epochs}
+          refit_patience: ${defaults.bco_alpha.refit_patience}
+          refit_samples: ${defaults.bco_alpha.refit_samples}
+          seed: ${defaults.bco_alpha.seed}
+        demos:
+          used: ${defaults.demos.used}
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+        policy:
+          hidden: ${domains.cartpole.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${domains.cartpole.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${domains.cartpole.policy.max_epochs}
+          patience: ${domains.cartpole.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+        inverse_model:
+          lr: ${domains.cartpole.inverse_model.lr}
+          batch_size: ${defaults.inverse_model.batch_size}
+      mountaincar:
+        bco_alpha:
+          alpha: ${defaults.bco_alpha.alpha}
+          max_iterations: ${domains.mountaincar.bco_alpha.max_iterations}
+          patience: ${defaults.bco_alpha.patience}
+          eval_episodes: ${defaults.bco_alpha.eval_episodes}
+          judge: ${defaults.bco_alpha.judge}
+          refit_max_epochs: ${defaults.bco_alpha.refit_max_epochs}
+          refit_patience: ${defaults.bco_alpha.refit_patience}
+          refit_samples: ${defaults.bco_alpha.refit_samples}
+          seed: ${defaults.bco_alpha.seed}
+        demos:
+          used: ${defaults.demos.used}
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+        policy:
+          hidden: ${domains.mountaincar.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${domains.mountaincar.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${defaults.policy.max_epochs}
+          patience: ${defaults.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+        inverse_model:
+          lr: ${domains.mountaincar.inverse_model.lr}
+          batch_size: ${defaults.inverse_model.batch_size}
+      reacher:
+        bco_alpha:
+          alpha: ${defaults.bco_alpha.alpha}
+          max_iterations: ${defaults.bco_alpha.max_iterations}
+          patience: ${domains.reacher.bco_alpha.patience}
+          eval_episodes: ${domains.reacher.bco_alpha.eval_episodes}
+          judge: ${defaults.bco_alpha.judge}
+          refit_max_epochs: ${defaults.bco_alpha.refit_max_epochs}
+          refit_patience: ${defaults.bco_alpha.refit_patience}
+          refit_samples: ${defaults.bco_alpha.refit_samples}
+          seed: ${defaults.bco_alpha.seed}
+        demos:
+          used: ${defaults.demos.used}
+        evaluate:
+          episodes: ${domains.reacher.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+        policy:
+          hidden: ${defaults.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${defaults.policy.lr}
+          batch_size: ${domains.reacher.policy.batch_size}
+          max_epochs: ${domains.reacher.policy.max_epochs}
+          patience: ${domains.reacher.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+        inverse_model:
+          lr: ${defaults.inverse_model.lr}
+          batch_size: ${defaults.inverse_model.batch_size}
+      ant:
+        bco_alpha:
+          alpha: ${defaults.bco_alpha.alpha}
+          max_iterations: ${domains.ant.bco_alpha.max_iterations}
+          patience: ${domains.ant.bco_alpha.patience}
+          eval_episodes: ${domains.ant.bco_alpha.eval_episodes}
+          judge: ${defaults.bco_alpha.judge}
+          refit_max_epochs: ${domains.ant.bco_alpha.refit_max_epochs}
+          refit_patience: ${defaults.bco_alpha.refit_patience}
+          refit_samples: ${domains.ant.bco_alpha.refit_samples}
+          seed: ${defaults.bco_alpha.seed}
+        demos:
+          used: ${defaults.demos.used}
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+        policy:
+          hidden: ${defaults.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${defaults.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${defaults.policy.max_epochs}
+          patience: ${defaults.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+        inverse_model:
+          lr: ${defaults.inverse_model.lr}
+          batch_size: ${domains.ant.inverse_model.batch_size}
+    do:
+      cmd: >-
+        bco improve --alpha ${item.bco_alpha.alpha} --demo-episodes ${item.demos.used} --exploration
+        data/${key}/exploration.parquet --inverse-model data/${key}/inverse_model.safetensors --demos
+        data/${key}/demos.parquet --expert-summary data/experts/${key}/expert.json --max-iterations
+        ${item.bco_alpha.max_iterations} --patience ${item.bco_alpha.patience} --eval-episodes ${item.bco_alpha.eval_episodes}
+        --judge ${item.bco_alpha.judge} --final-episodes ${item.evaluate.episodes} --final-seed ${item.evaluate.seed}
+        --hidden ${item.policy.hidden} --activation ${item.policy.activation} --lr ${item.policy.lr}
+        --batch-size ${item.policy.batch_size} --max-epochs ${item.policy.max_epochs} --policy-patience
+        ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --idm-lr ${item.inverse_model.lr}
+        --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs}
+        --refit-patience ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples}
+        --seed ${item.bco_alpha.seed} --out data/${key}/improve --metrics-out data/${key}/metrics/improve.json
+      deps:
+      - data/${key}/exploration.parquet
+      - data/${key}/inverse_model.safetensors
+      - data/${key}/demos.parquet
+      - data/experts/${key}/expert.json
+      outs:
+      - data/${key}/improve
+      metrics:
+      - data/${key}/metrics/improve.json:
+          cache: false
+      plots:
+      - data/${key}/metrics/improve.iterations.json:
+          cache: false
+          x: post_demo_interactions
+          y: normalized_score

@@ -38,8 +38,9 @@ defaults:
   evaluate:
     episodes: 100              # the paper used 5000
     seed: 1000000
-  bco_alpha:                   # `bco improve`, one run per alpha x demo count
-    demo_counts: [10]
+  bco_alpha:                   # `bco improve`: the tool's run (dvc.yaml) and Table 1's grid
+    alpha: 0.004               # the tool's run, with demos.used demos
+    demo_counts: [10]          # Table 1 (paper/dvc.yaml): every alpha below x these demo counts
     max_iterations: 30
     patience: 15               # iterations without a better judged score
     eval_episodes: 20          # judging episodes per iteration (counted in total_interactions)
@@ -183,7 +184,8 @@ domains:
       refit_max_epochs: 20
       refit_samples: 20000     # each refit epoch a fresh draw from the 500k+ samples
 
-# BCO(alpha): the paper's Table 1 values. M = alpha * |I_pre| post-demonstration interactions per
-# iteration; each domain's bco_alpha block sets its demo counts and stopping rules.
+# BCO(alpha): the paper's Table 1 values, run by the study (paper/dvc.yaml, `dvc repro -P`).
+# M = alpha * |I_pre| post-demonstration interactions per iteration; each domain's bco_alpha
+# block sets its demo counts, stopping rules and the tool's own alpha.
 bco_alpha:
   alphas: [0.002, 0.004, 0.01]

@@ -36,6 +36,7 @@ TINY = {
             }
         },
         "bco_alpha": {
+            "alpha": 0.01,
             "demo_counts": [1],
             "max_iterations": 2,
             "patience": 5,
@@ -95,7 +96,8 @@ def test_repro_and_selective_rerun(tmp_path):
     write_project(tmp_path, params)
     _dvc(tmp_path, "init", "--no-scm", "-q")
 
-    # A plain `dvc repro` is the tool: BCO(0), BC and BCO(alpha), no adversarial stage.
+    # A plain `dvc repro` is the tool: BCO(0), BC and one BCO(alpha) run, no adversarial stage
+    # and not Table 1's grid.
     first = _ran(_dvc(tmp_path, "repro"))
     assert first == {
         f"{s}@cartpole"
@@ -109,12 +111,14 @@ def test_repro_and_selective_rerun(tmp_path):
             "evaluate",
             "bc",
             "evaluate-bc",
+            "improve",
         )
-    } | {"check-params", "improve-cartpole@0.01-1"}
-    # `dvc repro -P` adds the paper's study: the adversarial baselines and the report.
+    } | {"check-params"}
+    # `dvc repro -P` adds the paper's study: the adversarial baselines, Table 1, the report.
     study = {f"paper/dvc.yaml:{kind}{m}@cartpole" for m in ("gail", "gaifo", "fem")
              for kind in ("", "evaluate-")}  # fmt: skip
-    assert _ran(_dvc(tmp_path, "repro", "-P")) == study | {"paper/dvc.yaml:report"}
+    table1 = {"paper/dvc.yaml:improve-cartpole@0.01-1", "paper/dvc.yaml:report"}
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == study | table1
     assert (tmp_path / "reports" / "figures" / "interactions.png").is_file()
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
     for key in (
@@ -127,18 +131,23 @@ def test_repro_and_selective_rerun(tmp_path):
     ):
         assert key in metrics
     assert _ran(_dvc(tmp_path, "repro", "-P")) == set()  # nothing changed, nothing reruns
-    improve = yaml.safe_load(
-        (tmp_path / "data/cartpole/metrics/bco_alpha/a0.01-d1.json").read_text()
-    )
-    for key in ("normalized_score", "post_demo_interactions", "iterations", "episodes"):
-        assert key in improve
+    for metrics in ("improve.json", "bco_alpha/a0.01-d1.json"):
+        improve = yaml.safe_load((tmp_path / "data/cartpole/metrics" / metrics).read_text())
+        for key in ("normalized_score", "post_demo_interactions", "total_interactions"):
+            assert key in improve
 
-    # A new alpha value runs its own BCO(alpha) stage and nothing of BCO(0).
+    # A new Table 1 alpha runs its own BCO(alpha) stage and nothing of BCO(0) or the tool's run.
     params["bco_alpha"]["alphas"] = [0.01, 0.02]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status")
+    assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status", "paper/dvc.yaml")
     assert _ran(_dvc(tmp_path, "repro", "-P")) == {
-        "check-params", "improve-cartpole@0.02-1", "paper/dvc.yaml:report"
+        "check-params", "paper/dvc.yaml:improve-cartpole@0.02-1", "paper/dvc.yaml:report"
+    }  # fmt: skip
+    # The tool's alpha reruns the tool's run alone.
+    params["domains"]["cartpole"]["bco_alpha"]["alpha"] = 0.02
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    assert _ran(_dvc(tmp_path, "repro", "-P")) == {
+        "check-params", "improve@cartpole", "paper/dvc.yaml:report"
     }  # fmt: skip
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
@@ -149,7 +158,8 @@ def test_repro_and_selective_rerun(tmp_path):
     assert "bc@cartpole" not in second  # BC does not use the inverse model
     assert not {f"paper/dvc.yaml:{m}@cartpole" for m in ("gail", "gaifo", "fem")} & second
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
-    assert {"improve-cartpole@0.01-1", "improve-cartpole@0.02-1"} <= second  # new BCO(0) IDM
+    table1 = {f"paper/dvc.yaml:improve-cartpole@{a}-1" for a in (0.01, 0.02)}
+    assert {"improve@cartpole", *table1} <= second  # a new BCO(0) inverse model
 
     params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -161,8 +171,9 @@ def test_repro_and_selective_rerun(tmp_path):
         "paper/dvc.yaml:evaluate-gail@cartpole",
         "paper/dvc.yaml:evaluate-gaifo@cartpole",
         "paper/dvc.yaml:evaluate-fem@cartpole",
-        "improve-cartpole@0.01-1",
-        "improve-cartpole@0.02-1",
+        "improve@cartpole",
+        "paper/dvc.yaml:improve-cartpole@0.01-1",
+        "paper/dvc.yaml:improve-cartpole@0.02-1",
         "paper/dvc.yaml:report",
     }
 

@@ -211,7 +211,8 @@ class AdversarialParams(_Strict):
 
 
 class BcoAlphaParams(_Strict):
-    demo_counts: list[Count]  # empty: no BCO(alpha) run for this domain
+    alpha: Alpha  # the tool's run (dvc.yaml), with demos.used demos
+    demo_counts: list[Count]  # Table 1 (paper/dvc.yaml); empty: no Table 1 runs for the domain
     max_iterations: Count
     patience: Count
     eval_episodes: Count
@@ -259,7 +260,7 @@ class DomainParams(_Strict):
 
 
 class AlphaParams(_Strict):
-    alphas: list[Alpha]  # empty: no BCO(alpha) runs at all
+    alphas: list[Alpha]  # Table 1's alphas (paper/dvc.yaml); empty: no Table 1 runs at all
 
 
 class Params(_Strict):

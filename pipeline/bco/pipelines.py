@@ -254,46 +254,69 @@ TOOL_STAGES: tuple[Stage, ...] = (
     _evaluation("evaluate-bc", "bc/", "bc_evaluate", "The BC baseline, by the same protocol."),
 )  # fmt: skip
 
-_IMPROVE = _cmd(
-    "bco improve --alpha ${item.alpha} --demo-episodes ${item.demos}",
-    "--exploration data/D/exploration.parquet",
-    "--inverse-model data/D/inverse_model.safetensors --demos data/D/demos.parquet",
-    "--expert-summary data/experts/D/expert.json",
-    "--max-iterations ${dom.bco_alpha.max_iterations} --patience ${dom.bco_alpha.patience}",
-    "--eval-episodes ${dom.bco_alpha.eval_episodes} --judge ${dom.bco_alpha.judge}",
-    "--final-episodes ${dom.evaluate.episodes} --final-seed ${dom.evaluate.seed}",
-    "--hidden ${dom.policy.hidden} --activation ${dom.policy.activation}",
-    "--lr ${dom.policy.lr} --batch-size ${dom.policy.batch_size}",
-    "--max-epochs ${dom.policy.max_epochs} --policy-patience ${dom.policy.patience}",
-    "--val-fraction ${dom.policy.val_fraction}",
-    "--idm-lr ${dom.inverse_model.lr} --idm-batch-size ${dom.inverse_model.batch_size}",
-    "--refit-max-epochs ${dom.bco_alpha.refit_max_epochs}",
-    "--refit-patience ${dom.bco_alpha.refit_patience}",
-    "--refit-samples ${dom.bco_alpha.refit_samples} --seed ${dom.bco_alpha.seed}",
-    "--out data/D/bco_alpha/a${item.alpha}-d${item.demos}",
-    "--metrics-out data/D/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json",
-)
+
+def _improve_cmd(data: str, domain: str, alpha: str, demos: str, run: str, ref: str) -> str:
+    """`bco improve` (BCO(alpha)) with a domain's settings, read as `${<ref>.section.key}`;
+    `data` is the data folder as the stage's working folder sees it, `run` the output name."""
+    d = f"{data}/{domain}"
+    template = _cmd(
+        f"bco improve --alpha {alpha} --demo-episodes {demos}",
+        f"--exploration {d}/exploration.parquet",
+        f"--inverse-model {d}/inverse_model.safetensors --demos {d}/demos.parquet",
+        f"--expert-summary {data}/experts/{domain}/expert.json",
+        "--max-iterations ${R.bco_alpha.max_iterations} --patience ${R.bco_alpha.patience}",
+        "--eval-episodes ${R.bco_alpha.eval_episodes} --judge ${R.bco_alpha.judge}",
+        "--final-episodes ${R.evaluate.episodes} --final-seed ${R.evaluate.seed}",
+        "--hidden ${R.policy.hidden} --activation ${R.policy.activation}",
+        "--lr ${R.policy.lr} --batch-size ${R.policy.batch_size}",
+        "--max-epochs ${R.policy.max_epochs} --policy-patience ${R.policy.patience}",
+        "--val-fraction ${R.policy.val_fraction}",
+        "--idm-lr ${R.inverse_model.lr} --idm-batch-size ${R.inverse_model.batch_size}",
+        "--refit-max-epochs ${R.bco_alpha.refit_max_epochs}",
+        "--refit-patience ${R.bco_alpha.refit_patience}",
+        "--refit-samples ${R.bco_alpha.refit_samples} --seed ${R.bco_alpha.seed}",
+        f"--out {d}/{run} --metrics-out {d}/metrics/{run}.json",
+    )
+    return template.replace("${R.", f"${{{ref}.")
 
 
-def _improve(domain: str, refs: _Refs) -> dict[str, Any]:
-    """BCO(alpha) for one domain: a matrix of alpha x demo count."""
+def _improve_deps(data: str, domain: str) -> tuple[str, ...]:
+    d = f"{data}/{domain}"
+    return (f"{d}/exploration.parquet", f"{d}/inverse_model.safetensors", f"{d}/demos.parquet",
+            f"{data}/experts/{domain}/expert.json")  # fmt: skip
+
+
+IMPROVE = Stage(
+    "improve", "BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s"
+    " artifacts.\nThe paper's Table 1 grid (every alpha x demo count) is the study's"
+    " (paper/dvc.yaml).",
+    _improve_cmd("data", "${key}", "${item.bco_alpha.alpha}", "${item.demos.used}", "improve",
+                 "item"),
+    deps=_improve_deps("data", "${key}"),
+    outs=("data/${key}/improve",),
+    metrics=("data/${key}/metrics/improve.json",),
+    curves=("data/${key}/metrics/improve.iterations.json",),
+)  # fmt: skip
+
+
+def _table1(domain: str, refs: _Refs) -> dict[str, Any]:
+    """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
     stage = f"improve-{domain}"
-    template = _IMPROVE.replace("/D/", f"/{domain}/")
+    run = "bco_alpha/a${item.alpha}-d${item.demos}"
+    template = _improve_cmd("../data", domain, "${item.alpha}", "${item.demos}", run, "dom")
     cmd = _DOMAIN.sub(lambda m: refs(domain, m.group(1), stage), template)
-    run = f"data/{domain}/bco_alpha/a${{item.alpha}}-d${{item.demos}}"
-    metrics = f"data/{domain}/metrics/bco_alpha/a${{item.alpha}}-d${{item.demos}}"
+    metrics = f"../data/{domain}/metrics/{run}"
     return {
         "matrix": {
             "alpha": "${bco_alpha.alphas}",
             "demos": refs(domain, "bco_alpha.demo_counts", stage),
         },
         "cmd": _Folded(cmd),
-        "deps": [f"data/{domain}/exploration.parquet", f"data/{domain}/inverse_model.safetensors",
-                 f"data/{domain}/demos.parquet", f"data/experts/{domain}/expert.json"],
-        "outs": [run],
+        "deps": list(_improve_deps("../data", domain)),
+        "outs": [f"../data/{domain}/{run}"],
         "metrics": _files((f"{metrics}.json",), cache=False),
         "plots": _curves((f"{metrics}.iterations.json",)),
-    }  # fmt: skip
+    }
 
 
 def tool_pipeline(params: dict[str, Any]) -> str:
@@ -318,16 +341,9 @@ def tool_pipeline(params: dict[str, Any]) -> str:
         " on its stamp, so a\nbad params file stops `dvc repro` here. The stamp's content is"
         " fixed, so a valid change of\nparams reruns only the stages that use the changed value.",
     }
-    for stage in TOOL_STAGES:
+    for stage in (*TOOL_STAGES, IMPROVE):
         stages[stage.name] = _foreach(stage, domains, {"": refs, **env})
         comments[stage.name] = stage.comment
-    for domain in domains:
-        stages[f"improve-{domain}"] = _improve(domain, refs)
-        comments[f"improve-{domain}"] = (
-            f"BCO(alpha) for {domain}: one run per alpha x demo count, named"
-            f" improve-{domain}@<alpha>-<demos>.\nIt reads BCO(0)'s artifacts, so changing alpha"
-            " reruns only these runs."
-        )
     artifacts = {
         f"{d}-inverse-model": {
             "path": f"data/{d}/inverse_model.safetensors",
@@ -408,6 +424,13 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
         for stage in _adversarial(method, true_actions):
             stages[stage.name] = _foreach(stage, domains, refs)
             comments[stage.name] = stage.comment
+    for domain in params["domains"]:
+        stages[f"improve-{domain}"] = _table1(domain, refs[""])
+        comments[f"improve-{domain}"] = (
+            f"Table 1's BCO(alpha) for {domain}: one run per alpha x demo count, named"
+            f" improve-{domain}@<alpha>-<demos>.\nIt reads BCO(0)'s artifacts, so changing alpha"
+            " reruns only these runs."
+        )
     used = dict.fromkeys(
         refs[""](d, "demos.used", "report")[2:-1] for d in params["domains"]
     )  # the keys the report reads, wherever they are written

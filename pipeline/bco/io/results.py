@@ -26,7 +26,11 @@ def read_metrics_tree(data: Path) -> dict[str, DomainMetrics]:
         ]
         if not (metrics / BCO0.evaluation_metrics).is_file() and not alpha:
             continue
-        files = {p.name: read_json(p, "metrics") for p in sorted(metrics.glob("*.json"))}
+        files = {
+            p.name: read_json(p, "metrics")
+            for p in sorted(metrics.glob("*.json"))
+            if not p.name.endswith(".iterations.json")  # the tool's BCO(alpha) run's rows
+        }
         out[folder.name] = DomainMetrics(
             domain=folder.name,
             files=files,

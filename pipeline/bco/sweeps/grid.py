@@ -97,7 +97,10 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     """Remove options that do not change what the cell computes: the paper's own choices (so
     cells finished before an option existed keep their keys), the drop fraction of a cloning
     that drops nothing, and the inferred labels' weighting where no labels are inferred (BC
-    clones the true actions; BCO(alpha)'s cloning does not weight)."""
+    clones the true actions; BCO(alpha)'s cloning does not weight). A BCO(alpha) cell runs at
+    its own alpha, not at the tool's `bco_alpha.alpha`."""
+    if settings.get("bco_alpha") is not None:
+        settings["bco_alpha"].pop("alpha", None)
     inverse_model, policy = settings.get("inverse_model"), settings.get("policy")
     if inverse_model is not None and inverse_model.get("std_head") == "fixed":
         del inverse_model["std_head"]
