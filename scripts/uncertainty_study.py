@@ -16,6 +16,7 @@ actual error of the inferred actions, and the error of the 10% least certain aga
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -27,19 +28,22 @@ from bco.sweeps.cells import DomainInputs
 
 REPO = Path(__file__).resolve().parents[1]
 
+
+def _variant(std_head: str, weighting: str) -> dict[str, Any]:
+    return {
+        "inverse_model": {"std_head": std_head},
+        "policy": {"weighting": weighting, "drop_fraction": 0.1},
+    }
+
+
+# Each sets both options, so a variant means the same whatever params.yaml's defaults are.
 VARIANTS: dict[str, dict[str, Any]] = {
-    "paper": {},
-    "confidence": {"policy": {"weighting": "confidence"}},
-    "drop10": {"policy": {"weighting": "drop", "drop_fraction": 0.1}},
-    "input-std": {"inverse_model": {"std_head": "input"}},
-    "input-std+confidence": {
-        "inverse_model": {"std_head": "input"},
-        "policy": {"weighting": "confidence"},
-    },
-    "input-std+drop10": {
-        "inverse_model": {"std_head": "input"},
-        "policy": {"weighting": "drop", "drop_fraction": 0.1},
-    },
+    "paper": _variant("fixed", "none"),
+    "confidence": _variant("fixed", "confidence"),
+    "drop10": _variant("fixed", "drop"),
+    "input-std": _variant("input", "none"),
+    "input-std+confidence": _variant("input", "confidence"),
+    "input-std+drop10": _variant("input", "drop"),
 }
 
 
@@ -53,18 +57,18 @@ def _plans(
         demos, actions, reference, hashes = sweep_io.read_domain_inputs(REPO / "data", d)
         inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
     out = []
-    for name in variants:
-        override = VARIANTS[name]
-        for d in domains:
-            discrete = inputs[d].demos.env.action_space.is_discrete
-            if discrete and "inverse_model" in override:
-                continue  # a softmax head's confidence already depends on the input
-            if not discrete and name == "drop10":
-                continue  # the paper's fixed std ranks no transition above another
-            base = grid.domain_settings(params, study, d)
-            for section, values in override.items():
-                base[section] = {**base[section], **values}
-            for seed in seeds:
+    for d in domains:  # seed by seed, so that a study stopped early has whole seeds
+        discrete = inputs[d].demos.env.action_space.is_discrete
+        for seed in seeds:
+            for name in variants:
+                override = VARIANTS[name]
+                if discrete and override["inverse_model"]["std_head"] == "input":
+                    continue  # a softmax head's confidence already depends on the input
+                if not discrete and name == "drop10":
+                    continue  # the paper's fixed std ranks no transition above another
+                base = grid.domain_settings(params, study, d)
+                for section, values in override.items():
+                    base[section] = {**base[section], **values}
                 cell = grid.Cell(d, grid.BCO0, params.domains[d].demos.used, seed)
                 out.append((name, grid.plan_cell(cell, base, digests[d], "uncertainty-study")))
     return out, inputs
@@ -97,6 +101,23 @@ def _earlier_rows(path: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
     return {d: {v: s["rows"] for v, s in by.items()} for d, by in table.items()}
 
 
+def _finished(path: Path) -> dict[str, dict[str, Any]]:
+    if not path.is_file():
+        return {}
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return {row["cell"]: row for row in rows}
+
+
+def _keep(path: Path | None, variant_of: dict[str, str], plan: Any, row: dict[str, Any]) -> None:
+    """Print the finished cell; with --rows, append it there."""
+    name = variant_of[plan.key]
+    print(f"{row['domain']} seed {row['seed']} {name}: score {row['normalized_score']:.3f} "
+          f"({row['seconds']:.0f} s)", flush=True)  # fmt: skip
+    if path is not None:
+        with path.open("a") as f:
+            f.write(json.dumps(row) + "\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--domains", default="mountaincar,reacher")
@@ -107,18 +128,29 @@ def main() -> None:
         "--merge", type=Path, help="an earlier output whose rows (other seeds) join these"
     )
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "uncertainty.json")
+    parser.add_argument(
+        "--rows", type=Path, help="JSON lines of finished cells: appended as each finishes, "
+        "read back on a rerun (its cells are not run again); --stop-after needs it",
+    )  # fmt: skip
+    parser.add_argument(
+        "--summarize", action="store_true", help="only write --out from --rows (and --merge)"
+    )
     args = parser.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     named, inputs = _plans(args.domains.split(","), seeds, args.variants.split(","))
     variant_of = {plan.key: name for name, plan in named}
-    driver.connect()
-    outcome = driver.run_sweep(
-        [plan for _, plan in named], inputs, save=lambda *_: None,
-        scratch=Path("/tmp/bco-uncertainty"), model_hash=io.model_sha256,
-    )  # fmt: skip
-    assert not outcome.failures, outcome.failures[0].message
+    done = _finished(args.rows) if args.rows else {}
+    todo = [plan for _, plan in named if plan.key not in done]
+    if todo and not args.summarize:
+        driver.connect()
+        outcome = driver.run_sweep(
+            todo, inputs, save=lambda plan, row: _keep(args.rows, variant_of, plan, row),
+            scratch=Path("/tmp/bco-uncertainty"), model_hash=io.model_sha256,
+        )  # fmt: skip
+        assert not outcome.failures, outcome.failures[0].message
+        done.update({row["cell"]: row for row in outcome.rows})
     results = _earlier_rows(args.merge) if args.merge else {}
-    for row in outcome.rows:
+    for row in (done[plan.key] for _, plan in named if plan.key in done):
         by_variant = results.setdefault(row["domain"], {})
         name = variant_of[row["cell"]]
         by_variant[name] = [r for r in by_variant.get(name, []) if r["seed"] != row["seed"]]
