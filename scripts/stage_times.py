@@ -3,6 +3,11 @@
     python scripts/stage_times.py                      # every stage of dvc.yaml, in file order
     python scripts/stage_times.py --only 'cartpole' --skip 'gail,gaifo,fem,report'
     python scripts/stage_times.py --json times.json    # also the figures, for a later comparison
+    python scripts/stage_times.py --log repro.log      # times of a run that already happened
+
+`--log` reads the output of a real `dvc repro` whose every line starts with the epoch seconds
+it was printed at (`dvc repro 2>&1 | python scripts/stage_times.py --stamp > repro.log`): a
+stage's time is from its "Running stage" line to the next one (or the log's last line).
 
 Stages run one at a time, in dvc.yaml's order (which is a topological order here), each with
 `dvc repro --force --single-item`, so a stage's time is its own command's, plus DVC's per-call
@@ -15,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import time
@@ -49,12 +55,47 @@ def table(rows: list[dict[str, float | str]]) -> str:
     return "\n".join(out)
 
 
+def stamp() -> None:
+    """Copy stdin to stdout, each line prefixed with the epoch seconds it arrived at."""
+    for line in sys.stdin:
+        sys.stdout.write(f"{time.time():.2f} {line}")
+        sys.stdout.flush()
+
+
+def from_log(path: Path) -> list[dict[str, float | str]]:
+    """Stage times from a stamped `dvc repro` log (see --log)."""
+    starts: list[tuple[str, float]] = []
+    last = 0.0
+    for line in path.read_text().splitlines():
+        when, _, text = line.partition(" ")
+        try:
+            last = float(when)
+        except ValueError:
+            continue
+        match = re.search(r"Running stage '([^']+)'", text)
+        if match:
+            starts.append((match.group(1), last))
+    ends = [t for _, t in starts[1:]] + [last]
+    return [{"stage": name, "seconds": round(end - t, 1)}
+            for (name, t), end in zip(starts, ends, strict=True)]  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", default="", help="comma-separated substrings a stage must hold")
     parser.add_argument("--skip", default="", help="comma-separated substrings to leave out")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--log", type=Path, help="read the times off a stamped dvc repro log")
+    parser.add_argument("--stamp", action="store_true", help="stamp stdin's lines (for --log)")
     args = parser.parse_args()
+    if args.stamp:
+        return stamp()
+    if args.log:
+        rows = from_log(args.log)
+        print(table(rows))
+        if args.json:
+            args.json.write_text(json.dumps({"stages": rows}, indent=2))
+        return
     only = [s for s in args.only.split(",") if s]
     skip = [s for s in args.skip.split(",") if s]
     stages = [
