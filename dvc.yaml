@@ -154,7 +154,7 @@ stages:
           patience: ${defaults.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
-          std_head: ${defaults.inverse_model.std_head}
+          std_head: ${domains.reacher.inverse_model.std_head}
       ant:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
@@ -252,7 +252,7 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
-          weighting: ${defaults.policy.weighting}
+          weighting: ${domains.mountaincar.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
       reacher:
         policy:
@@ -264,7 +264,7 @@ stages:
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
-          weighting: ${defaults.policy.weighting}
+          weighting: ${domains.reacher.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
       ant:
         policy:
