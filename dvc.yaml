@@ -166,7 +166,7 @@ stages:
           patience: ${domains.ant.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
-          std_head: ${defaults.inverse_model.std_head}
+          std_head: ${domains.ant.inverse_model.std_head}
     do:
       cmd: >-
         bco fit-inverse-model --transitions data/${key}/exploration.parquet --agent-features ${item.inverse_model.agent_features}

@@ -178,6 +178,7 @@ domains:
       steps: 500000            # paper: 5e5
     inverse_model:             # 105-dim Ant-v5 observation, every feature is the agent's
       batch_size: 256
+      std_head: input          # per-input std: the audit ranks by it, and cloning drops by it
       max_epochs: 200
       patience: 10
     bco_alpha:                 # paper: 5, 10, 15, 20 demos (each run takes minutes here)
