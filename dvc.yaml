@@ -276,7 +276,7 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
-          weighting: ${defaults.policy.weighting}
+          weighting: ${domains.ant.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
     do:
       cmd: >-

@@ -181,6 +181,8 @@ domains:
       std_head: input          # per-input std: the audit ranks by it, and cloning drops by it
       max_epochs: 200
       patience: 10
+    policy:
+      weighting: drop          # seeds 0-2: 1.100 +/- 0.020 against the paper's 1.038 +/- 0.017
     bco_alpha:                 # paper: 5, 10, 15, 20 demos (each run takes minutes here)
       max_iterations: 10
       patience: 5
