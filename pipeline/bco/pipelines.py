@@ -267,10 +267,9 @@ def _improve_cmd(data: str, domain: str, alpha: str, demos: str, run: str, ref: 
         "--max-iterations ${R.bco_alpha.max_iterations} --patience ${R.bco_alpha.patience}",
         "--eval-episodes ${R.bco_alpha.eval_episodes} --judge ${R.bco_alpha.judge}",
         "--final-episodes ${R.evaluate.episodes} --final-seed ${R.evaluate.seed}",
-        "--hidden ${R.policy.hidden} --activation ${R.policy.activation}",
-        "--lr ${R.policy.lr} --batch-size ${R.policy.batch_size}",
-        "--max-epochs ${R.policy.max_epochs} --policy-patience ${R.policy.patience}",
-        "--val-fraction ${R.policy.val_fraction}",
+        "--hidden ${R.policy.hidden} --activation ${R.policy.activation} --lr ${R.policy.lr}",
+        "--batch-size ${R.policy.batch_size} --max-epochs ${R.policy.max_epochs}",
+        "--policy-patience ${R.policy.patience} --val-fraction ${R.policy.val_fraction}",
         "--idm-lr ${R.inverse_model.lr} --idm-batch-size ${R.inverse_model.batch_size}",
         "--refit-max-epochs ${R.bco_alpha.refit_max_epochs}",
         "--refit-patience ${R.bco_alpha.refit_patience}",
@@ -281,9 +280,8 @@ def _improve_cmd(data: str, domain: str, alpha: str, demos: str, run: str, ref: 
 
 
 def _improve_deps(data: str, domain: str) -> tuple[str, ...]:
-    d = f"{data}/{domain}"
-    return (f"{d}/exploration.parquet", f"{d}/inverse_model.safetensors", f"{d}/demos.parquet",
-            f"{data}/experts/{domain}/expert.json")  # fmt: skip
+    return (*(f"{data}/{domain}/{f}" for f in ("exploration.parquet", "inverse_model.safetensors",
+            "demos.parquet")), f"{data}/experts/{domain}/expert.json")  # fmt: skip
 
 
 IMPROVE = Stage(
@@ -301,22 +299,15 @@ IMPROVE = Stage(
 
 def _table1(domain: str, refs: _Refs) -> dict[str, Any]:
     """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
-    stage = f"improve-{domain}"
-    run = "bco_alpha/a${item.alpha}-d${item.demos}"
+    stage, run = f"improve-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
     template = _improve_cmd("../data", domain, "${item.alpha}", "${item.demos}", run, "dom")
     cmd = _DOMAIN.sub(lambda m: refs(domain, m.group(1), stage), template)
     metrics = f"../data/{domain}/metrics/{run}"
-    return {
-        "matrix": {
-            "alpha": "${bco_alpha.alphas}",
-            "demos": refs(domain, "bco_alpha.demo_counts", stage),
-        },
-        "cmd": _Folded(cmd),
-        "deps": list(_improve_deps("../data", domain)),
-        "outs": [f"../data/{domain}/{run}"],
-        "metrics": _files((f"{metrics}.json",), cache=False),
-        "plots": _curves((f"{metrics}.iterations.json",)),
-    }
+    matrix = {"alpha": "${bco_alpha.alphas}", "demos": refs(domain, "bco_alpha.demo_counts", stage)}
+    return {"matrix": matrix, "cmd": _Folded(cmd), "deps": list(_improve_deps("../data", domain)),
+            "outs": [f"../data/{domain}/{run}"],
+            "metrics": _files((f"{metrics}.json",), cache=False),
+            "plots": _curves((f"{metrics}.iterations.json",))}  # fmt: skip
 
 
 def tool_pipeline(params: dict[str, Any]) -> str:
@@ -363,13 +354,12 @@ def _env_ref(domain: str, path: str, stage: str) -> str:
 
 
 # ------------------------------------------------------------------- the study: paper/dvc.yaml
-_OWN_FLAGS = {
-    "gail": "--disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}"
-    " --disc-epochs ${item.adversarial.disc_epochs}",
-    "gaifo": "--disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}"
-    " --disc-epochs ${item.adversarial.disc_epochs}",
-    "fem": "--fem-decay ${item.adversarial.fem_decay}",
-}
+_DISCRIMINATOR = (
+    "--disc-hidden ${item.adversarial.disc_hidden} --disc-lr ${item.adversarial.disc_lr}"
+    " --disc-epochs ${item.adversarial.disc_epochs}"
+)
+_OWN_FLAGS = {"gail": _DISCRIMINATOR, "gaifo": _DISCRIMINATOR,
+              "fem": "--fem-decay ${item.adversarial.fem_decay}"}  # fmt: skip
 _WHAT = {
     "gail": "Baseline GAIL: a discriminator on (s, a), with the TRUE demo actions.",
     "gaifo": "Baseline GAIfO: a discriminator on (s, s'), state-only like BCO.",
@@ -426,11 +416,9 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
             comments[stage.name] = stage.comment
     for domain in params["domains"]:
         stages[f"improve-{domain}"] = _table1(domain, refs[""])
-        comments[f"improve-{domain}"] = (
-            f"Table 1's BCO(alpha) for {domain}: one run per alpha x demo count, named"
-            f" improve-{domain}@<alpha>-<demos>.\nIt reads BCO(0)'s artifacts, so changing alpha"
-            " reruns only these runs."
-        )
+        comments[f"improve-{domain}"] = (f"Table 1's BCO(alpha) for {domain}: one run per alpha x"
+            f" demo count, named improve-{domain}@<alpha>-<demos>.\nIt reads BCO(0)'s artifacts,"
+            " so changing alpha reruns only these runs.")  # fmt: skip
     used = dict.fromkeys(
         refs[""](d, "demos.used", "report")[2:-1] for d in params["domains"]
     )  # the keys the report reads, wherever they are written
