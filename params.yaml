@@ -182,7 +182,7 @@ domains:
       max_epochs: 200
       patience: 10
     policy:
-      weighting: drop          # seeds 0-2: 1.100 +/- 0.020 against the paper's 1.038 +/- 0.017
+      weighting: drop          # 5 seeds: 1.054 +/- 0.030 against the paper's 1.023 +/- 0.015
     bco_alpha:                 # paper: 5, 10, 15, 20 demos (each run takes minutes here)
       max_iterations: 10
       patience: 5
