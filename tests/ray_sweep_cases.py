@@ -144,17 +144,21 @@ def _bco_sweep(project: Path, out: Path) -> subprocess.Popen:
 
 
 def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(project, reference, tmp_path):
-    cells_dir = tmp_path / "cells" / "cartpole"
-    first = _bco_sweep(project, tmp_path)
-    deadline = time.monotonic() + 180
-    while not list(cells_dir.glob("*.json")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    first.send_signal(signal.SIGINT)  # Ctrl-C
-    out, _ = first.communicate(timeout=120)
-    done_before = len(list(cells_dir.glob("*.json")))
+    for attempt in range(5):  # cells take 0.03-0.25 s: Ctrl-C may land after the last one
+        out_dir = tmp_path / f"attempt-{attempt}"
+        cells_dir = out_dir / "cells" / "cartpole"
+        first = _bco_sweep(project, out_dir)
+        deadline = time.monotonic() + 180
+        while not list(cells_dir.glob("*.json")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        first.send_signal(signal.SIGINT)  # Ctrl-C
+        out, _ = first.communicate(timeout=120)
+        done_before = len(list(cells_dir.glob("*.json")))
+        if not (first.returncode == 0 and done_before == CELLS):
+            break
     assert first.returncode == 130, out
     assert 1 <= done_before < CELLS, out
-    second = _bco_sweep(project, tmp_path)
+    second = _bco_sweep(project, out_dir)
     out, _ = second.communicate(timeout=300)
     assert second.returncode == 0, out
     assert f"{CELLS} cells: {done_before} finished, {CELLS - done_before} to run" in out
@@ -165,7 +169,7 @@ def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(project, refer
     plans, _ = plans_and_inputs(project)
     expected = {p.cell: _without_key(reference[p.key]) for p in plans if p.key in reference}
     assert {_cell(row): _without_key(computed(row)) for row in rows.values()} == expected
-    summary = json.loads((tmp_path / "cartpole.json").read_text())["summary"]
+    summary = json.loads((out_dir / "cartpole.json").read_text())["summary"]
     assert sum(s["seeds"] for s in summary) == CELLS
 
 
