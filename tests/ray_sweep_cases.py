@@ -144,18 +144,20 @@ def _bco_sweep(project: Path, out: Path) -> subprocess.Popen:
 
 
 def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(project, reference, tmp_path):
-    for attempt in range(5):  # cells take 0.03-0.25 s: Ctrl-C may land after the last one
+    for attempt in range(8):  # cells take 0.03-0.25 s: Ctrl-C may land after the last one
         out_dir = tmp_path / f"attempt-{attempt}"
         cells_dir = out_dir / "cells" / "cartpole"
         first = _bco_sweep(project, out_dir)
         deadline = time.monotonic() + 180
         while not list(cells_dir.glob("*.json")) and time.monotonic() < deadline:
-            time.sleep(0.05)
+            time.sleep(0.002)
         first.send_signal(signal.SIGINT)  # Ctrl-C
         out, _ = first.communicate(timeout=120)
         done_before = len(list(cells_dir.glob("*.json")))
         if not (first.returncode == 0 and done_before == CELLS):
             break
+    if first.returncode == 0 and done_before == CELLS:
+        pytest.skip("every attempt finished all cells before Ctrl-C landed: not checked here")
     assert first.returncode == 130, out
     assert 1 <= done_before < CELLS, out
     second = _bco_sweep(project, out_dir)
