@@ -455,6 +455,8 @@ stages:
           max_epochs: ${domains.cartpole.policy.max_epochs}
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${domains.cartpole.inverse_model.lr}
           batch_size: ${defaults.inverse_model.batch_size}
@@ -482,6 +484,8 @@ stages:
           max_epochs: ${defaults.policy.max_epochs}
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          weighting: ${domains.mountaincar.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${domains.mountaincar.inverse_model.lr}
           batch_size: ${defaults.inverse_model.batch_size}
@@ -509,6 +513,8 @@ stages:
           max_epochs: ${domains.reacher.policy.max_epochs}
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          weighting: ${domains.reacher.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}
           batch_size: ${defaults.inverse_model.batch_size}
@@ -536,6 +542,8 @@ stages:
           max_epochs: ${defaults.policy.max_epochs}
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          weighting: ${domains.ant.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}
           batch_size: ${domains.ant.inverse_model.batch_size}
@@ -551,7 +559,8 @@ stages:
         ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --idm-lr ${item.inverse_model.lr}
         --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs}
         --refit-patience ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples}
-        --seed ${item.bco_alpha.seed} --out data/${key}/improve --metrics-out data/${key}/metrics/improve.json
+        --seed ${item.bco_alpha.seed} --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}
+        --out data/${key}/improve --metrics-out data/${key}/metrics/improve.json
       deps:
       - data/${key}/exploration.parquet
       - data/${key}/inverse_model.safetensors

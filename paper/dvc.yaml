@@ -361,7 +361,8 @@ stages:
       --policy-patience ${domains.cartpole.policy.patience} --val-fraction ${defaults.policy.val_fraction}
       --idm-lr ${domains.cartpole.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
       --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
+      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
+      ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out ../data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/cartpole/exploration.parquet
@@ -396,8 +397,9 @@ stages:
       ${defaults.policy.max_epochs} --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction}
       --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
       --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out ../data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out ../data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
+      ${domains.mountaincar.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out
+      ../data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out ../data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/mountaincar/exploration.parquet
     - ../data/mountaincar/inverse_model.safetensors
@@ -431,7 +433,8 @@ stages:
       --policy-patience ${domains.reacher.policy.patience} --val-fraction ${defaults.policy.val_fraction}
       --idm-lr ${defaults.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs
       ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples
-      ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
+      ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting ${domains.reacher.policy.weighting}
+      --drop-fraction ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out ../data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/reacher/exploration.parquet
@@ -466,7 +469,8 @@ stages:
       ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --idm-lr ${defaults.inverse_model.lr}
       --idm-batch-size ${domains.ant.inverse_model.batch_size} --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
       --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${domains.ant.bco_alpha.refit_samples}
-      --seed ${defaults.bco_alpha.seed} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
+      --seed ${defaults.bco_alpha.seed} --weighting ${domains.ant.policy.weighting} --drop-fraction
+      ${defaults.policy.drop_fraction} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
       ../data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/ant/exploration.parquet

@@ -95,6 +95,32 @@ def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
     assert result.final_inverse_model.info["metrics"]["train_samples"] == round(1010 * 0.7)
 
 
+def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
+    """Iteration 0 is exactly `behavioral-clone` with the same weighting: BCO(alpha) starts
+    from the pipeline's BCO(0), and a weighting changes the policy it clones."""
+    from bco import seeds
+    from bco.stages.clone import behavioral_clone, sample_weights
+    from bco.stages.infer import infer_demo_actions
+
+    exploration, idm, demos, reference = cartpole_bco0
+    settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2)
+    policies = {}
+    for weighting in ("none", "confidence"):
+        training = ImproveTraining(LINEAR, FAST_TRAIN, REFIT, weighting=weighting)
+        result = improve(
+            exploration, idm, demos, reference=reference, settings=settings,
+            training=training, model_hash=io.model_sha256,
+        )  # fmt: skip
+        policies[weighting] = io.model_sha256(result.bco0_policy)
+    inferred = infer_demo_actions(demos, idm, model_sha256=io.model_sha256(idm), iteration=0)
+    alone, _ = behavioral_clone(
+        demos.env, inferred.obs, inferred.actions, arch=LINEAR, config=FAST_TRAIN,
+        seed=seeds.refit_seed(0, 0), weights=sample_weights(inferred, "confidence"),
+    )  # fmt: skip
+    assert policies["confidence"] == io.model_sha256(alone)
+    assert policies["confidence"] != policies["none"]
+
+
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
     settings = ImproveSettings(alpha=0.01, target_score=0.9, eval_episodes=3)
@@ -176,7 +202,7 @@ def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
     judged = io.read_iterations(out / "iterations.parquet")[-1].evaluation_interactions
     assert m["evaluation_interactions"] == judged > 0
     assert m["total_interactions"] == 1000 + m["post_demo_interactions"] + judged
-    assert m["judge"] == "shared"
+    assert m["judge"] == "shared" and m["weighting"] == "none"
     assert sorted(p.name for p in (out / "inferred").iterdir())[0] == "iteration-000.parquet"
     for name in ("policy_best", "policy_final", "inverse_model_final"):
         io.read_model(out / f"{name}.safetensors")

@@ -90,10 +90,10 @@ def test_keys_cover_the_uncertainty_options_only_where_they_change_the_run(proje
     changed = params.model_copy(deep=True)
     changed.domains["cartpole"].policy.drop_fraction = 0.3  # weighting none: nothing dropped
     assert {c: x.key for c, x in plans(changed).items()} == {c: x.key for c, x in base.items()}
-    changed.domains["cartpole"].policy.weighting = "drop"
+    changed.domains["cartpole"].policy.weighting = "drop"  # BCO(alpha) clones inferred labels too
     for cell, plan in plans(changed).items():
-        assert (plan.key == base[cell].key) == (cell.method != "bco0"), cell
-        if cell.method == "bco0":
+        assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
+        if cell.method != "bc":
             assert plan.settings["policy"]["drop_fraction"] == 0.3
     changed = params.model_copy(deep=True)
     changed.domains["cartpole"].inverse_model.std_head = "input"
@@ -116,6 +116,48 @@ def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypat
     assert sweep_io.code_version() == before
     (fake / "training.py").write_text("# another optimiser\n")
     assert sweep_io.code_version() != before
+
+
+def test_adversarial_modules_key_the_adversarial_cells_only(tmp_path, monkeypatch):
+    """Editing GAIL/GAIfO/FEM's own modules changes their cells' code version, not the others';
+    and none of the BCO and BC cells' modules imports them (else that split would be unsound)."""
+    import subprocess
+    import sys
+
+    import bco
+
+    package = Path(bco.__file__).parent
+    fake = tmp_path / "bco"
+    for rel in ("__init__.py", "training.py", *sweep_io.ADVERSARIAL_ONLY):
+        (fake / rel).parent.mkdir(parents=True, exist_ok=True)
+        (fake / rel).write_text((package / rel).read_text())
+    monkeypatch.setattr(bco, "__file__", str(fake / "__init__.py"))
+    before = sweep_io.code_version(), sweep_io.code_version(adversarial=True)
+    assert before[0] != before[1]
+    (fake / sweep_io.ADVERSARIAL_ONLY[0]).write_text("# a faster generator\n")
+    after = sweep_io.code_version(), sweep_io.code_version(adversarial=True)
+    assert after[0] == before[0] and after[1] != before[1]
+    # What cells.py imports for BCO(0), BC and BCO(alpha) cells (its imports are lazy)
+    used = ["bco.sweeps.cells", "bco.stages.explore", "bco.stages.inverse_model",
+            "bco.stages.clone", "bco.stages.infer", "bco.stages.improve", "bco.baselines.bc",
+            "bco.training", "bco.analysis.audit"]  # fmt: skip
+    forbidden = [f"bco.{m[:-3].replace('/', '.')}" for m in sweep_io.ADVERSARIAL_ONLY]
+    code = f"import sys, {', '.join(used)}; print([m for m in {forbidden!r} if m in sys.modules])"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_adversarial_cells_take_their_own_code_version(project):
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+    study.sweep.domains["cartpole"]["gail"] = [2]
+
+    def plans(**code):
+        return grid.expand(params, study, inputs={"cartpole": "i"}, code="c", **code)
+
+    for plan, other in zip(plans(), plans(adversarial_code="a"), strict=True):
+        assert (plan.key == other.key) == (plan.cell.method != "gail"), plan.cell
+        assert other.code == ("a" if plan.cell.method == "gail" else "c")
 
 
 def test_a_cell_reproduces_the_pipelines_own_run():

@@ -2,16 +2,16 @@
 
 - dvc.yaml, the tool: for every domain of params.yaml, demos, exploration, the inverse model,
   inference and its audit, cloning, evaluation, the BC baseline and BCO(alpha).
-- paper/dvc.yaml, the paper's study: GAIL, GAIfO and FEM for every domain of
-  paper/params.yaml, and the report; it reads the tool's outputs and params.yaml.
+- paper/dvc.yaml, the paper's study: GAIL, GAIfO and FEM for every domain of paper/params.yaml,
+  Table 1's BCO(alpha) grid, and the report; it reads the tool's outputs and params.yaml.
 
 Why generated: a domain's value is written either in its own block or in `defaults:`, and DVC
 can neither fall back from one key to another nor index params by a loop variable. So each
 stage is a `foreach` over the domains whose items hold, per domain, an interpolation of
 exactly the key that is written (`${domains.ant.explore.steps}`, `${defaults.explore.seed}`):
-DVC still reads every value from the params file, and reruns a stage when one changes. Only
-adding or removing a key or a domain needs a regeneration; `bco generate-dvc --check` (run by
-the first stage) refuses a dvc.yaml that is out of date.
+DVC still reads every value from the params file, and reruns a stage when one changes. Only a
+new or removed key or domain needs a regeneration; `bco generate-dvc --check` (the first stage)
+refuses a dvc.yaml that is out of date.
 """
 
 from __future__ import annotations
@@ -87,7 +87,7 @@ class _Folded(str):
 
 
 class _Dumper(yaml.SafeDumper):
-    pass
+    """PyYAML's safe dumper, with folded commands."""
 
 
 _Dumper.add_representer(
@@ -111,9 +111,8 @@ def _curves(paths: tuple[str, ...]) -> list[Any]:
 def _body(stage: Stage) -> dict[str, Any]:
     body: dict[str, Any] = {"cmd": _Folded(stage.cmd)}
     if stage.params:
-        body["params"] = (
-            [{"../params.yaml": list(stage.params)}] if "../" in stage.cmd else list(stage.params)
-        )
+        keys = list(stage.params)
+        body["params"] = [{"../params.yaml": keys}] if "../" in stage.cmd else keys
     for key, value in (
         ("deps", list(stage.deps)),
         ("outs", list(stage.outs)),
@@ -274,6 +273,7 @@ def _improve_cmd(data: str, domain: str, alpha: str, demos: str, run: str, ref: 
         "--refit-max-epochs ${R.bco_alpha.refit_max_epochs}",
         "--refit-patience ${R.bco_alpha.refit_patience}",
         "--refit-samples ${R.bco_alpha.refit_samples} --seed ${R.bco_alpha.seed}",
+        "--weighting ${R.policy.weighting} --drop-fraction ${R.policy.drop_fraction}",
         f"--out {d}/{run} --metrics-out {d}/metrics/{run}.json",
     )
     return template.replace("${R.", f"${{{ref}.")

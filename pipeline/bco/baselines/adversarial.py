@@ -196,14 +196,6 @@ def _concat(parts: list[RewardBatch]) -> RewardBatch:
     )
 
 
-def _concat(parts: list[RewardBatch]) -> RewardBatch:
-    return RewardBatch(
-        np.concatenate([p.obs for p in parts]),
-        np.concatenate([p.actions for p in parts]),
-        np.concatenate([p.next_obs for p in parts]),
-    )
-
-
 @dataclass
 class AdversarialResult:
     """A finished GAIL, GAIfO or FEM run: its metrics file and its learning curve."""

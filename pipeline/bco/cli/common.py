@@ -114,6 +114,16 @@ PatienceOpt = Annotated[int, option(TrainConfig, "patience", min=1, max=MANY)]
 ValOpt = Annotated[
     float, option(TrainConfig, "val_fraction", callback=finite(0, 1, open_low=True, open_high=True))
 ]
+WeightingOpt = Annotated[
+    str,
+    typer.Option(
+        help="How each inferred label counts in cloning: none (the paper's), its confidence, or "
+        "drop the --drop-fraction most uncertain."
+    ),
+]
+DropFractionOpt = Annotated[
+    float, typer.Option(help="Share of labels --weighting drop leaves out.", min=0.0, max=0.99)
+]
 DemoEpisodesOpt = Annotated[
     int, typer.Option(help="Use the first N demo trajectories; 0 = all of them.", min=0, max=MANY)
 ]

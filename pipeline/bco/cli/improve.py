@@ -15,8 +15,10 @@ from bco.cli.common import (
     LEARNING_RATE,
     TRAIN,
     DemoEpisodesOpt,
+    DropFractionOpt,
     ExpertSummaryOpt,
     Training,
+    WeightingOpt,
     WorkersOpt,
     doc,
     finite,
@@ -29,7 +31,8 @@ from bco.cli.common import (
 from bco.cli.ui import info, progress_bar
 from bco.limits import BATCH_MAX, BIG, MANY, SEED_MAX
 from bco.models import ROLE_INVERSE_MODEL
-from bco.stages.improve import ImproveResult, ImproveSettings, ImproveSummary, ImproveTraining
+from bco.stages.clone import DROP_FRACTION, WEIGHTING
+from bco.stages.improve import ImproveResult, ImproveSettings, ImproveTraining
 from bco.types import IterationRecord
 
 S = ImproveSettings
@@ -100,6 +103,8 @@ def improve(
     ] = S.refit_max_epochs,
     refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
     refit_samples: RefitSamplesOpt = 0,
+    weighting: WeightingOpt = WEIGHTING,
+    drop_fraction: DropFractionOpt = DROP_FRACTION,
     workers: WorkersOpt = 0,
     out: RunOpt = None,
     metrics_out: MetricsOpt = None,
@@ -131,11 +136,8 @@ def improve(
         refit_samples=refit_samples or None, seed=training.seed,
     )  # fmt: skip
     val = training.config.val_fraction
-    plan = ImproveTraining(
-        policy_arch=training.arch,
-        policy=training.config,
-        idm=train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val),
-    )
+    idm_refit = train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val)
+    plan = ImproveTraining(training.arch, training.config, idm_refit, weighting, drop_fraction)
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
     outputs = io.Outputs(
         metrics_out,
@@ -149,7 +151,7 @@ def improve(
             on_iteration=lambda row: _report(row, advance),
         )  # fmt: skip
     summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
-    written = _write_run(outputs, result, summary)
+    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(plan)})
     info(
         f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
         f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
@@ -168,15 +170,19 @@ def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:
     )
 
 
-def _write_run(outputs: io.Outputs, result: ImproveResult, summary: ImproveSummary) -> list[Path]:
+def _labels(plan: ImproveTraining) -> dict[str, Any]:
+    """How the inferred labels counted in every iteration's cloning (as policy.json says)."""
+    labels: dict[str, Any] = {"weighting": plan.weighting}
+    if plan.weighting == "drop":
+        labels["drop_fraction"] = plan.drop_fraction
+    return labels
+
+
+def _write_run(outputs: io.Outputs, result: ImproveResult, metrics: dict[str, Any]) -> list[Path]:
     """The metrics, the iteration table for DVC plots and the run folder (iterations, every
     iteration's audit file, the models): all of them, or none."""
     env = result.final_policy.env
-    run_meta = {
-        "alpha": summary.alpha,
-        "demo_episodes": summary.demo_episodes,
-        "stop_reason": summary.stop_reason,
-    }
+    run_meta = {k: metrics[k] for k in ("alpha", "demo_episodes", "stop_reason")}
     with outputs.staged() as (metrics_tmp, plots_tmp, run):
         io.write_iterations(run / layout.ITERATIONS, env, result.rows, run_meta)
         for audit in result.inferred:
@@ -185,6 +191,6 @@ def _write_run(outputs: io.Outputs, result: ImproveResult, summary: ImproveSumma
         io.write_model(run / layout.POLICY_FINAL, result.final_policy)
         io.write_model(run / layout.INVERSE_MODEL_FINAL, result.final_inverse_model)
         io.write_json(plots_tmp, [row.to_dict() for row in result.rows])
-        io.write_json(metrics_tmp, summary.to_dict())
+        io.write_json(metrics_tmp, metrics)
     folder = outputs.folders[0]
     return [folder, outputs.files[0], outputs.files[1]]

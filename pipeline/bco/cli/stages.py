@@ -13,11 +13,13 @@ from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
     DemoEpisodesOpt,
+    DropFractionOpt,
     EnvKwargsOpt,
     EnvOpt,
     ExpertSummaryOpt,
     SeedOpt,
     Training,
+    WeightingOpt,
     WorkersOpt,
     acting_model,
     option,
@@ -174,17 +176,8 @@ def behavioral_clone(
     inferred: Annotated[
         Path, typer.Option(help="Inferred demo actions (the audit file).")
     ] = CARTPOLE / layout.INFERRED,
-    weighting: Annotated[
-        str,
-        typer.Option(
-            help="How each transition counts: none (the paper's), its confidence, or drop the "
-            "--drop-fraction most uncertain."
-        ),
-    ] = WEIGHTING,
-    drop_fraction: Annotated[
-        float,
-        typer.Option(help="Share of transitions --weighting drop leaves out.", min=0.0, max=0.99),
-    ] = DROP_FRACTION,
+    weighting: WeightingOpt = WEIGHTING,
+    drop_fraction: DropFractionOpt = DROP_FRACTION,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
     ] = None,

@@ -124,8 +124,10 @@ def _plan(
         inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
     code = store_io.code_version()
     plans = grid.expand(
-        checked, studied, inputs=digests, code=code, domains=domains, methods=methods, seeds=seeds
-    )
+        checked, studied, inputs=digests, code=code,
+        adversarial_code=store_io.code_version(adversarial=True), domains=domains,
+        methods=methods, seeds=seeds,
+    )  # fmt: skip
     return plans, inputs, code
 
 
@@ -164,7 +166,7 @@ def _run(
     info(f"Ray: {int(resources.get('CPU', 0))} CPUs on {len(_nodes())} nodes")
 
     def save(plan: CellPlan, row: dict[str, Any]) -> None:
-        store.save(plan.cell.domain, plan.key, row, plan.settings)
+        store.save(plan.cell.domain, plan.key, row, plan.settings, plan.code)
         rows[plan.key] = row
 
     started = time.perf_counter()

@@ -25,15 +25,22 @@ CELLS = "cells"
 _NOT_COMPUTING = ("cli/", "io/", "analysis/report.py", "analysis/plots.py", "analysis/sweeps.py",
                   "pipelines.py", "config.py", "errors.py", "layout.py", "limits.py", "methods.py",
                   "sweeps/__init__.py", "sweeps/driver.py", "sweeps/grid.py")  # fmt: skip
+# Modules only GAIL, GAIfO and FEM cells import (tests/test_sweep.py checks that the others do
+# not): they are in the adversarial cells' code version only, so speeding up the adversarial
+# loop does not invalidate every BCO and BC cell.
+ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/rewards.py")
 _PACKAGES = ("torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "sb3-contrib")
 
 
-def code_version() -> str:
-    """Digest of the package source that computes results, and of the numerical packages."""
+def code_version(adversarial: bool = False) -> str:
+    """Digest of the package source that computes results, and of the numerical packages;
+    with `adversarial`, the version of GAIL, GAIfO and FEM cells (their own modules too)."""
     root = Path(bco.__file__).parent
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(root).as_posix()
+        if rel.startswith(ADVERSARIAL_ONLY) and not adversarial:
+            continue
         if not rel.startswith(_NOT_COMPUTING):
             h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     versions = {p: importlib.metadata.version(p) for p in _PACKAGES}
@@ -75,8 +82,11 @@ class CellStore:
                 out[key] = read_json(path, "sweep cell")["row"]
         return out
 
-    def save(self, domain: str, key: str, row: dict[str, Any], settings: dict[str, Any]) -> None:
-        record = {"row": row, "settings": settings, "code_version": self.code}
+    def save(
+        self, domain: str, key: str, row: dict[str, Any], settings: dict[str, Any], code: str = ""
+    ) -> None:
+        """Store a finished cell; `code` is the code version in its key (default the store's)."""
+        record = {"row": row, "settings": settings, "code_version": code or self.code}
         write_json(self.path(domain, key), record)
 
 

@@ -22,7 +22,7 @@ from bco import seeds
 from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
 from bco.rollout import ContinuingRollout
-from bco.stages.clone import behavioral_clone
+from bco.stages.clone import DROP_FRACTION, WEIGHTING, behavioral_clone, sample_weights
 from bco.stages.evaluate import EvaluateSettings, evaluate
 from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
@@ -126,11 +126,17 @@ class ImproveTraining:
 
     `policy` trains iteration 0's policy from scratch; refits (the inverse model with `idm`'s
     learning rate and batch size, and the policy) stop by the settings' refit epochs and patience.
+    Every iteration's cloning weights the inferred labels as `behavioral-clone` does
+    (`bco.stages.clone.sample_weights`), so iteration 0 is the pipeline's BCO(0).
     """
 
     policy_arch: Architecture
     policy: TrainConfig
     idm: TrainConfig
+    weighting: str = WEIGHTING
+    """How each inferred label counts in cloning: none (the paper's), confidence or drop."""
+    drop_fraction: float = DROP_FRACTION
+    """The share of least certain labels `drop` leaves out."""
 
 
 @dataclass
@@ -236,6 +242,7 @@ def _iterate(
         demos.env, inferred.obs, inferred.actions, arch=training.policy_arch,
         config=training.policy if loop.policy is None else policy_refit,
         seed=seeds.refit_seed(settings.seed, iteration), init=loop.policy,
+        weights=sample_weights(inferred, training.weighting, training.drop_fraction),
     )  # fmt: skip
     judging = EvaluateSettings(settings.eval_episodes, settings.judging_seed(iteration))
     returns, judged = evaluate(loop.policy, judging, reference, workers=workers)

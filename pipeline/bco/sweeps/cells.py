@@ -113,7 +113,7 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
     score = score_inferred_actions(inferred, inputs.true_actions)
     p = s["policy"]
     arch, config = _train(p)
-    weights = sample_weights(inferred, p.get("weighting", "none"), p.get("drop_fraction", 0.1))
+    weights = sample_weights(inferred, *_weighting(p))
     policy, _ = behavioral_clone(
         demos.env, inferred.obs, inferred.actions, arch=arch, config=config, seed=p["seed"],
         weights=weights,
@@ -127,6 +127,13 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
         "post_demo_interactions": 0,
         **{f"inference_{k}": v for k, v in quality.items()},
     }
+
+
+def _weighting(policy: dict[str, Any]) -> tuple[str, float]:
+    """The cloning's weighting and drop fraction; a cell's settings leave out the paper's."""
+    from bco.stages.clone import DROP_FRACTION, WEIGHTING
+
+    return policy.get("weighting", WEIGHTING), policy.get("drop_fraction", DROP_FRACTION)
 
 
 def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]:
@@ -161,7 +168,9 @@ def _bco_alpha(
         _train(s["inverse_model"])[1], max_epochs=a["refit_max_epochs"],
         patience=a["refit_patience"], val_fraction=s["policy"]["val_fraction"],
     )  # fmt: skip
-    plan = ImproveTraining(policy_arch=arch, policy=policy, idm=idm)
+    weighting, drop_fraction = _weighting(s["policy"])
+    plan = ImproveTraining(policy_arch=arch, policy=policy, idm=idm, weighting=weighting,
+                           drop_fraction=drop_fraction)  # fmt: skip
     result = improve(
         pre.transitions, pre.inverse_model, demos, reference=inputs.reference,
         settings=settings, training=plan, model_hash=model_hash, workers=1,

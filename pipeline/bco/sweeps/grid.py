@@ -60,6 +60,8 @@ class CellPlan:
     key: str
     pre_demo_key: str | None
     """Key of the pre-demonstration work it shares with other cells (BCO(0), BCO(alpha))."""
+    code: str = ""
+    """The code version in its key."""
 
 
 def digest(value: Any) -> str:
@@ -97,15 +99,15 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     """Remove options that do not change what the cell computes: the paper's own choices (so
     cells finished before an option existed keep their keys), the drop fraction of a cloning
     that drops nothing, and the inferred labels' weighting where no labels are inferred (BC
-    clones the true actions; BCO(alpha)'s cloning does not weight). A BCO(alpha) cell runs at
-    its own alpha, not at the tool's `bco_alpha.alpha`."""
+    clones the true actions). A BCO(alpha) cell runs at its own alpha, not at the tool's
+    `bco_alpha.alpha`."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
     inverse_model, policy = settings.get("inverse_model"), settings.get("policy")
     if inverse_model is not None and inverse_model.get("std_head") == "fixed":
         del inverse_model["std_head"]
     if policy is not None:
-        if method != BCO0 or policy.get("weighting") == "none":
+        if method not in (BCO0, BCO_ALPHA) or policy.get("weighting") == "none":
             policy.pop("weighting", None)
         if "weighting" not in policy or policy["weighting"] != "drop":
             policy.pop("drop_fraction", None)
@@ -117,12 +119,15 @@ def expand(
     *,
     inputs: dict[str, str],
     code: str,
+    adversarial_code: str | None = None,
     domains: list[str] | None = None,
     methods: list[str] | None = None,
     seeds: int | None = None,
 ) -> list[CellPlan]:
     """The sweep's cells in a fixed order; `inputs` maps each domain to the digest of its input
-    files (demos, withheld actions, expert summary), `code` is the code version."""
+    files (demos, withheld actions, expert summary), `code` is the code version, and
+    `adversarial_code` (default `code`) that of GAIL, GAIfO and FEM cells, which run modules
+    the other cells never import."""
     sweep = study.sweep
     if sweep is None:
         raise BcoError("the study params have no `sweep:` block (see paper/params.yaml)")
@@ -142,7 +147,10 @@ def expand(
                 for demos in counts:
                     for seed in range(seeds if seeds is not None else sweep.seeds):
                         cell = Cell(domain, method, demos, seed, alpha)
-                        plans.append(plan_cell(cell, base, inputs[domain], code))
+                        version = code
+                        if method in ADVERSARIAL and adversarial_code is not None:
+                            version = adversarial_code
+                        plans.append(plan_cell(cell, base, inputs[domain], version))
     return plans
 
 
@@ -153,4 +161,4 @@ def plan_cell(cell: Cell, base: dict[str, Any], inputs: str, code: str) -> CellP
     if cell.method in (BCO0, BCO_ALPHA):
         shared = {s: settings[s] for s in ("env_id", "env_kwargs", *PRE_DEMO_SECTIONS)}
         pre = digest({"pre_demo": shared, "code": code})
-    return CellPlan(cell, settings, key, pre)
+    return CellPlan(cell, settings, key, pre, code)
