@@ -133,46 +133,53 @@ def test_a_worker_killed_mid_cell_is_rerun_and_the_sweep_completes(
     assert all(f.plan.cell.domain == "broken" for f in outcome.failures)
 
 
+@pytest.fixture(scope="module")
+def slow_project(tmp_path_factory) -> Path:
+    return make_project(tmp_path_factory.mktemp("slow"), slow=True)
+
+
 def _bco_sweep(project: Path, out: Path) -> subprocess.Popen:
     args = ["--params", str(project / "params.yaml"), "--study",
             str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
-            "--out", str(out), "--num-cpus", "1", "--domains", "cartpole"]  # fmt: skip
+            "--out", str(out), "--num-cpus", "1"]  # fmt: skip
     return subprocess.Popen(
         [sys.executable, "-m", "bco", "sweep", *args],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
 
 
-def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(project, reference, tmp_path):
-    for attempt in range(8):  # cells take 0.03-0.25 s: Ctrl-C may land after the last one
-        out_dir = tmp_path / f"attempt-{attempt}"
-        cells_dir = out_dir / "cells" / "cartpole"
-        first = _bco_sweep(project, out_dir)
-        deadline = time.monotonic() + 180
-        while not list(cells_dir.glob("*.json")) and time.monotonic() < deadline:
-            time.sleep(0.002)
-        first.send_signal(signal.SIGINT)  # Ctrl-C
-        out, _ = first.communicate(timeout=120)
-        done_before = len(list(cells_dir.glob("*.json")))
-        if not (first.returncode == 0 and done_before == CELLS):
-            break
-    if first.returncode == 0 and done_before == CELLS:
-        pytest.skip("every attempt finished all cells before Ctrl-C landed: not checked here")
+def test_an_interrupted_sweep_resumes_with_only_the_missing_cells(
+    slow_project, reference, tmp_path
+):
+    """Ctrl-C once the first cell is stored: the `slow` domain's cells (seconds each, against
+    a tenth of a second for a cartpole cell) are still to run, so the sweep is interrupted
+    for certain; the rerun runs only the missing cells and gives the uninterrupted numbers."""
+    total = CELLS + 2  # the slow domain's BC cells, one per seed
+    stored = tmp_path / "cells"
+    first = _bco_sweep(slow_project, tmp_path)
+    deadline = time.monotonic() + 180
+    while not list(stored.glob("*/*.json")) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    first.send_signal(signal.SIGINT)  # Ctrl-C
+    out, _ = first.communicate(timeout=120)
+    done_before = len(list(stored.glob("*/*.json")))
     assert first.returncode == 130, out
-    assert 1 <= done_before < CELLS, out
-    second = _bco_sweep(project, out_dir)
+    assert 1 <= done_before < total, out
+    second = _bco_sweep(slow_project, tmp_path)
     out, _ = second.communicate(timeout=300)
     assert second.returncode == 0, out
-    assert f"{CELLS} cells: {done_before} finished, {CELLS - done_before} to run" in out
-    assert f"{CELLS - done_before} cells finished, 0 failed in " in out
-    rows = {p.stem: json.loads(p.read_text())["row"] for p in cells_dir.glob("*.json")}
-    assert len(rows) == CELLS and all(row["cell"] == key for key, row in rows.items())
+    assert f"{total} cells: {done_before} finished, {total - done_before} to run" in out
+    assert f"{total - done_before} cells finished, 0 failed in " in out
+    rows = {p.stem: json.loads(p.read_text())["row"] for p in stored.glob("*/*.json")}
+    assert len(rows) == total and all(row["cell"] == key for key, row in rows.items())
     # The command keys cells by the real code version, the reference by a test one.
-    plans, _ = plans_and_inputs(project)
+    plans, _ = plans_and_inputs(slow_project)
     expected = {p.cell: _without_key(reference[p.key]) for p in plans if p.key in reference}
-    assert {_cell(row): _without_key(computed(row)) for row in rows.values()} == expected
-    summary = json.loads((out_dir / "cartpole.json").read_text())["summary"]
-    assert sum(s["seeds"] for s in summary) == CELLS
+    assert len(expected) == CELLS  # the cartpole cells: the same settings as `project`'s
+    got = {_cell(row): _without_key(computed(row)) for row in rows.values()}
+    assert {c: r for c, r in got.items() if c.domain == "cartpole"} == expected
+    summary = json.loads((tmp_path / "slow.json").read_text())["summary"]
+    assert sum(s["seeds"] for s in summary) == 2
 
 
 def _without_key(row):

@@ -23,10 +23,16 @@ CELLS = 2 * 2 + 2 + 2  # seeds x (bco0 demo counts + bc + bco_alpha at one alpha
 VOLATILE = ("seconds", "attempts", "node")  # how a cell ran, not what it computed
 
 
-def make_project(root: Path, *, broken: bool = False) -> Path:
+SLOW_EPOCHS = 4000
+"""The `slow` domain's BC cells train this many epochs: seconds, where a cartpole cell takes
+a tenth of one, so a Ctrl-C sent once the first cell is stored lands before the sweep ends."""
+
+
+def make_project(root: Path, *, broken: bool = False, slow: bool = False) -> Path:
     """params.yaml, paper/params.yaml with a sweep, demos and expert summaries under root.
     `broken` adds a domain whose explorer runs another CartPole variant (env kwargs) than
-    its demos were recorded in: its BCO(0) cells must fail, one line each."""
+    its demos were recorded in: its BCO(0) cells must fail, one line each. `slow` adds a
+    domain of BC cells that take seconds each (`SLOW_EPOCHS`)."""
     domains = {"cartpole": copy.deepcopy(TINY["cartpole"])}
     domains["cartpole"]["demos"]["episodes"] = 2
     sweep: dict[str, Any] = {"seeds": 2, "domains": {"cartpole": GRID}}
@@ -34,6 +40,10 @@ def make_project(root: Path, *, broken: bool = False) -> Path:
         domains["broken"] = {**copy.deepcopy(TINY["cartpole"]),
                              "env_kwargs": {"sutton_barto_reward": True}}  # fmt: skip
         sweep["domains"]["broken"] = {"bco0": [1]}
+    if slow:
+        domains["slow"] = copy.deepcopy(domains["cartpole"])
+        domains["slow"]["policy"].update(max_epochs=SLOW_EPOCHS, patience=SLOW_EPOCHS)
+        sweep["domains"]["slow"] = {"bc": [2]}
     params = {"bco_alpha": {"alphas": [0.01]}, "domains": domains}
     study = {**copy.deepcopy(STUDY), "sweep": sweep}
     (root / "paper").mkdir(parents=True, exist_ok=True)

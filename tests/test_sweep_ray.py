@@ -33,6 +33,4 @@ def test_sweeps_on_ray_clusters():
     r = subprocess.run(_command(), cwd=REPO, capture_output=True, text=True, timeout=900)
     tail = (r.stdout + r.stderr)[-6000:]
     assert r.returncode == 0, tail
-    # The Ctrl-C case skips (saying so) where every cell finishes before the signal lands.
-    ctrl_c_skipped = "2 passed, 1 skipped" in r.stdout and "before Ctrl-C landed" in r.stdout
-    assert re.search(r"\b3 passed\b", r.stdout) or ctrl_c_skipped, tail
+    assert re.search(r"\b3 passed\b", r.stdout) and "skipped" not in r.stdout, tail
