@@ -25,10 +25,11 @@ CELLS = "cells"
 _NOT_COMPUTING = ("cli/", "io/", "analysis/report.py", "analysis/plots.py", "analysis/sweeps.py",
                   "pipelines.py", "config.py", "errors.py", "layout.py", "limits.py", "methods.py",
                   "sweeps/__init__.py", "sweeps/driver.py", "sweeps/grid.py")  # fmt: skip
-# Modules only GAIL, GAIfO and FEM cells import (tests/test_sweep.py checks that the others do
-# not): they are in the adversarial cells' code version only, so speeding up the adversarial
-# loop does not invalidate every BCO and BC cell.
-ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/rewards.py")
+# Of the cells, only GAIL, GAIfO and FEM import these (tests/test_sweep.py checks that the
+# others do not; the experts' code reaches BCO cells only through the demos, whose files key
+# them): they are in the adversarial cells' code version alone, so work on the generator or
+# the adversarial loop does not invalidate every BCO and BC cell.
+ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/rewards.py", "experts.py")
 _PACKAGES = ("torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "sb3-contrib")
 
 
