@@ -278,6 +278,33 @@ def test_dry_run_lists_what_is_left_to_run(cli, project, tmp_path):
     assert len(listed) == CELLS - 1 and plans[0].cell.label not in listed
 
 
+def test_prune_deletes_only_cells_the_grid_no_longer_has_and_only_when_complete(
+    cli, project, tmp_path
+):
+    plans, _ = plans_and_inputs(project, code=sweep_io.code_version())
+    store = sweep_io.CellStore(tmp_path)
+    for plan in plans[1:]:
+        row = {**dataclasses.asdict(plan.cell), "normalized_score": 1.0, "cell": plan.key}
+        store.save(plan.cell.domain, plan.key, row, plan.settings)
+    for key in ("0" * 64, "1" * 64):  # cells of an earlier code version, say
+        store.save("cartpole", key, {"normalized_score": 0.0}, {})
+    common = ("sweep", "--params", str(project / "params.yaml"), "--study",
+              str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
+              "--out", str(tmp_path), "--prune")  # fmt: skip
+    r = cli(*common, "--dry-run")
+    assert r.code == 0 and "2 stored cells are not in the grid" in r.err, r.err
+    assert len(list(store.folder.glob("*/*.json"))) == CELLS + 1  # nothing deleted
+    r = cli(*common, "--domains", "cartpole")
+    assert r.code == 2 and "--prune keeps the whole grid's cells" in r.err
+    plan = plans[0]  # the grid complete: nothing left to run, so no Ray needed
+    store.save(plan.cell.domain, plan.key,
+               {**dataclasses.asdict(plan.cell), "normalized_score": 1.0, "cell": plan.key},
+               plan.settings)  # fmt: skip
+    r = cli(*common)
+    assert r.code == 0 and "deleted 2 stored cells" in r.err, r.err
+    assert sorted(p.stem for p in store.folder.glob("*/*.json")) == sorted(p.key for p in plans)
+
+
 def test_an_address_without_a_cluster_is_refused_in_one_line(cli, project, tmp_path):
     """Ray itself retries for minutes; the sweep says at once, and writes nothing."""
     r = cli("sweep", "--params", str(project / "params.yaml"), "--study",

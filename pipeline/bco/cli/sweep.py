@@ -60,6 +60,13 @@ def sweep(
         Path, typer.Option(help="Each cell's scratch folder goes under this (on its node).")
     ] = SCRATCH,
     dry_run: Annotated[bool, typer.Option(help="Print the plan, run nothing.")] = False,
+    prune: Annotated[
+        bool,
+        typer.Option(
+            help="After a complete sweep, delete the stored cells the grid no longer has (other "
+            "code, settings or inputs); with --dry-run, count them. Whole grid only."
+        ),
+    ] = False,
 ) -> None:
     """Run the study's seed sweeps: every cell of the grid in paper/params.yaml `sweep:`
     (domain x method x demo count x alpha x seed) as a Ray task.
@@ -77,14 +84,19 @@ def sweep(
         from bco.sweeps.driver import check_address
 
         check_address(address)  # before reading the inputs and planning
+    if prune and (domains or methods or seeds):
+        raise BcoError("--prune keeps the whole grid's cells: drop --domains, --methods, --seeds")
     plans, inputs, code = _plan(params, study, data, _names(domains), _names(methods), seeds)
     store = CellStore(out, code)
     finished = store.finished([(p.cell.domain, p.key) for p in plans])
     todo = [p for p in plans if p.key not in finished]
     info(f"{len(plans)} cells: {len(finished)} finished, {len(todo)} to run")
+    stale = store.stale({p.key for p in plans}) if prune else []
     if dry_run:
         for plan in todo:
             typer.echo(plan.cell.label)
+        if prune:
+            info(f"{len(stale)} stored cells are not in the grid: --prune would delete them")
         return
     rows = dict(finished)
     try:
@@ -93,6 +105,10 @@ def sweep(
                  retries=retries, scratch=scratch)  # fmt: skip
     finally:
         wrote(*_write_sweeps(out, plans, rows))
+    for path in stale:  # reached only when every cell finished
+        path.unlink()
+    if prune:
+        info(f"deleted {len(stale)} stored cells the grid no longer has")
 
 
 def _plan(

@@ -90,6 +90,11 @@ class CellStore:
         record = {"row": row, "settings": settings, "code_version": code or self.code}
         write_json(self.path(domain, key), record)
 
+    def stale(self, keys: set[str]) -> list[Path]:
+        """Stored cells whose key is none of `keys` (another code version, settings or
+        inputs, or a cell the grid no longer has): they can never be read again."""
+        return sorted(p for p in self.folder.glob("*/*.json") if p.stem not in keys)
+
 
 def domain_sweep_file(sweeps: Path, domain: str) -> Path:
     return sweeps / f"{domain}.json"
