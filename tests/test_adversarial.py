@@ -169,3 +169,36 @@ def test_batched_relabelling_normalises_rewards_as_vecnormalize_does():
     second = relabel._normalized(rewards[120:], dones[120:])
     np.testing.assert_array_equal(np.concatenate([first, second]), np.array(reference))
     assert theirs.norm_reward is False  # VecNormalize itself now only normalises observations
+
+
+@pytest.mark.parametrize(
+    ("env_id", "activation"),
+    [("Reacher-v5", "relu"), ("Reacher-v5", "tanh"), ("CartPole-v1", "tanh")],
+)
+def test_the_generators_fisher_product_is_sb3_contribs_hessian_vector_product(env_id, activation):
+    """The closed-form Fisher-vector product (continuous actions; ReLU and tanh MLPs) and the
+    fallback (discrete) give sb3-contrib's own product, on the policy of every update."""
+    import torch
+    from sb3_contrib import TRPO
+
+    from bco.baselines.generator import fisher_trpo
+    from bco.experts import build_trpo
+
+    hyper = {"policy": "MlpPolicy", "n_envs": 2, "n_steps": 64, "batch_size": 64,
+             "normalize": True, "policy_kwargs": {"log_std_init": -1, "activation_fn": activation,
+             "net_arch": {"pi": [32, 32], "vf": [32]}}}  # fmt: skip
+    algo, _ = build_trpo(EnvSpec(env_id), hyper, seed=0, algo_class=fisher_trpo())
+    errors: list[float] = []
+
+    def both(params, grad_kl, vector, retain_graph=True):
+        theirs = TRPO.hessian_vector_product(algo, params, grad_kl, vector, retain_graph=True)
+        ours = type(algo).hessian_vector_product(algo, params, grad_kl, vector, retain_graph)
+        errors.append(float((ours - theirs).abs().max() / theirs.abs().max()))
+        return theirs
+
+    algo.hessian_vector_product = both
+    torch.manual_seed(0)
+    algo.learn(total_timesteps=3 * 128)
+    assert algo._fisher.applies() == (env_id == "Reacher-v5")
+    assert len(errors) >= 3 * 2  # every update: at least one CG step and the step size
+    assert max(errors) < 1e-5, max(errors)

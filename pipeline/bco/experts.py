@@ -139,12 +139,17 @@ def _training_callback(
 
 
 def build_trpo(
-    spec: EnvSpec, hyperparams: dict[str, Any], seed: int, wrap: Any = None
+    spec: EnvSpec,
+    hyperparams: dict[str, Any],
+    seed: int,
+    wrap: Any = None,
+    algo_class: type | None = None,
 ) -> tuple[Any, Any]:
     """TRPO on vectorised envs as an rl-zoo3 block describes it; returns (algo, VecNormalize|None).
 
     `wrap`, if given, wraps the raw vectorised env before normalisation (the adversarial
-    baselines put their learned reward there, so that it sees unnormalised observations).
+    baselines put their learned reward there, so that it sees unnormalised observations);
+    `algo_class` replaces sb3-contrib's TRPO by a subclass (the baselines' generator).
     """
     import torch
     from sb3_contrib import TRPO
@@ -162,7 +167,8 @@ def build_trpo(
     kwargs = {k: v for k, v in hyperparams.items() if k not in ZOO_KEYS}
     if "policy_kwargs" in hyperparams:
         kwargs["policy_kwargs"] = _policy_kwargs(hyperparams["policy_kwargs"])
-    algo = TRPO(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
+    trpo = algo_class or TRPO
+    algo = trpo(hyperparams.get("policy", "MlpPolicy"), venv, seed=seed, verbose=0, **kwargs)
     return algo, vecnorm
 
 

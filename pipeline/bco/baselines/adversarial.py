@@ -21,6 +21,7 @@ import numpy as np
 
 from bco import methods, seeds
 from bco.baselines.bc import true_action_pairs
+from bco.baselines.generator import fisher_trpo
 from bco.baselines.rewards import (
     STATE_ACTION,
     STATE_TRANSITION,
@@ -282,7 +283,9 @@ def train_adversarial(
     record: list[RewardBatch] = []
     dones: list[np.ndarray] = []
     wrapper = _recording_wrapper(record, dones)
-    algo, vecnorm = build_trpo(info.spec, hyperparams, settings.seed, wrap=wrapper)
+    algo, vecnorm = build_trpo(
+        info.spec, hyperparams, settings.seed, wrap=wrapper, algo_class=fisher_trpo()
+    )
     relabel = _Relabel(reward_model, vecnorm)
     curve = _LearningCurve(algo, vecnorm, info, settings, reference, log)
 

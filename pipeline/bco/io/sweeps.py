@@ -29,7 +29,8 @@ _NOT_COMPUTING = ("cli/", "io/", "analysis/report.py", "analysis/plots.py", "ana
 # others do not; the experts' code reaches BCO cells only through the demos, whose files key
 # them): they are in the adversarial cells' code version alone, so work on the generator or
 # the adversarial loop does not invalidate every BCO and BC cell.
-ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/rewards.py", "experts.py")
+ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/generator.py", "baselines/rewards.py",
+                    "experts.py")  # fmt: skip
 _PACKAGES = ("torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "sb3-contrib")
 
 
