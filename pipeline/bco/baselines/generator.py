@@ -77,20 +77,22 @@ class FisherProduct:
     """F v (plus TRPO's damping) for the current update's policy and rollout."""
 
     def __init__(self, algo: Any) -> None:
+        from stable_baselines3.common.distributions import DiagGaussianDistribution
+
         self.algo = algo
         self._update: Any = None  # the grad_kl tensor of the update the activations are for
+        policy = algo.policy
+        # Fixed once the model is set up, so decided here rather than at every product
+        exact = (
+            isinstance(policy.action_dist, DiagGaussianDistribution)
+            and not policy.use_sde
+            and algo.sub_sampling_factor == 1
+        )
+        self.layers = _mlp_layers(policy) if exact else None
 
     def applies(self) -> bool:
         """A diagonal Gaussian with a state-independent std, an MLP mean, the whole rollout."""
-        from stable_baselines3.common.distributions import DiagGaussianDistribution
-
-        policy = self.algo.policy
-        return (
-            isinstance(policy.action_dist, DiagGaussianDistribution)
-            and not policy.use_sde
-            and self.algo.sub_sampling_factor == 1
-            and _mlp_layers(policy) is not None
-        )
+        return self.layers is not None
 
     def __call__(self, params: list[Any], grad_kl: Any, vector: Any) -> Any:
         import torch
@@ -124,12 +126,12 @@ class FisherProduct:
         import torch
 
         policy = self.algo.policy
-        layers = _mlp_layers(policy)
+        layers = self.layers
         assert layers is not None
         position = {id(p): i for i, p in enumerate(params)}
         if len(params) != 2 * len(layers) + 1 or id(policy.log_std) not in position:
             raise RuntimeError("TRPO's actor parameters are not the MlpPolicy's mean and log std")
-        self.layers, self.log_std_at = layers, position[id(policy.log_std)]
+        self.log_std_at = position[id(policy.log_std)]
         self.at = [(position[id(lin.weight)], position[id(lin.bias)]) for lin, _ in layers]
         self.sizes = [p.numel() for p in params]
         self.shapes = [p.shape for p in params]
