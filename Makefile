@@ -3,15 +3,16 @@
 #   make test    run the test suite
 #   make study   also the paper's study (dvc repro -P: GAIL, GAIfO, FEM, the report)
 #   make sweep   the study's seed sweeps on Ray (bco sweep)
+#   make lock    re-resolve requirements.lock from pyproject.toml (newest versions it allows)
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.bco-installed
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup repro study sweep test lint bench
+.PHONY: setup repro study sweep test lint bench lock
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml scripts/setup.sh
+$(STAMP): pyproject.toml requirements.lock scripts/setup.sh
 	bash scripts/setup.sh $(VENV)
 	touch $@
 
@@ -24,7 +25,7 @@ study: $(STAMP)
 # The seed sweeps of paper/params.yaml `sweep:` on Ray (resumable). Ray's servers run in a
 # network namespace of their own here (root): only loopback may be reached on these machines.
 sweep: $(STAMP)
-	dvc repro $(foreach d,cartpole mountaincar reacher,demos@$(d))
+	dvc repro $(foreach d,cartpole mountaincar reacher ant,demos@$(d))
 	unshare -n sh -c 'ip link set lo up; exec bco sweep'
 
 test: $(STAMP)
@@ -33,3 +34,9 @@ test: $(STAMP)
 lint: $(STAMP)
 	ruff check pipeline tests scripts
 	ruff format --check pipeline tests scripts
+
+# The lock is platform-specific (Linux x86-64, Python 3.11); torch is installed apart (setup.sh).
+lock: $(STAMP)
+	pip-compile --upgrade --quiet --extra dev --generate-hashes --strip-extras \
+	  --unsafe-package torch --no-emit-find-links --no-emit-index-url \
+	  --output-file requirements.lock pyproject.toml

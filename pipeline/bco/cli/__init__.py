@@ -13,11 +13,6 @@ import sys
 import click
 import typer
 
-try:  # typer >= 0.26 vendors click and raises its own copies of click's exceptions
-    from typer._click import exceptions as typer_click
-except ImportError:  # pragma: no cover - older typer: plain click
-    typer_click = click.exceptions  # type: ignore[assignment]
-
 # The command modules register their commands on the app when imported, in this order.
 from bco import io
 from bco.cli import (  # noqa: F401
@@ -36,21 +31,25 @@ from bco.errors import BcoError
 __all__ = ["app", "main"]
 
 
-# typer 0.29 raises the exceptions of its own vendored click; plain click's are caught too,
-# for other typer releases and for click code typer calls.
-_USAGE_ERRORS = (typer_click.UsageError, click.exceptions.UsageError)
-_CLICK_ERRORS = (typer_click.ClickException, click.exceptions.ClickException)
-_ABORT = getattr(typer_click, "Abort", click.exceptions.Abort)
+# typer 0.29 raises the exceptions of its own vendored click, whose public base is
+# typer.TyperException; a usage error is one that carries the command's context. Plain click's
+# are caught too, for click code typer calls.
+_ABORT = (click.exceptions.Abort, typer.Abort, KeyboardInterrupt)
 
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def _usage_line(exc: typer_click.UsageError | click.exceptions.UsageError) -> str:
+def _is_usage_error(exc: Exception) -> bool:
+    return isinstance(exc, click.exceptions.UsageError) or hasattr(exc, "ctx")
+
+
+def _usage_line(exc: Exception) -> str:
     """`error: <what is wrong> (see 'bco <command> --help')`."""
-    command = exc.ctx.command_path if exc.ctx is not None else "bco"
-    return f"error: {_one_line(exc.format_message())} (see '{command} --help')"
+    ctx = getattr(exc, "ctx", None)
+    command = ctx.command_path if ctx is not None else "bco"
+    return f"error: {_one_line(exc.format_message())} (see '{command} --help')"  # type: ignore[attr-defined]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -68,12 +67,14 @@ def main(argv: list[str] | None = None) -> None:
         if os.environ.get("BCO_DEBUG"):
             raise
         _fail(f"error: {_one_line(str(exc))}")
-    except typer_click.NoArgsIsHelpError as exc:
-        typer.echo(exc.ctx.get_help() if exc.ctx is not None else exc.format_message())
-        sys.exit(0)
-    except _USAGE_ERRORS as exc:
-        _fail(_usage_line(exc))
-    except _CLICK_ERRORS as exc:
+    except (typer.TyperException, click.exceptions.ClickException) as exc:
+        # A group called bare ("bco demos") asks for its help: print it, as --help does.
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            ctx = getattr(exc, "ctx", None)
+            typer.echo(ctx.get_help() if ctx is not None else exc.format_message())
+            sys.exit(0)
+        if _is_usage_error(exc):
+            _fail(_usage_line(exc))
         _fail(f"error: {_one_line(exc.format_message())}", exc.exit_code or 2)
     except MemoryError:
         _fail("error: out of memory; use fewer steps, episodes or smaller models")
@@ -82,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
             raise
         where = f"{exc.filename}: " if exc.filename else ""
         _fail(f"error: {where}{exc.strerror or exc}")
-    except (click.exceptions.Abort, _ABORT, KeyboardInterrupt):
+    except _ABORT:
         typer.echo("aborted", err=True)
         sys.exit(130)
 
