@@ -83,6 +83,42 @@ def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bc
         ImproveSettings(judge="best")
 
 
+def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
+    cartpole_bco0, monkeypatch
+):
+    """Every random stream of BCO(alpha) derives from its seed: two seeds differ in their
+    post-demonstration resets and judging episodes (so a sweep's seeds are independent), and
+    seed 0 keeps the offsets the pipeline's run has always used."""
+    from bco import seeds
+    from bco.stages import improve as module
+
+    exploration, idm, demos, reference = cartpole_bco0
+    real_evaluate, judged, interacted = module.evaluate, {}, {}
+
+    def judging(policy, settings, ref, workers=1):
+        judged.setdefault(seed, []).append(settings.seed)
+        return real_evaluate(policy, settings, ref, workers=workers)
+
+    class Recording(ContinuingRollout):
+        def run(self, model, steps, label, deterministic=False):
+            out = super().run(model, steps, label, deterministic)
+            interacted[seed] = (self.seed, out.obs)
+            return out
+
+    monkeypatch.setattr(module, "evaluate", judging)
+    monkeypatch.setattr(module, "ContinuingRollout", Recording)
+    for seed in (0, 1):
+        settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2, seed=seed)
+        improve(
+            exploration, idm, demos, reference=reference, settings=settings,
+            training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+        )  # fmt: skip
+    assert interacted[0][0] == seeds.IMPROVE_ROLLOUT_SEED
+    assert judged[0][0] == seeds.IMPROVE_EVALUATION_SEED
+    assert interacted[1][0] != interacted[0][0] and judged[1][0] != judged[0][0]
+    assert not np.array_equal(interacted[0][1][0], interacted[1][1][0])  # other start states
+
+
 def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
     settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)

@@ -28,6 +28,11 @@ IMPROVE_ITERATION_STRIDE = 10_000
 IMPROVE_ROLLOUT_SEED = 3_000_000
 """First reset seed of BCO(alpha)'s post-demonstration interaction."""
 
+RUN_SEED_STRIDE = 2**31
+"""A BCO(alpha) run's seed moves every reset seed of its post-demonstration and judging episodes
+this far, past the offsets of any run judged fewer than 200,000 times, so runs of different seeds
+share no episode; with seeds below 2**31 (bco.limits) the reset seeds still fit an int64."""
+
 ADVERSARIAL_EVALUATION_SEED = 2_000_000
 """First reset seed of the adversarial baselines' learning-curve episodes."""
 
@@ -57,9 +62,15 @@ def shard_episode_seed(shard_seed: int, k: int) -> int:
     return shard_seed * SHARD_STRIDE + k
 
 
-def improve_evaluation_seed(iteration: int) -> int:
-    """First reset seed of the episodes judging BCO(alpha) iteration `iteration`."""
-    return IMPROVE_EVALUATION_SEED + IMPROVE_ITERATION_STRIDE * iteration
+def improve_evaluation_seed(seed: int, iteration: int) -> int:
+    """First reset seed of the episodes judging iteration `iteration` of the BCO(alpha) run
+    with training seed `seed` (seed 0: the offsets above alone)."""
+    return IMPROVE_EVALUATION_SEED + IMPROVE_ITERATION_STRIDE * iteration + RUN_SEED_STRIDE * seed
+
+
+def improve_rollout_seed(seed: int) -> int:
+    """Reset seed of the first post-demonstration episode of the BCO(alpha) run with `seed`."""
+    return IMPROVE_ROLLOUT_SEED + RUN_SEED_STRIDE * seed
 
 
 def refit_seed(seed: int, iteration: int) -> int:

@@ -88,8 +88,12 @@ class ImproveSettings:
             raise BcoError(f"--judge must be one of {', '.join(JUDGES)}, got {self.judge!r}")
 
     def judging_seed(self, iteration: int) -> int:
-        """First reset seed of the episodes judging `iteration`."""
-        return seeds.improve_evaluation_seed(0 if self.judge == "shared" else iteration)
+        """First reset seed of the episodes judging `iteration`, in this run's seed's range."""
+        return seeds.improve_evaluation_seed(self.seed, 0 if self.judge == "shared" else iteration)
+
+    def rollout_seed(self) -> int:
+        """Reset seed of the first post-demonstration episode (and its action stream)."""
+        return seeds.improve_rollout_seed(self.seed)
 
     def interactions_per_iteration(self, pre_demo: int) -> int:
         """M = alpha * |I_pre|, at least one interaction."""
@@ -183,7 +187,7 @@ def improve(
     stop_reason = STOP_ITERATIONS
     # The agent's own interaction carries on across iterations (the environment is not reset
     # between them), so a small alpha still sees whole episodes over several iterations.
-    agent = ContinuingRollout(info, seed=seeds.IMPROVE_ROLLOUT_SEED)
+    agent = ContinuingRollout(info, seed=settings.rollout_seed())
     bco0_policy: Model | None = None
     for iteration in range(settings.max_iterations + 1):
         idm_loss = float(loop.idm.info.get("metrics", {}).get("val_loss", np.nan))
