@@ -34,9 +34,12 @@ adversarial:
 
 # `bco sweep` (Ray): every listed demo count of each method at seeds 0..seeds-1; bco_alpha runs
 # every alpha of params.yaml's bco_alpha.alphas. Seed 0 is the pipeline's own run. Finished
-# cells are kept in data/sweeps/cells/, so a rerun runs only new or changed cells.
+# cells are kept in data/sweeps/cells/, so a rerun runs only new or changed cells. A domain in
+# `domain_seeds` runs that many seeds instead (Ant: each cell takes minutes here).
 sweep:
   seeds: 20
+  domain_seeds:
+    ant: 5
   domains:
     cartpole:
       bco0: [1, 5, 10]
@@ -49,3 +52,7 @@ sweep:
     reacher:
       bco0: [1, 5, 10, 15]
       bc: [1, 5, 10, 15]
+    ant:
+      bco0: [10]
+      bc: [10]
+      bco_alpha: [10]

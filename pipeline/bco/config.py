@@ -293,6 +293,10 @@ class SweepParams(_Strict):
 
     seeds: Annotated[int, Field(ge=1, le=limits.MANY)]
     domains: dict[str, dict[SweptMethod, list[Count]]] = Field(min_length=1)
+    domain_seeds: dict[str, Annotated[int, Field(ge=1, le=limits.MANY)]] = Field(
+        default_factory=dict
+    )
+    """Seed counts of domains that run fewer than `seeds` (where each cell takes minutes)."""
 
 
 class StudyParams(_Strict):
@@ -359,6 +363,9 @@ def _check_sweep(
     path: Path | str, sweep: SweepParams, params: Params, adversarial: set[str]
 ) -> None:
     """Every swept domain is a domain of params.yaml, with the demos its counts ask for."""
+    for name in sweep.domain_seeds:
+        if name not in sweep.domains:
+            raise BcoError(f"{path}: sweep.domain_seeds.{name}: not a domain of sweep.domains")
     for name, grid in sweep.domains.items():
         where = f"{path}: sweep.domains.{name}"
         if name not in params.domains:

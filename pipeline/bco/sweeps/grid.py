@@ -139,13 +139,14 @@ def expand(
         if domains and domain not in domains:
             continue
         base = domain_settings(params, study, domain)
+        domain_seeds = seeds if seeds is not None else sweep.domain_seeds.get(domain, sweep.seeds)
         for method, counts in grid.items():
             if methods and method not in methods:
                 continue
             alphas = params.bco_alpha.alphas if method == BCO_ALPHA else [None]
             for alpha in alphas:
                 for demos in counts:
-                    for seed in range(seeds if seeds is not None else sweep.seeds):
+                    for seed in range(domain_seeds):
                         cell = Cell(domain, method, demos, seed, alpha)
                         version = code
                         if method in ADVERSARIAL and adversarial_code is not None:
