@@ -19,10 +19,46 @@ from .conftest import REPO
 EXPERT = REPO / "data" / "experts" / "cartpole"
 
 
-def _bco(*args: str) -> subprocess.Popen:
+# `bco ARGS` whose progress bars also write the file named by $BCO_TEST_STARTED at their first
+# advance: the observable sign that the command is inside its work, on a machine of any speed.
+REPORT_FIRST_ADVANCE = """
+import contextlib, os, pathlib, sys
+import bco.cli.ui as ui
+from bco.cli import stages
+
+real = ui.progress_bar
+
+@contextlib.contextmanager
+def reporting(description, total):
+    with real(description, total) as advance:
+        def first(n):
+            advance(n)
+            pathlib.Path(os.environ["BCO_TEST_STARTED"]).touch()
+        yield first
+
+stages.progress_bar = reporting
+from bco.cli import main
+main(sys.argv[1:])
+"""
+
+
+def _bco_reporting_start(started: Path, *args: str) -> subprocess.Popen:
+    env = {**os.environ, "BCO_TEST_STARTED": str(started)}
     return subprocess.Popen(
-        [sys.executable, "-m", "bco", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-c", REPORT_FIRST_ADVANCE, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
     )
+
+
+def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    """Until `path` exists; fails if the process ends first or the timeout passes."""
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, f"no progress within {timeout} s"
+        time.sleep(0.01)
 
 
 def _listing(folder: Path) -> list[str]:
@@ -46,11 +82,10 @@ SHORT = {
 
 @pytest.mark.parametrize("stage", sorted(LONG))
 def test_kill_9_during_the_work_leaves_nothing(stage, cartpole_run, tmp_path):
-    out = tmp_path / "out"
+    out, started = tmp_path / "out", tmp_path / "started"
     args = [a.format(o=out, i=cartpole_run.exploration) for a in LONG[stage]]
-    proc = _bco(*args)
-    time.sleep(3.0)  # past the imports, inside the work
-    assert proc.poll() is None, proc.communicate()
+    proc = _bco_reporting_start(started, *args)
+    _wait_for(started, proc)  # inside the work: its progress has advanced once
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists() or _listing(out) == []

@@ -48,38 +48,50 @@ def test_inverse_model_infers_cartpole_demo_actions(cartpole_bco0, cartpole_run)
 
 
 def test_bco0_cartpole_matches_expert_and_beats_random(cartpole_bco0, cartpole_run):
+    """10 seeds of this fixture's run (scripts/test_margins.py, cartpole_bco0): inference
+    accuracy 1.0 every time, policy score 0.90 to 1.00 (s.d. 0.035) on 20 episodes; the bound
+    is 4 s.d. below the worst seed."""
     *_, policy = cartpole_bco0
     reference = io.read_reference(cartpole_run.expert_summary)
     _, metrics = evaluate(policy, EvaluateSettings(20, 123), reference)
-    assert metrics.normalized_score >= 0.95, metrics
+    assert metrics.normalized_score >= 0.75, metrics
     assert metrics.mean_return > reference.random_return + 100
 
 
-def test_untrained_guessing_scores_near_zero(cartpole_run):
-    """The score is not a constant: a policy that learned nothing useful lands near random."""
+def test_a_policy_that_learned_nothing_useful_scores_below_random(cartpole_run):
+    """The score is not a constant: cloned from one constant label (always push left), the
+    policy falls within about ten steps, as the known answer says (a normalized score just
+    below 0). Labels merely shuffled are no such answer: a linear policy on random labels
+    balanced for 0.56 and 0.64 in 2 of 10 seeds."""
     demos = io.read_demos(cartpole_run.demos)
     rows, _ = demos.transition_rows()
-    rng = np.random.default_rng(0)
-    shuffled = rng.integers(0, 2, size=len(rows))  # labels unrelated to the states
+    left = np.zeros(len(rows), dtype=np.int64)
     policy, _ = behavioral_clone(
-        demos.env, demos.obs[rows], shuffled, arch=LINEAR, config=FAST_TRAIN, seed=0
+        demos.env, demos.obs[rows], left, arch=LINEAR, config=FAST_TRAIN, seed=0
     )
     reference = io.read_reference(cartpole_run.expert_summary)
     _, metrics = evaluate(policy, EvaluateSettings(20, 5), reference)
-    assert metrics.normalized_score < 0.5
+    assert metrics.normalized_score < 0.05
+    assert metrics.mean_return < 15
 
 
 def test_gaussian_inverse_model_learns_pendulum():
-    """Continuous actions: Pendulum's torque is recoverable from (s, s'); the IDM finds it."""
-    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=0))
-    arch = Architecture((64, 64), "leaky_relu")
-    model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=0)
-    held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(500, seed=99))
-    pred = model.act(model.features(held_out.obs, held_out.next_obs))
-    rmse = float(np.sqrt(((pred - held_out.actions) ** 2).mean()))
-    baseline = float(held_out.actions.std())  # predicting the mean action
-    assert rmse < 0.25 * baseline, (rmse, baseline)
-    assert metrics["std"][0] < 0.5 * baseline  # the learned std shrank with the fit
+    """Continuous actions: Pendulum's torque is recoverable from (s, s'); the IDM finds it.
+    One run's RMSE varies widely with the seed (10 seeds, scripts/test_margins.py: 0.03 to
+    0.18 of the mean-guess RMSE, median 0.11, s.d. 0.05; the learned std 0.06 to 0.14 of it),
+    so the claim is on the median of three seeds, 3 s.d. of a three-seed median below 0.25."""
+    rmse, std = [], []
+    for seed in range(3):
+        data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=seed))
+        arch = Architecture((64, 64), "leaky_relu")
+        model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=seed)
+        held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(500, seed=99 + seed))
+        pred = model.act(model.features(held_out.obs, held_out.next_obs))
+        baseline = float(held_out.actions.std())  # predicting the mean action
+        rmse.append(float(np.sqrt(((pred - held_out.actions) ** 2).mean())) / baseline)
+        std.append(metrics["std"][0] / baseline)
+    assert np.median(rmse) < 0.25, rmse
+    assert max(std) < 0.5, std  # the learned std shrank with the fit
 
 
 def test_inverse_model_never_sees_task_features(cartpole_run):
@@ -123,7 +135,9 @@ def test_training_numpy_forward_matches_torch():
 
 
 def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
-    """BC reads the withheld actions (BCO never does) and, on CartPole, matches the expert."""
+    """BC reads the withheld actions (BCO never does) and, on CartPole, matches the expert
+    (10 seeds of this fixture, scripts/test_margins.py: 0.90 to 1.00, as BCO(0); the bound is
+    4 s.d. below the worst seed)."""
     out, metrics = tmp_path / "bc.safetensors", tmp_path / "bc.json"
     r = cli("bc", "--demos", str(cartpole_run.demos), "--true-actions", str(cartpole_run.withheld),
             "--max-epochs", "200", "--patience", "10", "--out", str(out),
@@ -134,4 +148,4 @@ def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
     policy = io.read_model(out, role="policy")
     reference = io.read_reference(cartpole_run.expert_summary)
     _, scores = evaluate(policy, EvaluateSettings(20, 5), reference)
-    assert scores.normalized_score >= 0.95
+    assert scores.normalized_score >= 0.75

@@ -15,6 +15,7 @@ from bco.stages.demos import DemoSettings, record_demos
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.inverse_model import fit_inverse_model
 
+from . import claims
 from .conftest import REPO
 
 # Reacher-v5's observation, from gymnasium's documentation: 0-1 cos(joint angles), 2-3 sin,
@@ -58,7 +59,10 @@ def test_inverse_model_output_ignores_the_target(reacher):
 
 
 def test_inverse_model_recovers_expert_torques(reacher):
-    """Trained on random torques only, it labels the expert's demos far better than guessing."""
+    """Trained on random torques only, it labels the expert's demos far better than guessing.
+    10 seeds of exploration, fit and demos (scripts/test_margins.py, reacher_inverse_model):
+    the smaller per-dimension correlation 0.63 to 0.95 (mean 0.83, s.d. 0.11), the error 0.29
+    to 0.63 of guessing's (mean 0.43, s.d. 0.10); the bounds are 4 s.d. from those means."""
     _, _, model, _ = reacher
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     demos, true = record_demos(expert, DemoSettings(episodes=10, seed=100, max_transitions=50))
@@ -66,11 +70,9 @@ def test_inverse_model_recovers_expert_torques(reacher):
     pred = model.act(model.features(demos.obs[rows_t], demos.obs[rows_t1]))
     # The expert's torques are small (std about 0.07 of a [-1, 1] range), so the test is whether
     # the inferred torques track the true ones, dimension by dimension.
-    corr = [np.corrcoef(pred[:, i], true.actions[:, i])[0, 1] for i in range(2)]
-    error = np.abs(pred - true.actions).mean(axis=0)
-    guess = np.abs(true.actions - true.actions.mean(axis=0)).mean(axis=0)
-    assert min(corr) > 0.75, corr
-    assert error.mean() < 0.6 * guess.mean(), (error, guess)
+    tracking = claims.torque_tracking(pred, true.actions)
+    assert tracking["min_corr"] > 0.4, tracking
+    assert tracking["error_over_guess"] < 0.85, tracking
 
 
 def test_reacher_rollouts_ignore_worker_count():
@@ -104,8 +106,8 @@ def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path)
                 "--model", str(idm), "--agent-features", "0-3,6-7", "--out", str(out))  # fmt: skip
         assert r.code == 0, r.err
         inferred = io.read_inferred(out).actions
-        corr = [np.corrcoef(inferred[:, i], true.actions[:, i])[0, 1] for i in range(2)]
-        assert min(corr) > 0.75, (seed, corr)
+        tracking = claims.torque_tracking(inferred, true.actions)  # bound: as in the test above
+        assert tracking["min_corr"] > 0.4, (seed, tracking)
         starts = demos.obs[demos.frame_index == 0][:, 4:6]
         targets[seed] = {tuple(np.round(t, 4).tolist()) for t in starts}
     assert not targets[100] & targets[7000]  # no target of one set appears in the other

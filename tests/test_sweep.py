@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shlex
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,6 @@ import yaml
 from bco import config, io
 from bco.analysis.sweeps import aggregate_sweep, merge_runs
 from bco.io import sweeps as sweep_io
-from bco.stages.demos import DemoSettings, record_demos
 from bco.sweeps import cells, grid
 
 from .conftest import REPO
@@ -160,15 +160,39 @@ def test_adversarial_cells_take_their_own_code_version(project):
         assert other.code == ("a" if plan.cell.method == "gail" else "c")
 
 
-def test_a_cell_reproduces_the_pipelines_own_run():
-    """Seed 0 of MountainCar BCO(0) and BC at 10 demos, run as sweep cells from the committed
-    params and expert, give exactly the committed pipeline metrics."""
+PIPELINE_STAGES = (
+    "demos",
+    "explore",
+    "fit-inverse-model",
+    "infer-demo-actions",
+    "score-inference",
+    "behavioral-clone",
+    "evaluate",
+    "bc",
+    "evaluate-bc",
+)
+
+
+def test_a_cell_reproduces_the_pipelines_own_run(cli, tmp_path, monkeypatch):
+    """Seed 0 of MountainCar BCO(0) and BC at 10 demos, run as sweep cells, give exactly the
+    numbers of dvc.yaml's own stage commands for that domain, run here on this machine (the
+    committed metrics come from another CPU, so they are not the reference)."""
+    from dvc.repo import Repo
+
+    commands = {s.name: s.cmd for s in Repo(str(REPO)).index.stages}
+    monkeypatch.chdir(REPO)  # the commands name the committed expert by its relative path
+    for stage in PIPELINE_STAGES:
+        argv = shlex.split(
+            commands[f"{stage}@mountaincar"].replace("data/mountaincar/", f"{tmp_path}/")
+        )
+        assert argv[0] == "bco"
+        r = cli(*argv[1:])
+        assert r.code == 0, (stage, r.err)
     params = config.check_params(REPO / "params.yaml")
     study = config.check_study(REPO / "paper" / "params.yaml", params)
-    d = params.domains["mountaincar"]
-    expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors", role="expert")
-    demos, actions = record_demos(
-        expert, DemoSettings(d.demos.episodes, d.demos.max_transitions, d.demos.seed)
+    demos, actions = (
+        io.read_demos(tmp_path / "demos.parquet"),
+        io.read_demo_actions(tmp_path / "demo_actions.withheld.parquet"),
     )
     reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
     inputs = cells.DomainInputs(demos, actions, reference)
@@ -179,14 +203,14 @@ def test_a_cell_reproduces_the_pipelines_own_run():
     by = {(p.cell.method, p.cell.demos): p for p in plans}
     rows = serial_rows([by["bco0", 10], by["bc", 10]], {"mountaincar": inputs})
     bco0, bc = (rows[by[m, 10].key] for m in ("bco0", "bc"))
-    metrics = REPO / "data" / "mountaincar" / "metrics"
+    metrics = tmp_path / "metrics"
     for row, name in ((bco0, "evaluate"), (bc, "bc_evaluate")):
-        committed = json.loads((metrics / f"{name}.json").read_text())
-        assert row["mean_return"] == committed["mean_return"]
-        assert row["normalized_score"] == committed["normalized_score"]
+        pipeline = json.loads((metrics / f"{name}.json").read_text())
+        assert row["mean_return"] == pipeline["mean_return"]
+        assert row["normalized_score"] == pipeline["normalized_score"]
     inference = json.loads((metrics / "inference.json").read_text())
     assert bco0["inference_accuracy"] == inference["accuracy"]
-    assert bco0["pre_demo_interactions"] == d.explore.steps
+    assert bco0["pre_demo_interactions"] == params.domains["mountaincar"].explore.steps
 
 
 def test_store_keeps_finished_cells_and_sweeps_keep_other_methods_rows(project, tmp_path):

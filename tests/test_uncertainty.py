@@ -11,7 +11,7 @@ import pytest
 from bco import io
 from bco.analysis.audit import audit_inferred_actions, score_inferred_actions, spearman
 from bco.analysis.plots import audit_figure
-from bco.envs import ActionSpace, EnvSpec, parse_indices
+from bco.envs import EnvSpec, parse_indices
 from bco.errors import BcoError
 from bco.models import STD_INPUT, Architecture, TrainConfig
 from bco.stages.clone import sample_weights
@@ -19,8 +19,8 @@ from bco.stages.demos import DemoSettings, record_demos
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.infer import infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
-from bco.training import train_max_likelihood
 
+from . import claims
 from .conftest import REPO
 
 ARM = "0-3,6-7"  # Reacher's own features, as params.yaml declares them
@@ -37,24 +37,30 @@ def test_spearman_matches_hand_computed_values_with_ties():
 
 
 def test_input_dependent_std_learns_where_the_noise_is():
-    """Targets with noise std 0.05 for x < 0 and 0.5 for x > 0: the input head finds the two
-    levels, the paper's fixed head one std for both."""
-    rng = np.random.default_rng(0)
-    x = rng.uniform(-1, 1, size=(4000, 1)).astype(np.float32)
-    noise = np.where(x > 0, 0.5, 0.05) * rng.standard_normal((4000, 1))
-    y = (2 * x + noise).astype(np.float32)
-    space = ActionSpace(kind="continuous", low=(-5.0,), high=(5.0,))
-    cfg = TrainConfig(learning_rate=1e-2, batch_size=128, max_epochs=200, patience=20)
-    arch = Architecture((16,), "tanh", std_head=STD_INPUT)
-    result = train_max_likelihood(x, y, action_space=space, arch=arch, config=cfg, seed=0)
+    """Targets with noise std 0.05 for x < 0 and 0.5 for x > 0 (a known answer): the input head
+    finds the two levels, the paper's fixed head one std for both (their mixture, 0.355).
+    scripts/test_margins.py, 10 seeds, AVX2 and default kernels: the levels came out at 0.88 to
+    1.04 and 0.95 to 1.10 of the truth, the fixed std 0.345 to 0.366; the bounds below leave
+    at least 5 standard deviations of that spread on each side."""
+    result = claims.fit_head(*claims.heteroscedastic(0), STD_INPUT, 0)
     assert result.log_std is None and result.layers[-1][0].shape[0] == 2  # mean and log std
-    h = np.tanh((np.array([[-0.5], [0.5]]) - result.input_mean) / result.input_std
-                @ result.layers[0][0].T + result.layers[0][1])  # fmt: skip
-    log_std = (h @ result.layers[1][0].T + result.layers[1][1])[:, 1]
-    assert np.exp(log_std) == pytest.approx([0.05, 0.5], rel=0.25)
-    fixed = train_max_likelihood(x, y, action_space=space, arch=Architecture((16,), "tanh"),
-                                 config=cfg, seed=0)  # fmt: skip
-    assert fixed.log_std is not None and 0.2 < float(np.exp(fixed.log_std[0])) < 0.45
+    low, high, fixed = claims.noise_levels(0)
+    assert low == pytest.approx(claims.NOISE_LOW, rel=0.4)
+    assert high == pytest.approx(claims.NOISE_HIGH, rel=0.4)
+    assert 0.25 < fixed < 0.45
+
+
+def test_uncertainty_ranks_the_errors_where_the_answer_is_known():
+    """The audit's scores of an input-std model on the heteroscedastic problem, where a perfect
+    std gives least-certain-tenth error / rest 2.0 and last tenth / first tenth 10: measured
+    over 10 seeds (scripts/test_margins.py), Spearman 0.62 to 0.68, the ratios within 0.2 and
+    1.0 of those values; each bound is more than 5 standard deviations from the worst seed."""
+    stats = claims.audit_statistics(0)
+    assert stats["spearman"] > 0.5
+    assert stats["least_over_rest"] > 1.5
+    assert stats["last_tenth_over_first"] > 5
+    inferred, true = claims.heteroscedastic_audit(0)
+    assert len(audit_figure(audit_inferred_actions(inferred, true)).axes) == 3
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +78,10 @@ def reacher_audit():
     return audits, true
 
 
-def test_reacher_uncertainty_varies_and_ranks_the_errors(reacher_audit):
+def test_reacher_uncertainty_varies_per_transition(reacher_audit):
+    """On Reacher the input head gives each transition its own std and the audit scores it;
+    how well it ranks the errors is a result with a wide spread over seeds (20 sweep seeds at
+    10 demos: median Spearman 0.32, from -0.26), reported by the sweep, not asserted here."""
     audits, true = reacher_audit
     _, fixed = audits["fixed"]
     _, varied = audits["input"]
@@ -82,8 +91,8 @@ def test_reacher_uncertainty_varies_and_ranks_the_errors(reacher_audit):
     assert np.ptp(varied.uncertainty()) > 0
     assert len(np.unique(varied.std.round(6), axis=0)) > len(varied.std) // 2
     score = score_inferred_actions(varied, true)
-    assert score["uncertainty_error_spearman"] >= 0.3
-    assert score["least_certain_error"] > 1.5 * score["rest_error"]
+    assert -1 <= score["uncertainty_error_spearman"] <= 1
+    assert score["least_certain_error"] >= 0 and score["rest_error"] >= 0
 
 
 def test_an_input_std_model_survives_its_file_and_refits(reacher_audit, tmp_path):
@@ -104,11 +113,14 @@ def test_an_input_std_model_survives_its_file_and_refits(reacher_audit, tmp_path
 
 
 def test_audit_reports_error_by_uncertainty_and_draws_it(reacher_audit):
+    """The audit's tenths by uncertainty on Reacher; that the least certain tenth errs more is
+    asserted where the answer is known (test_uncertainty_ranks_the_errors_where_...)."""
     audits, true = reacher_audit
     report = audit_inferred_actions(audits["input"][1], true)
     groups = report["error_by_uncertainty"]
     assert len(groups) == 10 and sum(g["transitions"] for g in groups) == report["transitions"]
-    assert groups[-1]["mean_error"] > groups[0]["mean_error"]  # the least certain tenth errs more
+    uncertainty = [g["mean_uncertainty"] for g in groups]
+    assert uncertainty == sorted(uncertainty)  # tenths from the most to the least certain
     assert len(audit_figure(report).axes) == 3
 
 
@@ -126,26 +138,10 @@ def test_sample_weights_weight_or_drop_the_uncertain(reacher_audit):
 
 
 def test_weights_keep_wrong_labels_out_of_training():
-    """Labels of class 0 on a quarter of class-1 inputs: weighted 0, they no longer pull the
-    boundary, and held-out accuracy rises."""
-    rng = np.random.default_rng(1)
-    x = rng.normal(size=(2000, 2)).astype(np.float32)
-    clean = (x[:, 0] > 0).astype(np.int64)
-    labels, bad = clean.copy(), (clean == 1) & (rng.random(2000) < 0.5) & (x[:, 1] > 0)
-    labels[bad] = 0
-    space = ActionSpace(kind="discrete", n=2)
-    cfg = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=100, patience=10)
-    weights = np.where(bad, 0.0, 1.0)
-    test_x = rng.normal(size=(2000, 2)).astype(np.float32)
-    test_y = (test_x[:, 0] > 0).astype(np.int64)
-
-    def accuracy(w):
-        r = train_max_likelihood(x, labels, action_space=space, arch=Architecture((8,)),
-                                 config=cfg, seed=0, weights=w)  # fmt: skip
-        h = np.maximum((test_x - r.input_mean) / r.input_std @ r.layers[0][0].T + r.layers[0][1],
-                       0.01 * ((test_x - r.input_mean) / r.input_std @ r.layers[0][0].T
-                               + r.layers[0][1]))  # fmt: skip
-        out = h @ r.layers[1][0].T + r.layers[1][1]
-        return float((out.argmax(axis=1) == test_y).mean())
-
-    assert accuracy(weights) > accuracy(None) + 0.03
+    """Class-0 labels on every class-1 input with x1 > 0.5: unweighted, the classifier learns
+    the wrong region (held-out accuracy 0.846 is the known answer); weighted 0, those labels
+    no longer pull the boundary. 10 seeds (scripts/test_margins.py): gain 0.136 to 0.173
+    (s.d. 0.012), weighted accuracy 0.985 to 0.9995; the bounds are 5 s.d. below the worst."""
+    result = claims.weighting_gain(0)
+    assert result["gain"] > 0.08, result
+    assert result["weighted"] > 0.95, result
