@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bco.analysis.report import aggregate_sweep, interactions_to_reach
+from bco.analysis.sweeps import bootstrap_interval
 from bco.io.results import read_sweep
 
 
@@ -55,6 +57,28 @@ def test_sweep_aggregates_mean_and_standard_error(metrics_tree):
     assert one["stderr"] == pytest.approx(0.2 / 3**0.5)  # sample std 0.2 over 3 seeds
 
 
+def test_bootstrap_interval_covers_the_mean_as_the_normal_theory_says():
+    """For many seeds the 95% percentile-bootstrap interval of the mean is the normal one,
+    mean +- 1.96 s.e. (to a few percent); one seed, or identical ones, give a point."""
+    x = np.random.default_rng(0).normal(0.5, 0.1, size=400)
+    low, high = bootstrap_interval(list(x))
+    half = 1.96 * x.std(ddof=1) / len(x) ** 0.5
+    assert low == pytest.approx(x.mean() - half, abs=0.1 * half)
+    assert high == pytest.approx(x.mean() + half, abs=0.1 * half)
+    assert bootstrap_interval([0.7]) == (0.7, 0.7)
+    assert bootstrap_interval([1.0, 1.0, 1.0]) == (1.0, 1.0)
+
+
+def test_the_uncertainty_rank_correlation_is_summarised_across_seeds():
+    runs = [{"method": "bco0", "seed": s, "demos": 10, "normalized_score": 0.9,
+             "inference_uncertainty_error_spearman": v}
+            for s, v in enumerate((0.1, 0.2, 0.5, 0.6, 0.7))]  # fmt: skip
+    (row,) = aggregate_sweep(runs)
+    rank = row["uncertainty_error_spearman"]
+    assert rank["median"] == 0.5 and rank["seeds"] == 5 and rank["below_0.3"] == 2
+    assert rank["ci_low"] <= 0.5 <= rank["ci_high"]
+
+
 def test_interactions_to_reach_takes_the_first_crossing():
     curve = [{"post_demo_interactions": n, "normalized_score": s} for n, s in ((0, 0.1), (5, 0.9))]
     assert interactions_to_reach(curve, 0.8) == 5
@@ -68,9 +92,13 @@ def test_report_writes_tables_figures_and_plot_data(cli, metrics_tree):
     assert r.code == 0, r.err
     text = (out / "results.md").read_text()
     bco0 = next(line for line in text.splitlines() if "| BCO(0) |" in line)
-    assert "**0.800** ± 0.020" in bco0 and "| 2,000 | 0 |" in bco0 and "| 10 |" in bco0
+    # the sweep's aggregate at the pipeline's demo count, this run (seed 0) beside it
+    assert "| **0.833** [0.800, 0.900] | 3 | 0.800 ± 0.020 |" in bco0, bco0
+    assert "| 2,000 | 0 |" in bco0 and "| 10 |" in bco0
+    gail = next(line for line in text.splitlines() if "| GAIL |" in line)
+    assert "| no sweep | - | 0.700 ± 0.020 |" in gail, gail
     lines = text.splitlines()
-    gail_result = next(line for line in lines if line.count("|") == 12 and "| GAIL |" in line)
+    gail_result = next(line for line in lines if line.count("|") == 13 and "| GAIL |" in line)
     assert "| 0 | 120,000 | 5,000 |" in gail_result  # pre, post, evaluation interactions
     gail_reach = next(line for line in lines if line.count("|") == 9 and "| GAIL |" in line)
     assert (
@@ -78,7 +106,7 @@ def test_report_writes_tables_figures_and_plot_data(cli, metrics_tree):
     )  # first point >= 0.8; 100,000 / 2,000
     fem = next(line for line in lines if line.count("|") == 9 and "| FEM |" in line)
     assert "not within 40,000" in fem and "> 20.0x" in fem
-    assert "| 1 | 3 | 0.400 ± 0.115 |" in text  # the sweep row
+    assert "| 1 | 3 | 0.400 [0.200, 0.600] | 0.115 | - |" in text  # the sweep row
     for name in ("interactions", "demos"):
         png = (out / "figures" / f"{name}.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000

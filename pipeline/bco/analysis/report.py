@@ -38,6 +38,7 @@ PAPER_ORDER = ["cartpole", "mountaincar", "reacher", "ant"]
 # The paper's claim checked against our curves: GAIL and FEM need at least this many times
 # BCO(0)'s interactions to reach BCO(0)'s performance.
 PAPER_INTERACTION_RATIO = 40
+TOOL_BCO_ALPHA = "improve.json"  # the pipeline's BCO(alpha) run, improve@<domain>
 
 
 @dataclass
@@ -63,7 +64,15 @@ class DomainResults:
     random_return: float
     methods: dict[str, MethodResult]
     bco_alpha: list[dict[str, Any]]
-    sweep: list[dict[str, Any]]  # aggregated rows: method, demos, seeds, mean, stderr
+    sweep: list[dict[str, Any]]  # aggregated rows: method, demos, seeds, mean, interval
+    tool_bco_alpha: dict[str, Any] | None = None  # the pipeline's own BCO(alpha) run
+
+    def swept(self, method: str, demos: int | None, alpha: float | None = None) -> dict | None:
+        """The sweep's aggregate of `method` at `demos` (and `alpha`), if it was swept."""
+        for row in self.sweep:
+            if (row["method"], row["demos"], row.get("alpha")) == (method, demos, alpha):
+                return row
+        return None
 
 
 def _ranked(names: list[str]) -> list[str]:
@@ -97,6 +106,7 @@ def collect(
             methods=results,
             bco_alpha=dm.bco_alpha,
             sweep=aggregate_sweep(dm.sweep_runs),
+            tool_bco_alpha=dm.files.get(TOOL_BCO_ALPHA),
         )
     return {name: out[name] for name in _ranked(list(out))}
 
@@ -138,28 +148,54 @@ def interactions_to_reach(curve: list[dict[str, Any]], score: float) -> int | No
     return None
 
 
+def _over_seeds(row: dict[str, Any] | None) -> tuple[str, str]:
+    """'mean [low, high]' and the seed count of a sweep aggregate ('no sweep' without one)."""
+    if row is None:
+        return "no sweep", "-"
+    return f"**{row['mean']:.3f}** [{row['ci_low']:.3f}, {row['ci_high']:.3f}]", str(row["seeds"])
+
+
 def results_markdown(results: dict[str, DomainResults]) -> str:
-    """Every method's score per domain, the expert's and random returns, interaction counts."""
+    """Every method's score per domain as the seed sweep's aggregate, with this run (the
+    pipeline's seed 0) beside it; the expert's and random returns, interaction counts."""
     out = [
-        "| domain | expert return | random return | method | actions? | normalized score "
-        "| episodes | demos | pre-demo | post-demo | evaluation |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| domain | expert return | random return | method | actions? "
+        "| normalized score over seeds: mean [95% CI] | seeds | this run | demos | pre-demo "
+        "| post-demo | evaluation |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results.values():
+        head = f"| {r.env_id} | {r.expert_return:.2f} | {r.random_return:.2f} "
         for name, m in r.methods.items():
             method = EVALUATED[name]
+            aggregate, seeds = _over_seeds(r.swept(name, m.demo_episodes))
             out.append(
-                f"| {r.env_id} | {r.expert_return:.2f} | {r.random_return:.2f} "
-                f"| {method.label} | {'yes' if method.uses_true_actions else 'no'} "
-                f"| **{m.normalized_score:.3f}** ± {m.stderr_score:.3f} | {m.episodes} "
+                f"{head}| {method.label} | {'yes' if method.uses_true_actions else 'no'} "
+                f"| {aggregate} | {seeds} | {m.normalized_score:.3f} ± {m.stderr_score:.3f} "
                 f"| {m.demo_episodes if m.demo_episodes is not None else '-'} "
                 f"| {m.pre_demo_interactions:,} | {m.post_demo_interactions:,} "
                 f"| {m.evaluation_interactions:,} |"
             )
+        run = r.tool_bco_alpha
+        if run is not None:
+            alpha, demos = float(run["alpha"]), int(run["demo_episodes"])
+            aggregate, seeds = _over_seeds(r.swept("bco_alpha", demos, alpha))
+            span = r.expert_return - r.random_return
+            out.append(
+                f"{head}| BCO(alpha={alpha:g}) | no | {aggregate} | {seeds} "
+                f"| {run['normalized_score']:.3f} ± {run['stderr_return'] / span:.3f} | {demos} "
+                f"| {run['pre_demo_interactions']:,} | {run['post_demo_interactions']:,} "
+                f"| {run['evaluation_interactions']:,} |"
+            )
     out.append(
-        "\nOne seed per method; ± is the standard error over the evaluation episodes, "
-        "normalized (random 0, expert 1). Evaluation interactions (learning-curve points) are "
-        "counted apart from the post-demonstration ones.\n"
+        "\nNormalized scores: random 0, expert 1. Over seeds: the mean of the seed sweep's runs "
+        "(data/sweeps, `bco sweep`) at the pipeline's demo count, with a 95% percentile-"
+        "bootstrap interval over seeds. This run: the pipeline's own run (seed 0, `dvc repro`, "
+        "data/<domain>/metrics), ± the standard error over its evaluation episodes; its "
+        "interaction counts are in the last columns (evaluation: learning-curve points and "
+        "BCO(alpha)'s judging episodes, counted apart from the post-demonstration ones). One "
+        "run moves with the CPU's float rounding (see Development); the aggregates are the "
+        "results.\n"
     )
     return "\n".join(out)
 
@@ -202,19 +238,41 @@ def interaction_markdown(results: dict[str, DomainResults]) -> str:
 
 
 def sweep_markdown(results: dict[str, DomainResults]) -> str:
-    """Seed sweeps: mean ± standard error over seeds, per method and demo count."""
-    out = ["| domain | method | demos | seeds | normalized score (mean ± s.e. over seeds) |",
-           "|---|---|---|---|---|"]  # fmt: skip
-    rows = 0
+    """Seed sweeps: mean with its 95% interval and standard error over seeds, per method and
+    demo count; then the inverse model's uncertainty-error rank correlation across seeds."""
+    out = [
+        "| domain | method | demos | seeds | mean [95% CI] | ± s.e. | post-demo (mean) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    ranks = [
+        "| domain | demos | seeds | median Spearman [95% CI] | seeds below 0.3 |",
+        "|---|---|---|---|---|",
+    ]
     for r in results.values():
         for row in r.sweep:
+            post = row.get("mean_post_demo_interactions")
             out.append(
-                f"| {r.env_id} | {_swept_label(row)} "
-                f"| {row['demos']} | {row['seeds']} | {row['mean']:.3f}"
-                + (f" ± {row['stderr']:.3f} |" if row["seeds"] > 1 else " (one seed) |")
+                f"| {r.env_id} | {_swept_label(row)} | {row['demos']} | {row['seeds']} "
+                f"| {row['mean']:.3f} [{row['ci_low']:.3f}, {row['ci_high']:.3f}] "
+                f"| {row['stderr']:.3f} | {f'{post:,.0f}' if post else '-'} |"
             )
-            rows += 1
-    return "\n".join(out) + "\n" if rows else ""
+            rank = row.get("uncertainty_error_spearman")
+            if rank is not None and row["method"] == "bco0":
+                ranks.append(
+                    f"| {r.env_id} | {row['demos']} | {rank['seeds']} | {rank['median']:.2f} "
+                    f"[{rank['ci_low']:.2f}, {rank['ci_high']:.2f}] | {rank['below_0.3']} |"
+                )
+    if len(out) == 2:
+        return ""
+    text = "\n".join(out) + "\n"
+    if len(ranks) > 2:
+        text += (
+            "\nHow well the inverse model's uncertainty ranks its errors on the demos (BCO(0) "
+            "cells: Spearman's rank correlation of uncertainty with the actual error, per "
+            "seed; a discrete model's uncertainty is 1 - its confidence, a continuous one's the "
+            "predicted std):\n\n" + "\n".join(ranks) + "\n"
+        )
+    return text
 
 
 def _swept_label(row: dict[str, Any]) -> str:
@@ -291,7 +349,8 @@ def table1_markdown(tree: dict[str, DomainMetrics]) -> str:
         evaluation = sum(int(r["evaluation_interactions"]) for r in runs)
         judges = sorted({str(r.get("judge", "fresh")) for r in runs})
         out.append(
-            f"\nScores: best policy of each run, normalized, {episodes} evaluation episodes. "
+            f"\nOne seed (seed 0) per cell; the seed sweeps above are the aggregates. Scores: best "
+            f"policy of each run, normalized, {episodes} evaluation episodes. "
             "Interactions: post-demonstration, ours (to the best iteration; the paper's mean, "
             "which counts these alone); total: every interaction that chose the policy, "
             "pre-demo + post-demo + the episodes judging each iteration "
