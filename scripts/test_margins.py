@@ -180,6 +180,11 @@ def mountaincar_bco_alpha(seed: int) -> dict[str, float]:
     return {"first": accuracy[0], "last": accuracy[-1], "gain": accuracy[-1] - accuracy[0]}
 
 
+def mountaincar_short_exploration(seed: int) -> dict[str, float]:
+    """tests/test_improve.py: claims.bco_alpha_inference_gain."""
+    return claims.bco_alpha_inference_gain(seed)
+
+
 def gail_cartpole(seed: int) -> dict[str, float]:
     """tests/test_adversarial.py: GAIL on CartPole, 60k steps, from the first curve point."""
     import yaml
@@ -212,6 +217,7 @@ CLAIMS: dict[str, Callable[[int], dict[str, float | None]]] = {
         input_std_levels,
         weighted_labels,
         mountaincar_bco_alpha,
+        mountaincar_short_exploration,
         gail_cartpole,
     )
 }

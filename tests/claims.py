@@ -133,3 +133,42 @@ def torque_tracking(pred: np.ndarray, true: np.ndarray) -> dict[str, float]:
     error = np.abs(pred - true).mean()
     guess = np.abs(true - true.mean(axis=0)).mean()
     return {"min_corr": min(corr), "error_over_guess": float(error / guess)}
+
+
+def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
+    """BCO(alpha) on MountainCar from a deliberately short exploration (300 random steps, which
+    never leave the valley floor): each iteration adds 300 steps of the imitation policy, which
+    drives up the hills where the demonstrator goes, and the inferred demo actions improve. The
+    known answer: the refits see states exploration never reached, so accuracy rises."""
+    from bco import io
+    from bco.stages.demos import DemoSettings, record_demos
+    from bco.stages.explore import ExploreSettings, explore
+    from bco.stages.improve import ImproveSettings, ImproveTraining, improve
+    from bco.stages.inverse_model import fit_inverse_model
+
+    from .conftest import REPO
+
+    expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors")
+    demos, true = record_demos(
+        expert, DemoSettings(episodes=5, seed=100 + seed, max_transitions=200)
+    )
+    exploration = explore(EnvSpec("MountainCar-v0"), ExploreSettings(300, seed=seed))
+    arch = Architecture((8, 8), "leaky_relu")
+    train = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=300, patience=20)
+    refit = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3)
+    idm, _ = fit_inverse_model(exploration, (0, 1), arch=arch, config=train, seed=seed)
+    reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
+    settings = ImproveSettings(
+        alpha=1.0, max_iterations=4, patience=100, eval_episodes=1, seed=seed
+    )
+    result = improve(
+        exploration,
+        idm,
+        demos,
+        reference=reference,
+        settings=settings,
+        training=ImproveTraining(arch, train, refit),
+        model_hash=io.model_sha256,
+    )
+    accuracy = [float(np.mean(a.actions == true.actions)) for a in result.inferred]
+    return {"first": accuracy[0], "last": accuracy[-1], "gain": accuracy[-1] - accuracy[0]}

@@ -28,6 +28,7 @@ COMMANDS = [
     "improve",
     "bc",
     "report",
+    "compare",
     "imitate",
     "audit",
     "export",

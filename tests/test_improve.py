@@ -11,10 +11,8 @@ import pytest
 from bco import io
 from bco.envs import EnvSpec
 from bco.errors import BcoError
-from bco.models import Architecture, TrainConfig
+from bco.models import TrainConfig
 from bco.rollout import ContinuingRollout
-from bco.stages.demos import DemoSettings, record_demos
-from bco.stages.explore import ExploreSettings, explore
 from bco.stages.improve import (
     STOP_ITERATIONS,
     STOP_TARGET,
@@ -26,7 +24,8 @@ from bco.stages.improve import (
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import InferredActions
 
-from .conftest import FAST_TRAIN, LINEAR, REPO
+from . import claims
+from .conftest import FAST_TRAIN, LINEAR
 
 REFIT = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3)
 
@@ -199,22 +198,14 @@ def test_interaction_resets_only_when_an_episode_ends(cartpole_run):
 
 def test_bco_alpha_improves_mountaincar_inference():
     """Post-demo interaction of the imitation policy visits the expert's states, where random
-    exploration never went: the inferred actions get closer to the withheld true ones."""
-    spec = EnvSpec("MountainCar-v0")
-    expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors")
-    demos, true = record_demos(expert, DemoSettings(episodes=5, seed=100, max_transitions=200))
-    exploration = explore(spec, ExploreSettings(2000, seed=0))
-    arch = Architecture((8, 8), "leaky_relu")
-    train = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=300, patience=20)
-    idm, _ = fit_inverse_model(exploration, (0, 1), arch=arch, config=train, seed=0)
-    reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
-    settings = ImproveSettings(alpha=0.01, max_iterations=12, patience=100, eval_episodes=2)
-    result = improve(
-        exploration, idm, demos, reference=reference, settings=settings,
-        training=ImproveTraining(arch, train, REFIT), model_hash=io.model_sha256,
-    )  # fmt: skip
-    accuracy = [float(np.mean(a.actions == true.actions)) for a in result.inferred]
-    assert accuracy[-1] > accuracy[0] + 0.02, accuracy
+    exploration never went: from a deliberately short exploration, the inferred actions get
+    closer to the withheld true ones (claims.bco_alpha_inference_gain). 10 seeds, AVX2 and
+    default kernels (scripts/test_margins.py): accuracy after four iterations 0.935 to 0.994
+    (s.d. 0.018; the bound is 4.5 s.d. below the worst), the gain over iteration 0 0.05 to
+    0.38, positive in all 20 runs."""
+    result = claims.bco_alpha_inference_gain(0)
+    assert result["last"] >= 0.85, result
+    assert result["last"] > result["first"], result
 
 
 def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):

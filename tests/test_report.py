@@ -131,3 +131,23 @@ def test_report_fills_the_readme_between_markers(cli, metrics_tree):
     readme.write_text("no markers\n")
     r = cli("report", "--data", data, "--readme", str(readme))
     assert r.code == 2 and "add the lines" in r.err and readme.read_text() == "no markers\n"
+
+
+def test_compare_says_whether_a_run_lies_within_its_seeds(cli, metrics_tree, tmp_path):
+    """BCO(0)'s run (0.8) lies within the sweep's seeds at 10 demos (0.8, 0.8, 0.9); moved to
+    0.5 it lies below them all, and --strict turns that into exit status 1. GAIL has no sweep
+    and is left out."""
+    data, params = metrics_tree / "data", metrics_tree / "params.yaml"
+    out = tmp_path / "compare.json"
+    r = cli("compare", "--data", str(data), "--params", str(params), "--out", str(out))
+    assert r.code == 0, r.err
+    (row,) = json.loads(out.read_text())
+    assert row["method"] == "BCO(0)" and row["verdict"] == "within" and row["seeds"] == 3
+    assert (row["seed_min"], row["seed_max"]) == (0.8, 0.9)
+    assert "1 of 1 scores lie within their seeds' range" in r.err
+    _write(data / "mountaincar" / "metrics" / "evaluate.json", _evaluation(0.5))
+    r = cli("compare", "--data", str(data), "--params", str(params), "--strict", "--out", str(out))
+    assert r.code == 1 and "0 of 1 scores lie within" in r.err
+    assert json.loads(out.read_text())[0]["verdict"] == "below all seeds"
+    r = cli("compare", "--data", str(data), "--sweeps", str(tmp_path / "none"))
+    assert r.code == 2 and "no sweeps folder" in r.err

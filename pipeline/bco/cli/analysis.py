@@ -1,4 +1,4 @@
-"""Commands that look at finished runs: `score-inference`, `audit` and `report`."""
+"""Commands that look at finished runs: `score-inference`, `audit`, `report` and `compare`."""
 
 from __future__ import annotations
 
@@ -139,6 +139,69 @@ def report(
         for tmp, write in zip(tmps, writers.values(), strict=True):
             write(tmp)
     wrote(*outputs.paths)
+
+
+@app.command()
+def compare(
+    data: Annotated[
+        Path, typer.Option(help="Folder holding the run's data/<domain>/metrics.")
+    ] = layout.DATA,
+    sweeps: Annotated[
+        Path | None, typer.Option(help="The seed sweeps to compare with [default: <data>/sweeps].")
+    ] = None,
+    params: Annotated[
+        Path, typer.Option(help="Params file, for each domain's demo count.")
+    ] = layout.PARAMS,
+    out: Annotated[Path | None, typer.Option(help="Also write the comparison as JSON.")] = None,
+    strict: Annotated[
+        bool, typer.Option(help="Exit with status 1 when a score lies outside its seeds' range.")
+    ] = False,
+) -> None:
+    """A run's scores (e.g. after `dvc repro` on your machine) against the committed seed
+    sweeps: per domain and method, whether the run lies within the range of the sweep's seeds.
+    Results differ across CPUs in the last float digits, so a rerun is judged by the spread."""
+    import dataclasses
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from bco.analysis import report as rep
+    from bco.analysis.compare import WITHIN, compare_with_sweeps
+    from bco.io.results import read_metrics_tree
+
+    sweeps = sweeps if sweeps is not None else data / "sweeps"
+    if not sweeps.is_dir():
+        raise BcoError(f"{sweeps}: no sweeps folder (the committed one is data/sweeps)")
+    demos_used = config.demos_used(config.load_params(params)) if params.is_file() else {}
+    rows = compare_with_sweeps(rep.collect(read_metrics_tree(data, sweeps), demos_used))
+    if not rows:
+        raise BcoError(f"{data}: no run metrics that {sweeps} has seeds for (run `dvc repro`)")
+    table = Table(title=f"this run against the seed sweeps ({sweeps})")
+    columns = ("domain", "method", "demos", "this run", "seeds", "seeds' range", "s.d.", "verdict")
+    for column in columns:
+        table.add_column(column)
+    for c in rows:
+        away = c.sds_from_mean
+        table.add_row(
+            c.domain,
+            c.method,
+            str(c.demos),
+            f"{c.run:.3f}",
+            str(c.seeds),
+            f"{c.seed_min:.3f}-{c.seed_max:.3f}",
+            f"{away:+.1f}" if away is not None else "-",
+            c.verdict,
+        )
+    Console().print(table)  # the command's result: on stdout, like `bco report`'s tables
+    outside = [c for c in rows if c.verdict != WITHIN]
+    info(f"{len(rows) - len(outside)} of {len(rows)} scores lie within their seeds' range")
+    if out is not None:
+        outputs = io.Outputs(out)
+        with outputs.staged() as (tmp,):
+            io.write_json(tmp, [dataclasses.asdict(c) for c in rows])
+        wrote(*outputs.paths)
+    if strict and outside:
+        raise typer.Exit(1)
 
 
 def _report_files(out_dir: Path, text: str, results: dict) -> dict[Path, Callable[[Path], None]]:

@@ -12,8 +12,10 @@ from bco.methods import BCO0
 from bco.types import DomainMetrics
 
 
-def read_metrics_tree(data: Path) -> dict[str, DomainMetrics]:
-    """Every domain folder under `data` with a BCO(0) evaluation, or with BCO(alpha) runs."""
+def read_metrics_tree(data: Path, sweeps: Path | None = None) -> dict[str, DomainMetrics]:
+    """Every domain folder under `data` with a BCO(0) evaluation, or with BCO(alpha) runs; the
+    seed sweeps from `sweeps` (default data/sweeps)."""
+    sweeps = sweeps if sweeps is not None else data / "sweeps"
     out: dict[str, DomainMetrics] = {}
     if not data.is_dir():
         return out
@@ -35,7 +37,7 @@ def read_metrics_tree(data: Path) -> dict[str, DomainMetrics]:
             domain=folder.name,
             files=files,
             bco_alpha=alpha,
-            sweep_runs=read_sweep(data / "sweeps" / f"{folder.name}.json"),
+            sweep_runs=read_sweep(sweeps / f"{folder.name}.json"),
         )
     return out
 
