@@ -23,6 +23,7 @@ CELLS = "cells"
 # them keeps finished cells valid. Everything else in the package is part of the code version.
 # (config.py and sweeps/grid.py shape the settings, which are in the key themselves.)
 _NOT_COMPUTING = ("cli/", "io/", "analysis/report.py", "analysis/plots.py", "analysis/sweeps.py",
+                  "analysis/compare.py",
                   "pipelines.py", "config.py", "errors.py", "layout.py", "limits.py", "methods.py",
                   "sweeps/__init__.py", "sweeps/driver.py", "sweeps/grid.py")  # fmt: skip
 # Of the cells, only GAIL, GAIfO and FEM import these (tests/test_sweep.py checks that the
