@@ -152,34 +152,6 @@ def weighted_labels(seed: int) -> dict[str, float]:
     return claims.weighting_gain(seed)
 
 
-def mountaincar_bco_alpha(seed: int) -> dict[str, float]:
-    """tests/test_improve.py: BCO(alpha)'s inferred-action accuracy, first and last iteration."""
-    from bco.stages.improve import ImproveSettings, ImproveTraining, improve
-
-    demos, true = record_demos(
-        _expert("mountaincar"), DemoSettings(episodes=5, seed=100 + seed, max_transitions=200)
-    )
-    data = explore(EnvSpec("MountainCar-v0"), ExploreSettings(2000, seed=seed))
-    arch = Architecture((8, 8), "leaky_relu")
-    train = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=300, patience=20)
-    refit = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3)
-    idm, _ = fit_inverse_model(data, (0, 1), arch=arch, config=train, seed=seed)
-    settings = ImproveSettings(
-        alpha=0.01, max_iterations=12, patience=100, eval_episodes=2, seed=seed
-    )
-    result = improve(
-        data,
-        idm,
-        demos,
-        reference=_reference("mountaincar"),
-        settings=settings,
-        training=ImproveTraining(arch, train, refit),
-        model_hash=io.model_sha256,
-    )
-    accuracy = [float(np.mean(a.actions == true.actions)) for a in result.inferred]
-    return {"first": accuracy[0], "last": accuracy[-1], "gain": accuracy[-1] - accuracy[0]}
-
-
 def mountaincar_short_exploration(seed: int) -> dict[str, float]:
     """tests/test_improve.py: claims.bco_alpha_inference_gain."""
     return claims.bco_alpha_inference_gain(seed)
@@ -216,7 +188,6 @@ CLAIMS: dict[str, Callable[[int], dict[str, float | None]]] = {
         synthetic_uncertainty,
         input_std_levels,
         weighted_labels,
-        mountaincar_bco_alpha,
         mountaincar_short_exploration,
         gail_cartpole,
     )

@@ -48,9 +48,9 @@ def test_inverse_model_infers_cartpole_demo_actions(cartpole_bco0, cartpole_run)
 
 
 def test_bco0_cartpole_matches_expert_and_beats_random(cartpole_bco0, cartpole_run):
-    """10 seeds of this fixture's run (scripts/test_margins.py, cartpole_bco0): inference
-    accuracy 1.0 every time, policy score 0.90 to 1.00 (s.d. 0.035) on 20 episodes; the bound
-    is 4 s.d. below the worst seed."""
+    """10 seeds of this fixture's run, AVX2 and default kernels (scripts/test_margins.py,
+    cartpole_bco0): inference accuracy 1.0 in all 20 runs, policy score 0.90 to 1.00 (s.d.
+    0.035) on 20 episodes; the bound is 4 s.d. below the worst run."""
     *_, policy = cartpole_bco0
     reference = io.read_reference(cartpole_run.expert_summary)
     _, metrics = evaluate(policy, EvaluateSettings(20, 123), reference)
@@ -77,9 +77,10 @@ def test_a_policy_that_learned_nothing_useful_scores_below_random(cartpole_run):
 
 def test_gaussian_inverse_model_learns_pendulum():
     """Continuous actions: Pendulum's torque is recoverable from (s, s'); the IDM finds it.
-    One run's RMSE varies widely with the seed (10 seeds, scripts/test_margins.py: 0.03 to
-    0.18 of the mean-guess RMSE, median 0.11, s.d. 0.05; the learned std 0.06 to 0.14 of it),
-    so the claim is on the median of three seeds, 3 s.d. of a three-seed median below 0.25."""
+    One run's RMSE varies widely with the seed (10 seeds, AVX2 and default kernels,
+    scripts/test_margins.py: 0.03 to 0.18 of the mean-guess RMSE, mean 0.10, s.d. 0.05; the
+    learned std 0.06 to 0.14 of it), so the claim is on the median of three seeds: 0.25 is
+    above the worst single run and 4 s.d. of a three-seed median above the mean."""
     rmse, std = [], []
     for seed in range(3):
         data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=seed))

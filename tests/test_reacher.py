@@ -60,9 +60,10 @@ def test_inverse_model_output_ignores_the_target(reacher):
 
 def test_inverse_model_recovers_expert_torques(reacher):
     """Trained on random torques only, it labels the expert's demos far better than guessing.
-    10 seeds of exploration, fit and demos (scripts/test_margins.py, reacher_inverse_model):
-    the smaller per-dimension correlation 0.63 to 0.95 (mean 0.83, s.d. 0.11), the error 0.29
-    to 0.63 of guessing's (mean 0.43, s.d. 0.10); the bounds are 4 s.d. from those means."""
+    10 seeds of exploration, fit and demos, AVX2 and default kernels (scripts/test_margins.py,
+    reacher_inverse_model): the smaller per-dimension correlation 0.55 to 0.95 (mean 0.83,
+    s.d. 0.12), the error 0.27 to 0.64 of guessing's (mean 0.44, s.d. 0.11); the bounds lie
+    3.6 and 3.9 s.d. from those means, beyond the worst of the 20 runs."""
     _, _, model, _ = reacher
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     demos, true = record_demos(expert, DemoSettings(episodes=10, seed=100, max_transitions=50))

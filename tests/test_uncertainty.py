@@ -53,8 +53,9 @@ def test_input_dependent_std_learns_where_the_noise_is():
 def test_uncertainty_ranks_the_errors_where_the_answer_is_known():
     """The audit's scores of an input-std model on the heteroscedastic problem, where a perfect
     std gives least-certain-tenth error / rest 2.0 and last tenth / first tenth 10: measured
-    over 10 seeds (scripts/test_margins.py), Spearman 0.62 to 0.68, the ratios within 0.2 and
-    1.0 of those values; each bound is more than 5 standard deviations from the worst seed."""
+    over 10 seeds, AVX2 and default kernels (scripts/test_margins.py), Spearman 0.648 to 0.662
+    (s.d. 0.004), the ratios 1.97 to 2.02 (s.d. 0.02) and 9.5 to 10.3 (s.d. 0.3); each bound
+    is more than 10 standard deviations below the worst run."""
     stats = claims.audit_statistics(0)
     assert stats["spearman"] > 0.5
     assert stats["least_over_rest"] > 1.5
@@ -140,8 +141,9 @@ def test_sample_weights_weight_or_drop_the_uncertain(reacher_audit):
 def test_weights_keep_wrong_labels_out_of_training():
     """Class-0 labels on every class-1 input with x1 > 0.5: unweighted, the classifier learns
     the wrong region (held-out accuracy 0.846 is the known answer); weighted 0, those labels
-    no longer pull the boundary. 10 seeds (scripts/test_margins.py): gain 0.136 to 0.173
-    (s.d. 0.012), weighted accuracy 0.985 to 0.9995; the bounds are 5 s.d. below the worst."""
+    no longer pull the boundary. 10 seeds, AVX2 and default kernels (scripts/test_margins.py):
+    gain 0.135 to 0.172 (s.d. 0.011), weighted accuracy 0.985 to 1.0 (s.d. 0.004); the bounds
+    are 5 and 8 s.d. below the worst run."""
     result = claims.weighting_gain(0)
     assert result["gain"] > 0.08, result
     assert result["weighted"] > 0.95, result
