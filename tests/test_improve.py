@@ -201,7 +201,7 @@ def test_bco_alpha_improves_mountaincar_inference():
     exploration never went: from a deliberately short exploration, the inferred actions get
     closer to the withheld true ones (claims.bco_alpha_inference_gain). 10 seeds, AVX2 and
     default kernels (scripts/test_margins.py): accuracy after four iterations 0.935 to 0.994
-    (s.d. 0.018; the bound is 4.5 s.d. below the worst), the gain over iteration 0 0.05 to
+    (s.d. 0.02; the bound is 4 s.d. below the worst), the gain over iteration 0 0.05 to
     0.38, positive in all 20 runs. (From the paper's 2000-step exploration the gain after 12
     iterations was 0.002 to 0.11 over 10 seeds: too close to 0 for one run to show it.)"""
     result = claims.bco_alpha_inference_gain(0)
