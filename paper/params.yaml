@@ -35,11 +35,14 @@ adversarial:
 # `bco sweep` (Ray): every listed demo count of each method at seeds 0..seeds-1; bco_alpha runs
 # every alpha of params.yaml's bco_alpha.alphas. Seed 0 is the pipeline's own run. Finished
 # cells are kept in data/sweeps/cells/, so a rerun runs only new or changed cells. A domain in
-# `domain_seeds` runs that many seeds instead (Ant: each cell takes minutes here).
+# `domain_seeds` runs that many seeds instead, one in `domain_alphas` only those alphas (Ant:
+# each cell takes minutes here; the tool's own alpha).
 sweep:
   seeds: 20
   domain_seeds:
     ant: 5
+  domain_alphas:
+    ant: [0.004]
   domains:
     cartpole:
       bco0: [1, 5, 10]

@@ -147,6 +147,22 @@ def test_adversarial_modules_key_the_adversarial_cells_only(tmp_path, monkeypatc
     assert done.stdout.strip() == "[]"
 
 
+def test_a_domain_can_run_fewer_seeds_and_alphas(project):
+    """domain_seeds and domain_alphas (Ant's minutes-long cells) narrow one domain's grid."""
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+    full = grid.expand(params, study, inputs={"cartpole": "i"}, code="c")
+    study.sweep.domain_seeds["cartpole"] = 1
+    study.sweep.domain_alphas["cartpole"] = [0.5]
+    narrow = grid.expand(params, study, inputs={"cartpole": "i"}, code="c")
+    assert {p.cell.seed for p in full} == {0, 1} and {p.cell.seed for p in narrow} == {0}
+    assert len(narrow) == len(full) // 2
+    assert {p.cell.alpha for p in narrow if p.cell.method == "bco_alpha"} == {0.5}
+    assert (
+        grid.expand(params, study, inputs={"cartpole": "i"}, code="c", seeds=2)[-1].cell.seed == 1
+    )
+
+
 def test_adversarial_cells_take_their_own_code_version(project):
     params = config.check_params(project / "params.yaml")
     study = config.check_study(project / "paper" / "params.yaml", params)

@@ -297,6 +297,10 @@ class SweepParams(_Strict):
         default_factory=dict
     )
     """Seed counts of domains that run fewer than `seeds` (where each cell takes minutes)."""
+    domain_alphas: dict[str, list[Annotated[float, Field(gt=0, le=limits.ALPHA_MAX)]]] = Field(
+        default_factory=dict
+    )
+    """BCO(alpha)'s alphas on domains that run fewer than params.yaml's bco_alpha.alphas."""
 
 
 class StudyParams(_Strict):
@@ -363,9 +367,13 @@ def _check_sweep(
     path: Path | str, sweep: SweepParams, params: Params, adversarial: set[str]
 ) -> None:
     """Every swept domain is a domain of params.yaml, with the demos its counts ask for."""
-    for name in sweep.domain_seeds:
-        if name not in sweep.domains:
-            raise BcoError(f"{path}: sweep.domain_seeds.{name}: not a domain of sweep.domains")
+    for key, names in (
+        ("domain_seeds", sweep.domain_seeds),
+        ("domain_alphas", sweep.domain_alphas),
+    ):
+        for name in names:
+            if name not in sweep.domains:
+                raise BcoError(f"{path}: sweep.{key}.{name}: not a domain of sweep.domains")
     for name, grid in sweep.domains.items():
         where = f"{path}: sweep.domains.{name}"
         if name not in params.domains:

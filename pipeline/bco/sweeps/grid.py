@@ -143,7 +143,9 @@ def expand(
         for method, counts in grid.items():
             if methods and method not in methods:
                 continue
-            alphas = params.bco_alpha.alphas if method == BCO_ALPHA else [None]
+            alphas = [None]
+            if method == BCO_ALPHA:
+                alphas = sweep.domain_alphas.get(domain, params.bco_alpha.alphas)
             for alpha in alphas:
                 for demos in counts:
                     for seed in range(domain_seeds):
