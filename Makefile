@@ -12,7 +12,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 .PHONY: setup repro study sweep test lint bench lock
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml requirements.lock scripts/setup.sh
+$(STAMP): pyproject.toml requirements.lock requirements-torch.txt scripts/setup.sh
 	bash scripts/setup.sh $(VENV)
 	touch $@
 
@@ -29,14 +29,15 @@ sweep: $(STAMP)
 	unshare -n sh -c 'ip link set lo up; exec bco sweep'
 
 test: $(STAMP)
-	python -m pytest
+	python -m pytest -n auto
 
 lint: $(STAMP)
 	ruff check pipeline tests scripts
 	ruff format --check pipeline tests scripts
 
-# The lock is platform-specific (Linux x86-64, Python 3.11); torch is installed apart (setup.sh).
+# The lock is platform-specific (Linux x86-64, Python 3.11). torch is installed apart (setup.sh),
+# and resolved at requirements-torch.txt's release: its CPU build, so no CUDA packages are locked.
 lock: $(STAMP)
-	pip-compile --upgrade --quiet --extra dev --generate-hashes --strip-extras \
+	CUSTOM_COMPILE_COMMAND='make lock' pip-compile --upgrade --quiet --extra dev --generate-hashes --strip-extras \
 	  --unsafe-package torch --no-emit-find-links --no-emit-index-url \
-	  --output-file requirements.lock pyproject.toml
+	  --constraint requirements-torch.txt --output-file requirements.lock pyproject.toml

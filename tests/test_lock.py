@@ -7,7 +7,6 @@ import importlib.metadata
 import re
 import tomllib
 
-import pytest
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 from packaging.version import Version
@@ -65,7 +64,19 @@ def test_this_environment_has_exactly_the_locked_versions():
     assert not drifted, f"not the locked versions, rerun `make setup`: {drifted}"
 
 
-@pytest.mark.parametrize("name", sorted(APART))
-def test_what_the_lock_leaves_out_still_meets_pyproject(name):
-    (req,) = [r for r in _declared() if canonicalize_name(r.name) == name]
-    assert req.specifier.contains(Version(importlib.metadata.version(name)).base_version)
+def test_torch_is_pinned_apart_and_the_lock_holds_no_cuda_build():
+    """requirements-torch.txt pins the release set-up installs first and the lock is resolved
+    against; the installed torch (a user's own build is kept) meets pyproject; the lock was
+    resolved against the CPU build, so it holds none of the CUDA build's packages."""
+    (pin,) = [
+        Requirement(line)
+        for line in (REPO / "requirements-torch.txt").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
+    (declared,) = [r for r in _declared() if canonicalize_name(r.name) == "torch"]
+    (exact,) = pin.specifier
+    assert pin.name == "torch" and exact.operator == "=="
+    assert declared.specifier.contains(exact.version)
+    installed = Version(importlib.metadata.version("torch")).base_version
+    assert declared.specifier.contains(installed)
+    assert not [n for n in _lock() if n.startswith(("nvidia-", "cuda-", "triton"))]
