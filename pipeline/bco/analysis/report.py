@@ -195,8 +195,7 @@ def results_markdown(results: dict[str, DomainResults]) -> str:
         "interaction counts are in the last columns (evaluation: learning-curve points and "
         "BCO(alpha)'s judging episodes, counted apart from the post-demonstration ones). One "
         "run moves with the CPU's float rounding (README: Results on another machine); the "
-        "aggregates are the "
-        "results.\n"
+        "aggregates are the results.\n"
     )
     return "\n".join(out)
 
