@@ -63,6 +63,20 @@ STUDY = {
 }  # fmt: skip
 
 
+BCO0_AND_BC_STAGES = (
+    "demos",
+    "explore",
+    "fit-inverse-model",
+    "infer-demo-actions",
+    "score-inference",
+    "behavioral-clone",
+    "evaluate",
+    "bc",
+    "evaluate-bc",
+)
+"""The tool's per-domain stages of BCO(0) and BC, in pipeline order."""
+
+
 def write_project(folder: Path, params: dict, study: dict | None = None) -> None:
     """A project with these params, its generated dvc.yaml files and the CartPole expert."""
     (folder / "paper").mkdir(parents=True, exist_ok=True)
@@ -99,21 +113,7 @@ def test_repro_and_selective_rerun(tmp_path):
     # A plain `dvc repro` is the tool: BCO(0), BC and one BCO(alpha) run, no adversarial stage
     # and not Table 1's grid.
     first = _ran(_dvc(tmp_path, "repro"))
-    assert first == {
-        f"{s}@cartpole"
-        for s in (
-            "demos",
-            "explore",
-            "fit-inverse-model",
-            "infer-demo-actions",
-            "score-inference",
-            "behavioral-clone",
-            "evaluate",
-            "bc",
-            "evaluate-bc",
-            "improve",
-        )
-    } | {"check-params"}
+    assert first == {f"{s}@cartpole" for s in (*BCO0_AND_BC_STAGES, "improve")} | {"check-params"}
     # `dvc repro -P` adds the paper's study: the adversarial baselines, Table 1, the report.
     study = {f"paper/dvc.yaml:{kind}{m}@cartpole" for m in ("gail", "gaifo", "fem")
              for kind in ("", "evaluate-")}  # fmt: skip

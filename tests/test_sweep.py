@@ -19,6 +19,7 @@ from bco.sweeps import cells, grid
 
 from .conftest import REPO
 from .sweep_project import CELLS, make_project, plans_and_inputs, serial_rows
+from .test_dvc import BCO0_AND_BC_STAGES
 
 
 @pytest.fixture(scope="module")
@@ -176,19 +177,6 @@ def test_adversarial_cells_take_their_own_code_version(project):
         assert other.code == ("a" if plan.cell.method == "gail" else "c")
 
 
-PIPELINE_STAGES = (
-    "demos",
-    "explore",
-    "fit-inverse-model",
-    "infer-demo-actions",
-    "score-inference",
-    "behavioral-clone",
-    "evaluate",
-    "bc",
-    "evaluate-bc",
-)
-
-
 def test_a_cell_reproduces_the_pipelines_own_run(cli, tmp_path, monkeypatch):
     """Seed 0 of MountainCar BCO(0) and BC at 10 demos, run as sweep cells, give exactly the
     numbers of dvc.yaml's own stage commands for that domain, run here on this machine (the
@@ -197,7 +185,7 @@ def test_a_cell_reproduces_the_pipelines_own_run(cli, tmp_path, monkeypatch):
 
     commands = {s.name: s.cmd for s in Repo(str(REPO)).index.stages}
     monkeypatch.chdir(REPO)  # the commands name the committed expert by its relative path
-    for stage in PIPELINE_STAGES:
+    for stage in BCO0_AND_BC_STAGES:
         argv = shlex.split(
             commands[f"{stage}@mountaincar"].replace("data/mountaincar/", f"{tmp_path}/")
         )
