@@ -27,7 +27,8 @@ REPO = Path(__file__).resolve().parents[1]
 _CHILD = """
 import json, sys, time
 from bco import config, io
-from bco.baselines.adversarial import AdversarialSettings, train_adversarial
+from bco.baselines.adversarial import AdversarialRun, train_adversarial
+from bco.settings import AdversarialSettings
 domain, data, params_file, method, steps, threads = sys.argv[1:7]
 import torch
 torch.set_num_threads(int(threads))  # bco.training also reads BCO_TORCH_THREADS
@@ -36,8 +37,9 @@ folder = f"{data}/{domain}"
 demos = io.read_demos(f"{folder}/demos.parquet").first_episodes(10)
 true = io.read_demo_actions(f"{folder}/demo_actions.withheld.parquet")
 reference = io.read_reference(f"{data}/experts/{domain}/expert.json")
-hyper = config.domain(params, domain)["expert"]["hyperparams"]
-settings = AdversarialSettings(method, timesteps=int(steps), eval_every=10**9, eval_episodes=1)
+hyper = config.settings_for(params_file, domain).expert.hyperparams
+loop = AdversarialSettings(timesteps=int(steps), eval_every=10**9, eval_episodes=1)
+settings = AdversarialRun.of(method, loop, demos.env.obs_dim)
 start = time.perf_counter()
 _, result = train_adversarial(settings, demos, true, hyperparams=hyper, reference=reference)
 seconds = time.perf_counter() - start
@@ -88,10 +90,9 @@ def main() -> None:
     sys.path.insert(0, str(REPO / "pipeline"))
     from bco import config
 
-    params = config.load_params(args.params)
     rows = []
     for domain in args.domains.split(","):
-        env_id = config.domain(params, domain)["env_id"]
+        env_id = config.settings_for(args.params, domain).env_id
         raw = raw_step_rate(env_id, args.raw_steps)
         rates: dict[str, list[float]] = {}
         for _ in range(args.repeats):  # interleaved, so drifting load hits every variant alike

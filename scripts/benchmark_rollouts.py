@@ -108,21 +108,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="also write the figures here")
     args = parser.parse_args(argv)
 
-    params = config.load_params(args.params)
     rows = []
     header = f"{'domain':<12}{'raw/s':>10}{'explore/s':>12}{'ratio':>7}"
     header += f"{'evaluate/s':>12}{'ratio':>7}{'AsyncVectorEnv/s':>18}{'ratio':>7}"
     print(f"workers {args.workers}, cores {os.cpu_count()}; ratio = rate / (raw x workers)")
     print(header)
     for name in args.domains.split(","):
-        dom = config.domain(params, name)
+        dom = config.settings_for(args.params, name)
         info = config.env_spec(dom).describe()
         raw = raw_step_rate(info, args.seconds)
         target = raw * args.workers * args.seconds  # steps for about `seconds` of rollouts
 
         steps = int(max(20_000, target))
         start = time.perf_counter()
-        explore(info.spec, ExploreSettings(steps, seed=0), workers=args.workers)
+        explore(info.spec, ExploreSettings(steps=steps, seed=0), workers=args.workers)
         explore_rate = steps / (time.perf_counter() - start)
 
         trained = Path("data") / name / "policy.safetensors"
@@ -136,7 +135,9 @@ def main(argv: list[str] | None = None) -> int:
         episodes = int(max(10 * per_round, target // episode_len))
         episodes = -(-episodes // per_round) * per_round
         start = time.perf_counter()
-        table, _ = evaluate(policy, EvaluateSettings(episodes, seed=0), None, workers=args.workers)
+        table, _ = evaluate(
+            policy, EvaluateSettings(episodes=episodes, seed=0), None, workers=args.workers
+        )
         eval_rate = int(table.lengths.sum()) / (time.perf_counter() - start)
 
         vector_rate = async_vector_rate(info, args.workers, args.seconds)

@@ -30,7 +30,7 @@ from bco import config, io
 from bco.models import Architecture, TrainConfig
 from bco.envs import parse_indices
 from bco.stages.inverse_model import fit_inverse_model
-p = config.domain(config.load_params(params_file), domain)["inverse_model"]
+p = config.settings_for(params_file, domain).inverse_model.model_dump()
 t = io.read_transitions(f"{data}/{domain}/exploration.parquet")
 hidden = () if p["hidden"] == "linear" else tuple(int(h) for h in str(p["hidden"]).split(","))
 features = p["agent_features"]

@@ -32,14 +32,17 @@ from bco import io  # noqa: E402
 from bco.analysis.audit import audit_inferred_actions, score_inferred_actions  # noqa: E402
 from bco.envs import EnvSpec, parse_indices  # noqa: E402
 from bco.models import STD_INPUT, Architecture, TrainConfig  # noqa: E402
+from bco.settings import DemosSettings  # noqa: E402
 from bco.stages.clone import behavioral_clone  # noqa: E402
-from bco.stages.demos import DemoSettings, record_demos  # noqa: E402
+from bco.stages.demos import record_demos  # noqa: E402
 from bco.stages.evaluate import EvaluateSettings, evaluate  # noqa: E402
 from bco.stages.explore import ExploreSettings, explore  # noqa: E402
 from bco.stages.infer import infer_demo_actions  # noqa: E402
 from bco.stages.inverse_model import fit_inverse_model  # noqa: E402
 
-FAST_TRAIN = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10)
+FAST_TRAIN = TrainConfig(
+    learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10, val_fraction=0.3
+)
 LINEAR = Architecture(())
 EXPERTS = REPO / "data" / "experts"
 
@@ -55,9 +58,9 @@ def _reference(domain: str):
 def cartpole_bco0(seed: int) -> dict[str, float]:
     """tests/test_learning.py: the CartPole fixture's BCO(0), BC and shuffled-label policies."""
     demos, true = record_demos(
-        _expert("cartpole"), DemoSettings(episodes=3, seed=100 + seed, max_transitions=200)
+        _expert("cartpole"), DemosSettings(episodes=3, seed=100 + seed, max_transitions=200)
     )
-    data = explore(EnvSpec("CartPole-v1"), ExploreSettings(1000, seed=seed))
+    data = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=1000, seed=seed))
     idm, metrics = fit_inverse_model(data, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=seed)
     inferred = infer_demo_actions(demos, idm, model_sha256="")
     policy, _ = behavioral_clone(
@@ -73,7 +76,9 @@ def cartpole_bco0(seed: int) -> dict[str, float]:
     )
     reference = _reference("cartpole")
     score = {
-        name: evaluate(p, EvaluateSettings(20, 123 + seed), reference)[1].normalized_score
+        name: evaluate(p, EvaluateSettings(episodes=20, seed=123 + seed), reference)[
+            1
+        ].normalized_score
         for name, p in (("bco0", policy), ("bc", bc), ("shuffled", guess))
     }
     return {
@@ -87,10 +92,10 @@ def cartpole_bco0(seed: int) -> dict[str, float]:
 
 def pendulum_inverse_model(seed: int) -> dict[str, float]:
     """tests/test_learning.py: Pendulum's torque from (s, s'), against predicting the mean."""
-    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=seed))
+    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=4000, seed=seed))
     arch = Architecture((64, 64), "leaky_relu")
     model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=seed)
-    held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(500, seed=99 + seed))
+    held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=500, seed=99 + seed))
     pred = model.act(model.features(held_out.obs, held_out.next_obs))
     baseline = float(held_out.actions.std())
     rmse = float(np.sqrt(((pred - held_out.actions) ** 2).mean()))
@@ -102,13 +107,15 @@ def pendulum_inverse_model(seed: int) -> dict[str, float]:
 
 def reacher_inverse_model(seed: int) -> dict[str, float]:
     """tests/test_reacher.py: the arm's IDM labels the expert's demos (correlation, error)."""
-    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(5000, seed=seed))
-    train = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30)
+    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(steps=5000, seed=seed))
+    train = TrainConfig(
+        learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30, val_fraction=0.3
+    )
     arch = Architecture((100, 100), "leaky_relu")
     indices = parse_indices("0-3,6-7", 10)
     model, _ = fit_inverse_model(data, indices, arch=arch, config=train, seed=seed)
     demos, true = record_demos(
-        _expert("reacher"), DemoSettings(episodes=10, seed=100 + seed, max_transitions=50)
+        _expert("reacher"), DemosSettings(episodes=10, seed=100 + seed, max_transitions=50)
     )
     rows_t, rows_t1 = demos.transition_rows()
     pred = model.act(model.features(demos.obs[rows_t], demos.obs[rows_t1]))
@@ -117,14 +124,16 @@ def reacher_inverse_model(seed: int) -> dict[str, float]:
 
 def reacher_uncertainty(seed: int) -> dict[str, float | None]:
     """tests/test_uncertainty.py before: the input-std head's rank correlation on Reacher."""
-    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(4000, seed=seed))
-    train = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=150, patience=20)
+    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(steps=4000, seed=seed))
+    train = TrainConfig(
+        learning_rate=1e-3, batch_size=64, max_epochs=150, patience=20, val_fraction=0.3
+    )
     arch = Architecture((100, 100), "leaky_relu", std_head=STD_INPUT)
     model, _ = fit_inverse_model(
         data, parse_indices("0-3,6-7", 10), arch=arch, config=train, seed=seed
     )
     demos, true = record_demos(
-        _expert("reacher"), DemoSettings(episodes=10, max_transitions=50, seed=100 + seed)
+        _expert("reacher"), DemosSettings(episodes=10, max_transitions=50, seed=100 + seed)
     )
     inferred = infer_demo_actions(demos, model, model_sha256="")
     score = score_inferred_actions(inferred, true)
@@ -161,20 +170,23 @@ def gail_cartpole(seed: int) -> dict[str, float]:
     """tests/test_adversarial.py: GAIL on CartPole, 60k steps, from the first curve point."""
     import yaml
 
-    from bco.baselines.adversarial import AdversarialSettings, train_adversarial
+    from bco.baselines.adversarial import AdversarialRun, train_adversarial
+    from bco.settings import AdversarialSettings
 
     demos, true = record_demos(
-        _expert("cartpole"), DemoSettings(episodes=3, seed=100, max_transitions=200)
+        _expert("cartpole"), DemosSettings(episodes=3, seed=100, max_transitions=200)
     )
     trpo = yaml.safe_load((REPO / "params.yaml").read_text())["domains"]["cartpole"]["expert"]
-    settings = AdversarialSettings(
-        method="gail", timesteps=60_000, eval_every=20_000, eval_episodes=5, seed=seed + 1
+    settings = AdversarialRun.of(
+        "gail",
+        AdversarialSettings(timesteps=60_000, eval_every=20_000, eval_episodes=5, seed=seed + 1),
+        demos.env.obs_dim,
     )
     reference = _reference("cartpole")
     model, result = train_adversarial(
         settings, demos, true, hyperparams=trpo["hyperparams"], reference=reference
     )
-    _, final = evaluate(model, EvaluateSettings(20, 1_000_000), reference)
+    _, final = evaluate(model, EvaluateSettings(episodes=20, seed=1_000_000), reference)
     return {"first": result.curve[0]["normalized_score"], "final": final.normalized_score}
 
 

@@ -16,7 +16,9 @@ from bco.types import DemoActions, InferredActions
 NOISE_LOW, NOISE_HIGH = 0.05, 0.5
 """Noise std of the heteroscedastic problem's targets for x < 0 and x > 0."""
 SPACE = ActionSpace(kind="continuous", low=(-5.0,), high=(5.0,))
-HEAD_TRAIN = TrainConfig(learning_rate=1e-2, batch_size=128, max_epochs=200, patience=20)
+HEAD_TRAIN = TrainConfig(
+    learning_rate=1e-2, batch_size=128, max_epochs=200, patience=20, val_fraction=0.3
+)
 
 
 def heteroscedastic(seed: int, n: int = 4000) -> tuple[np.ndarray, np.ndarray]:
@@ -106,7 +108,9 @@ def weighting_gain(seed: int) -> dict[str, float]:
     test_x = rng.normal(size=(2000, 2)).astype(np.float32)
     test_y = (test_x[:, 0] > 0).astype(np.int64)
     space = ActionSpace(kind="discrete", n=2)
-    config = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=100, patience=10)
+    config = TrainConfig(
+        learning_rate=1e-2, batch_size=64, max_epochs=100, patience=10, val_fraction=0.3
+    )
 
     def accuracy(weights: np.ndarray | None) -> float:
         r = train_max_likelihood(
@@ -141,25 +145,38 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
     drives up the hills where the demonstrator goes, and the inferred demo actions improve. The
     known answer: the refits see states exploration never reached, so accuracy rises."""
     from bco import io
-    from bco.stages.demos import DemoSettings, record_demos
+    from bco.settings import (
+        BcoAlphaSettings,
+        DemosSettings,
+        EvaluateSettings,
+        InverseModelSettings,
+        PolicySettings,
+    )
+    from bco.stages.demos import record_demos
     from bco.stages.explore import ExploreSettings, explore
-    from bco.stages.improve import ImproveSettings, ImproveTraining, improve
+    from bco.stages.improve import ImproveSettings, improve
     from bco.stages.inverse_model import fit_inverse_model
 
     from .conftest import REPO
 
     expert = io.read_model(REPO / "data/experts/mountaincar/policy.safetensors")
     demos, true = record_demos(
-        expert, DemoSettings(episodes=5, seed=100 + seed, max_transitions=200)
+        expert, DemosSettings(episodes=5, seed=100 + seed, max_transitions=200)
     )
-    exploration = explore(EnvSpec("MountainCar-v0"), ExploreSettings(300, seed=seed))
+    exploration = explore(EnvSpec("MountainCar-v0"), ExploreSettings(steps=300, seed=seed))
     arch = Architecture((8, 8), "leaky_relu")
-    train = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=300, patience=20)
-    refit = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3)
-    idm, _ = fit_inverse_model(exploration, (0, 1), arch=arch, config=train, seed=seed)
+    policy = PolicySettings(hidden="8,8", lr=1e-2, batch_size=64, max_epochs=300, patience=20)
+    idm, _ = fit_inverse_model(
+        exploration, (0, 1), arch=arch, config=TrainConfig.of(policy), seed=seed
+    )
     reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
     settings = ImproveSettings(
-        alpha=1.0, max_iterations=4, patience=100, eval_episodes=1, seed=seed
+        loop=BcoAlphaSettings(
+            alpha=1.0, max_iterations=4, patience=100, eval_episodes=1, seed=seed
+        ),
+        final=EvaluateSettings(),
+        policy=policy,
+        inverse_model=InverseModelSettings(lr=1e-2, batch_size=64),
     )
     result = improve(
         exploration,
@@ -167,7 +184,6 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
         demos,
         reference=reference,
         settings=settings,
-        training=ImproveTraining(arch, train, refit),
         model_hash=io.model_sha256,
     )
     accuracy = [float(np.mean(a.actions == true.actions)) for a in result.inferred]

@@ -12,15 +12,38 @@ import torch
 from bco import io
 from bco.envs import EnvSpec
 from bco.models import Architecture, TrainConfig
-from bco.stages.demos import DemoSettings, record_demos
+from bco.settings import (
+    BcoAlphaSettings,
+    DemosSettings,
+    EvaluateSettings,
+    InverseModelSettings,
+    PolicySettings,
+)
+from bco.stages.demos import record_demos
 from bco.stages.explore import ExploreSettings, explore
 
 torch.set_num_threads(1)
 
 REPO = Path(__file__).resolve().parents[1]
 CARTPOLE_EXPERT = REPO / "data" / "experts" / "cartpole"
-FAST_TRAIN = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10)
+FAST_TRAIN = TrainConfig(
+    learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10, val_fraction=0.3
+)
 LINEAR = Architecture(())
+FAST_POLICY = PolicySettings(hidden="linear", lr=1e-2, batch_size=64, max_epochs=200, patience=10)
+"""FAST_TRAIN and LINEAR as a policy section."""
+
+
+def improve_settings(policy: PolicySettings = FAST_POLICY, **loop: object):
+    """BCO(alpha) settings for the tests: a short loop, FAST_POLICY, refits at lr 1e-2."""
+    from bco.stages.improve import ImproveSettings
+
+    return ImproveSettings(
+        loop=BcoAlphaSettings(**{"max_iterations": 50, "patience": 10, **loop}),
+        final=EvaluateSettings(),
+        policy=policy,
+        inverse_model=InverseModelSettings(lr=1e-2, batch_size=64),
+    )
 
 
 @dataclass
@@ -36,7 +59,7 @@ class CartPoleRun:
 def cartpole_run(tmp_path_factory) -> CartPoleRun:
     folder = tmp_path_factory.mktemp("cartpole")
     expert = io.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
-    demos, actions = record_demos(expert, DemoSettings(episodes=3, seed=100, max_transitions=200))
+    demos, actions = record_demos(expert, DemosSettings(episodes=3, seed=100, max_transitions=200))
     run = CartPoleRun(
         folder=folder,
         exploration=folder / "exploration.parquet",
@@ -47,7 +70,7 @@ def cartpole_run(tmp_path_factory) -> CartPoleRun:
     io.write_demos(run.demos, demos)
     io.write_demo_actions(run.withheld, actions)
     io.write_transitions(
-        run.exploration, explore(EnvSpec("CartPole-v1"), ExploreSettings(1000, seed=0))
+        run.exploration, explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=1000, seed=0))
     )
     return run
 

@@ -12,7 +12,8 @@ import yaml
 
 from bco import config, io
 from bco.io import sweeps as sweep_io
-from bco.stages.demos import DemoSettings, record_demos
+from bco.settings import DemosSettings
+from bco.stages.demos import record_demos
 from bco.sweeps import cells, grid
 
 from .conftest import CARTPOLE_EXPERT
@@ -50,7 +51,7 @@ def make_project(root: Path, *, broken: bool = False, slow: bool = False) -> Pat
     (root / "params.yaml").write_text(yaml.safe_dump(params))
     (root / "paper" / "params.yaml").write_text(yaml.safe_dump(study))
     expert = io.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
-    demos, actions = record_demos(expert, DemoSettings(episodes=2, seed=1, max_transitions=100))
+    demos, actions = record_demos(expert, DemosSettings(episodes=2, seed=1, max_transitions=100))
     for domain in domains:
         folder = root / "data" / domain
         folder.mkdir(parents=True, exist_ok=True)

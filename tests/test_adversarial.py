@@ -10,10 +10,11 @@ import pytest
 import yaml
 
 from bco import io
-from bco.baselines.adversarial import AdversarialSettings, expert_transitions, train_adversarial
+from bco.baselines.adversarial import AdversarialRun, expert_transitions, train_adversarial
 from bco.baselines.rewards import Discriminator, LinearFeatureReward, RewardBatch, RewardInputs
 from bco.envs import EnvSpec
 from bco.errors import BcoError
+from bco.settings import AdversarialSettings
 from bco.stages.evaluate import EvaluateSettings, evaluate
 
 from .conftest import REPO
@@ -60,7 +61,7 @@ def test_gaifo_needs_no_actions_and_gail_refuses_without_them(cartpole_run):
     with pytest.raises(BcoError, match="true actions"):
         expert_transitions("gail", demos, None)
     with pytest.raises(BcoError, match="unknown method"):
-        AdversarialSettings(method="airl", timesteps=10, eval_every=10, eval_episodes=1)
+        AdversarialRun.of("airl", AdversarialSettings(), obs_dim=4)
 
 
 def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
@@ -73,8 +74,10 @@ def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
     demos = io.read_demos(cartpole_run.demos)
     true = io.read_demo_actions(cartpole_run.withheld)
     reference = io.read_reference(cartpole_run.expert_summary)
-    settings = AdversarialSettings(
-        method="gail", timesteps=60_000, eval_every=20_000, eval_episodes=5, seed=1
+    settings = AdversarialRun.of(
+        "gail",
+        AdversarialSettings(timesteps=60_000, eval_every=20_000, eval_episodes=5, seed=1),
+        demos.env.obs_dim,
     )
     model, result = train_adversarial(
         settings, demos, true, hyperparams=CARTPOLE_TRPO, reference=reference
@@ -87,7 +90,7 @@ def test_gail_learns_cartpole_and_counts_every_interaction(cartpole_run):
     assert metrics["post_demo_interactions"] == -(-60_000 // rollout) * rollout
     assert metrics["pre_demo_interactions"] == 0 and metrics["uses_true_actions"]
     assert metrics["evaluation_interactions"] == curve[-1]["evaluation_interactions"] > 0
-    _, final = evaluate(model, EvaluateSettings(20, 1_000_000), reference)
+    _, final = evaluate(model, EvaluateSettings(episodes=20, seed=1_000_000), reference)
     assert final.normalized_score >= 0.5, final
 
 
@@ -123,8 +126,10 @@ def test_same_seed_same_policy_bytes(cartpole_run, tmp_path):
     demos = io.read_demos(cartpole_run.demos)
     true = io.read_demo_actions(cartpole_run.withheld)
     reference = io.read_reference(cartpole_run.expert_summary)
-    settings = AdversarialSettings(
-        method="gail", timesteps=2048, eval_every=1024, eval_episodes=2, seed=3
+    settings = AdversarialRun.of(
+        "gail",
+        AdversarialSettings(timesteps=2048, eval_every=1024, eval_episodes=2, seed=3),
+        demos.env.obs_dim,
     )
     paths = []
     for i in range(2):

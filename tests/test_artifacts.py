@@ -13,7 +13,8 @@ from bco import io
 from bco.envs import EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_TRANSITION, Architecture, Model
-from bco.stages.demos import DemoSettings, record_demos
+from bco.settings import DemosSettings
+from bco.stages.demos import record_demos
 from bco.stages.evaluate import EvaluateSettings, evaluate
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.infer import infer_demo_actions
@@ -24,7 +25,7 @@ from .conftest import FAST_TRAIN, LINEAR, REPO
 
 
 def test_transitions_round_trip(tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(300, seed=3))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=300, seed=3))
     path = tmp_path / "t.parquet"
     io.write_transitions(path, t)
     back = io.read_transitions(path)
@@ -41,7 +42,7 @@ def test_transitions_round_trip(tmp_path):
 
 
 def test_continuous_actions_round_trip(tmp_path):
-    t = explore(EnvSpec("Pendulum-v1"), ExploreSettings(250, seed=1))
+    t = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=250, seed=1))
     path = tmp_path / "p.parquet"
     io.write_transitions(path, t)
     back = io.read_transitions(path)
@@ -56,7 +57,7 @@ def _assert_same(back, original, names):
 
 def test_demos_and_withheld_actions_round_trip(tmp_path):
     expert = io.read_model(REPO / "data/experts/cartpole/policy.safetensors")
-    demos, actions = record_demos(expert, DemoSettings(episodes=2, seed=3, max_transitions=30))
+    demos, actions = record_demos(expert, DemosSettings(episodes=2, seed=3, max_transitions=30))
     io.write_demos(tmp_path / "d.parquet", demos)
     io.write_demo_actions(tmp_path / "a.parquet", actions)
     back = io.read_demos(tmp_path / "d.parquet")
@@ -78,7 +79,7 @@ def test_audit_returns_and_iterations_round_trip(cartpole_run, tmp_path):
     _assert_same(back, inferred, names)
     assert back.std is None and (back.model_sha256, back.bco_iteration) == ("abc", 0)
 
-    table, _ = evaluate(_expert(cartpole_run), EvaluateSettings(3, 11), None)
+    table, _ = evaluate(_expert(cartpole_run), EvaluateSettings(episodes=3, seed=11), None)
     io.write_returns(tmp_path / "r.parquet", table)
     _assert_same(io.read_returns(tmp_path / "r.parquet"), table, ["seeds", "returns", "lengths"])
 
@@ -145,7 +146,7 @@ def test_failed_write_leaves_no_partial_file(tmp_path):
 
 
 def test_nan_in_transitions_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(200, seed=0))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=200, seed=0))
     t.obs[17, 2] = np.nan
     bad = tmp_path / "nan.parquet"
     io.write_transitions(bad, t)
@@ -173,7 +174,7 @@ def test_foreign_parquet_refused(cli, tmp_path):
 
 
 def test_wrong_observation_size_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(200, seed=0))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=200, seed=0))
     # A file that claims CartPole (4-dim) but holds 3-dim states.
     table = pq.read_table(_write(tmp_path / "ok.parquet", t))
     idx = table.schema.get_field_index("observation.state")
@@ -203,7 +204,8 @@ def test_unknown_environment_refused(cli, tmp_path):
 
 def test_model_for_other_env_refused(cli, cartpole_run, tmp_path):
     pend = _write(
-        tmp_path / "pend.parquet", explore(EnvSpec("Pendulum-v1"), ExploreSettings(200, seed=0))
+        tmp_path / "pend.parquet",
+        explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=200, seed=0)),
     )
     model = tmp_path / "pend_idm.safetensors"
     r = cli(

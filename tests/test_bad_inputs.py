@@ -227,10 +227,10 @@ CASES = [
     Case("seed-2-70", (*EVAL, "--seed", str(2**70)), "'--seed'", BOTH),
     Case("episodes-zero", (*EVAL[:5], "--episodes", "0", *EVAL[7:]), "'--episodes'", BOTH),
     Case("workers-negative", ("explore", "--workers", "-3", *OUT), "'--workers'", ("out.file",)),
-    Case("alpha-inf", (*IMPROVE, "--alpha", "inf"), "'--alpha': inf is not a finite number"),
-    Case("alpha-zero", (*IMPROVE, "--alpha", "0"), "'--alpha': 0.0 must be > 0"),
-    Case("alpha-nan", (*IMPROVE, "--alpha", "nan"), "'--alpha': nan is not a finite number"),
-    Case("lr-nan", (*FIT, "--lr", "nan"), "'--lr': nan is not a finite number", BOTH),
+    Case("alpha-inf", (*IMPROVE, "--alpha", "inf"), "'--alpha': Input should be a finite number"),
+    Case("alpha-zero", (*IMPROVE, "--alpha", "0"), "'--alpha': Input should be greater than 0"),
+    Case("alpha-nan", (*IMPROVE, "--alpha", "nan"), "'--alpha': Input should be a finite number"),
+    Case("lr-nan", (*FIT, "--lr", "nan"), "'--lr': Input should be a finite number", BOTH),
     Case("lr-negative", (*FIT, "--lr", "-0.1"), "'--lr'", BOTH),
     Case("val-fraction-1", (*FIT, "--val-fraction", "1"), "'--val-fraction'", BOTH),
     Case("batch-zero", (*FIT, "--batch-size", "0"), "'--batch-size'", BOTH),
@@ -261,11 +261,11 @@ CASES = [
     Case("split-gap-negative", ("demos", "import", "x.mcap", "--split-gap", "-1"), "--split-gap"),
     Case("iteration-negative", (*INFER, "--iteration", "-2"), "'--iteration'", ("out.file",)),
     # ---- values the options accept but the commands refuse
-    Case("hidden-not-sizes", (*FIT, "--hidden", "a,b"), "--hidden must be sizes", BOTH),
+    Case("hidden-not-sizes", (*FIT, "--hidden", "a,b"), "'--hidden': must be 'linear' or layer sizes", BOTH),
     Case(
         "activation-unknown",
         (*FIT, "--hidden", "8", "--activation", "sigmoid"),
-        "unknown activation 'sigmoid'",
+        "'--activation': Input should be 'leaky_relu', 'relu' or 'tanh'",
         BOTH,
     ),
     Case("features-out-of-range", (*FIT, "--agent-features", "9"), "out of range", BOTH),
@@ -280,7 +280,7 @@ CASES = [
     Case("env-kwargs-break-the-env",
          ("explore", "--env", "Pendulum-v1", "--env-kwargs", '{{"g": "x"}}', *OUT),
          "Pendulum-v1 with kwargs {'g': 'x'} fails on reset or step", ("out.file",)),
-    Case("hidden-huge", (*FIT, "--hidden", str(10**11)), "hidden layer sizes must be 1..16384",
+    Case("hidden-huge", (*FIT, "--hidden", str(10**11)), "layer sizes of 1..16384",
          BOTH),
     Case("env-kwargs-list", ("explore", "--env-kwargs", "[1]", *OUT), "JSON object"),
     Case("export-format", ("export", D, "--to", "csv"), "--to must be mcap, imitation or minari"),
@@ -288,7 +288,7 @@ CASES = [
     Case(
         "reward-sign",
         ("imitate", "gail", "--demos", D, "--reward-sign", "up"),
-        "--reward-sign must be positive or negative",
+        "'--reward-sign': Input should be 'positive' or 'negative'",
     ),
     Case(
         "too-many-demos",
@@ -601,7 +601,7 @@ CASES = [
     Case(
         "params-out-of-range", ("check-params", "{f}/p_range.yaml"), "inverse_model.val_fraction"
     ),
-    Case("params-used-too-many", ("check-params", "{f}/p_used.yaml"), "is more than the recorded"),
+    Case("params-used-too-many", ("check-params", "{f}/p_used.yaml"), "demos.used (11) is more than demos.episodes"),
     Case("params-trpo-key", ("check-params", "{f}/p_trpo.yaml"), "not TRPO settings"),
     Case("params-hidden", ("check-params", "{f}/p_hidden.yaml"), "inverse_model.hidden"),
     Case("params-features", ("check-params", "{f}/p_features.yaml"), "ends before it starts"),

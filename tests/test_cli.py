@@ -8,14 +8,7 @@ import pytest
 import typer
 
 from bco import io
-from bco.baselines.adversarial import AdversarialSettings
 from bco.cli import app
-from bco.experts import ExpertSettings
-from bco.models import TrainConfig
-from bco.stages.demos import DemoSettings
-from bco.stages.evaluate import EvaluateSettings
-from bco.stages.explore import ExploreSettings
-from bco.stages.improve import ImproveSettings
 
 COMMANDS = [
     "explore",
@@ -71,64 +64,8 @@ def test_help_documents_every_option(cli, command, monkeypatch):
         assert option.opts[0] in help_text, f"{command}: {option.opts[0]} missing from --help"
 
 
-# (command, option, the setting it must default to): each default is declared once.
-DEFAULTS = [
-    ("explore", "steps", ExploreSettings().steps),
-    ("explore", "seed", ExploreSettings().seed),
-    ("demos", "episodes", DemoSettings().episodes),
-    ("demos", "max_transitions", DemoSettings().max_transitions),
-    ("evaluate", "episodes", EvaluateSettings().episodes),
-    ("evaluate", "seed", EvaluateSettings().seed),
-    *[
-        (c, o, getattr(TrainConfig(), f))
-        for c in ("fit-inverse-model", "behavioral-clone", "bc", "improve")
-        for o, f in (
-            ("lr", "learning_rate"),
-            ("batch_size", "batch_size"),
-            ("max_epochs", "max_epochs"),
-            ("val_fraction", "val_fraction"),
-        )
-    ],
-    *[
-        ("improve", f, getattr(ImproveSettings(), f))
-        for f in (
-            "alpha",
-            "max_iterations",
-            "patience",
-            "eval_episodes",
-            "final_episodes",
-            "final_seed",
-            "refit_max_epochs",
-            "refit_patience",
-            "seed",
-        )
-    ],
-    *[
-        ("imitate", f, getattr(AdversarialSettings("gail"), f))
-        for f in (
-            "timesteps",
-            "eval_every",
-            "eval_episodes",
-            "disc_lr",
-            "disc_epochs",
-            "fem_decay",
-            "reward_sign",
-            "seed",
-        )
-    ],
-    ("imitate", "disc_hidden", "100,100"),
-    ("expert train", "eval_episodes", ExpertSettings().eval_episodes),
-]
-
-
-@pytest.mark.parametrize(("command", "name", "expected"), DEFAULTS)
-def test_defaults_come_from_the_settings(command, name, expected):
-    [param] = [p for p in _command(command).params if p.name == name]
-    assert param.default == expected
-
-
 def test_option_help_is_the_settings_docstring():
-    [param] = [p for p in _command("improve").params if p.name == "eval_episodes"]
+    [param] = [p for p in _command("improve").params if "--eval-episodes" in p.opts]
     assert param.help == "Episodes judging each iteration."
 
 

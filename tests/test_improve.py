@@ -7,17 +7,14 @@ import json
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from bco import io
 from bco.envs import EnvSpec
-from bco.errors import BcoError
-from bco.models import TrainConfig
 from bco.rollout import ContinuingRollout
 from bco.stages.improve import (
     STOP_ITERATIONS,
     STOP_TARGET,
-    ImproveSettings,
-    ImproveTraining,
     changed_share,
     improve,
 )
@@ -25,9 +22,7 @@ from bco.stages.inverse_model import fit_inverse_model
 from bco.types import InferredActions
 
 from . import claims
-from .conftest import FAST_TRAIN, LINEAR
-
-REFIT = TrainConfig(learning_rate=1e-2, batch_size=64, max_epochs=20, patience=3)
+from .conftest import FAST_POLICY, FAST_TRAIN, LINEAR, improve_settings
 
 
 @pytest.fixture(scope="module")
@@ -40,10 +35,10 @@ def cartpole_bco0(cartpole_run):
 
 def test_every_post_demo_interaction_is_counted(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = ImproveSettings(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2)
+    settings = improve_settings(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2)
     result = improve(
         exploration, idm, demos, reference=reference, settings=settings,
-        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+        model_hash=io.model_sha256,
     )  # fmt: skip
     m = 10  # alpha * |I_pre| = 0.01 * 1000
     assert [r.iteration for r in result.rows] == [0, 1, 2, 3]
@@ -69,17 +64,17 @@ def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bc
 
     monkeypatch.setattr(module, "evaluate", recording)
     for judge in ("shared", "fresh"):
-        settings = ImproveSettings(
+        settings = improve_settings(
             alpha=0.01, max_iterations=3, patience=100, eval_episodes=2, judge=judge
         )
         improve(
             exploration, idm, demos, reference=reference, settings=settings,
-            training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+            model_hash=io.model_sha256,
         )  # fmt: skip
     assert len(seen["shared"]) == 4 and len(set(seen["shared"])) == 1
     assert len(set(seen["fresh"])) == 4 and seen["fresh"][0] == seen["shared"][0]
-    with pytest.raises(BcoError, match="--judge must be one of shared, fresh"):
-        ImproveSettings(judge="best")
+    with pytest.raises(ValidationError, match="'shared' or 'fresh'"):
+        improve_settings(judge="best")
 
 
 def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
@@ -107,10 +102,10 @@ def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
     monkeypatch.setattr(module, "evaluate", judging)
     monkeypatch.setattr(module, "ContinuingRollout", Recording)
     for seed in (0, 1):
-        settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2, seed=seed)
+        settings = improve_settings(alpha=0.01, max_iterations=1, eval_episodes=2, seed=seed)
         improve(
             exploration, idm, demos, reference=reference, settings=settings,
-            training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+            model_hash=io.model_sha256,
         )  # fmt: skip
     assert interacted[0][0] == seeds.IMPROVE_ROLLOUT_SEED
     assert judged[0][0] == seeds.IMPROVE_EVALUATION_SEED
@@ -120,10 +115,10 @@ def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
 
 def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)
+    settings = improve_settings(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)
     result = improve(
         exploration, idm, demos, reference=reference, settings=settings,
-        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+        model_hash=io.model_sha256,
     )  # fmt: skip
     assert result.final_inverse_model.info["training"]["epoch_samples"] == 200
     assert "epoch_samples" not in idm.info["training"]  # unset: not recorded, bytes as before
@@ -138,19 +133,19 @@ def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
     from bco.stages.infer import infer_demo_actions
 
     exploration, idm, demos, reference = cartpole_bco0
-    settings = ImproveSettings(alpha=0.01, max_iterations=1, eval_episodes=2)
     policies = {}
     for weighting in ("none", "confidence"):
-        training = ImproveTraining(LINEAR, FAST_TRAIN, REFIT, weighting=weighting)
+        policy = FAST_POLICY.model_copy(update={"weighting": weighting})
+        settings = improve_settings(policy, alpha=0.01, max_iterations=1, eval_episodes=2)
         result = improve(
             exploration, idm, demos, reference=reference, settings=settings,
-            training=training, model_hash=io.model_sha256,
+            model_hash=io.model_sha256,
         )  # fmt: skip
         policies[weighting] = io.model_sha256(result.bco0_policy)
     inferred = infer_demo_actions(demos, idm, model_sha256=io.model_sha256(idm), iteration=0)
     alone, _ = behavioral_clone(
         demos.env, inferred.obs, inferred.actions, arch=LINEAR, config=FAST_TRAIN,
-        seed=seeds.refit_seed(0, 0), weights=sample_weights(inferred, "confidence"),
+        seed=seeds.refit_seed(0, 0), weights=sample_weights(inferred, "confidence", 0.1),
     )  # fmt: skip
     assert policies["confidence"] == io.model_sha256(alone)
     assert policies["confidence"] != policies["none"]
@@ -158,10 +153,10 @@ def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
 
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = ImproveSettings(alpha=0.01, target_score=0.9, eval_episodes=3)
+    settings = improve_settings(alpha=0.01, target_score=0.9, eval_episodes=3)
     result = improve(
         exploration, idm, demos, reference=reference, settings=settings,
-        training=ImproveTraining(LINEAR, FAST_TRAIN, REFIT), model_hash=io.model_sha256,
+        model_hash=io.model_sha256,
     )  # fmt: skip
     assert result.stop_reason == STOP_TARGET
     assert result.post_demo_interactions == 0 and len(result.rows) == 1

@@ -53,7 +53,7 @@ def test_bco0_cartpole_matches_expert_and_beats_random(cartpole_bco0, cartpole_r
     0.035) on 20 episodes; the bound is 4 s.d. below the worst run."""
     *_, policy = cartpole_bco0
     reference = io.read_reference(cartpole_run.expert_summary)
-    _, metrics = evaluate(policy, EvaluateSettings(20, 123), reference)
+    _, metrics = evaluate(policy, EvaluateSettings(episodes=20, seed=123), reference)
     assert metrics.normalized_score >= 0.75, metrics
     assert metrics.mean_return > reference.random_return + 100
 
@@ -70,7 +70,7 @@ def test_a_policy_that_learned_nothing_useful_scores_below_random(cartpole_run):
         demos.env, demos.obs[rows], left, arch=LINEAR, config=FAST_TRAIN, seed=0
     )
     reference = io.read_reference(cartpole_run.expert_summary)
-    _, metrics = evaluate(policy, EvaluateSettings(20, 5), reference)
+    _, metrics = evaluate(policy, EvaluateSettings(episodes=20, seed=5), reference)
     assert metrics.normalized_score < 0.05
     assert metrics.mean_return < 15
 
@@ -83,10 +83,10 @@ def test_gaussian_inverse_model_learns_pendulum():
     above the worst single run and 4 s.d. of a three-seed median above the mean."""
     rmse, std = [], []
     for seed in range(3):
-        data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(4000, seed=seed))
+        data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=4000, seed=seed))
         arch = Architecture((64, 64), "leaky_relu")
         model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=seed)
-        held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(500, seed=99 + seed))
+        held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=500, seed=99 + seed))
         pred = model.act(model.features(held_out.obs, held_out.next_obs))
         baseline = float(held_out.actions.std())  # predicting the mean action
         rmse.append(float(np.sqrt(((pred - held_out.actions) ** 2).mean())) / baseline)
@@ -148,5 +148,5 @@ def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
     assert m["baseline"] == "bc" and m["pre_demo_interactions"] == m["post_demo_interactions"] == 0
     policy = io.read_model(out, role="policy")
     reference = io.read_reference(cartpole_run.expert_summary)
-    _, scores = evaluate(policy, EvaluateSettings(20, 5), reference)
+    _, scores = evaluate(policy, EvaluateSettings(episodes=20, seed=5), reference)
     assert scores.normalized_score >= 0.75

@@ -6,12 +6,12 @@ import dataclasses
 
 import numpy as np
 import pytest
-import yaml
 
 from bco import config, io
 from bco.envs import parse_indices
 from bco.models import Architecture, TrainConfig
-from bco.stages.demos import DemoSettings, record_demos
+from bco.settings import DemosSettings
+from bco.stages.demos import record_demos
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.inverse_model import fit_inverse_model
 
@@ -26,12 +26,14 @@ ARM_FEATURES = (0, 1, 2, 3, 6, 7)
 
 @pytest.fixture(scope="module")
 def reacher():
-    params = config.domain(yaml.safe_load((REPO / "params.yaml").read_text()), "reacher")
+    params = config.settings_for(REPO / "params.yaml", "reacher")
     spec = config.env_spec(params)
-    indices = parse_indices(params["inverse_model"]["agent_features"], 10)
-    exploration = explore(spec, ExploreSettings(5000, seed=0))
+    indices = parse_indices(params.inverse_model.agent_features, 10)
+    exploration = explore(spec, ExploreSettings(steps=5000, seed=0))
     arch = Architecture((100, 100), "leaky_relu")
-    train = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30)
+    train = TrainConfig(
+        learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30, val_fraction=0.3
+    )
     model, metrics = fit_inverse_model(exploration, indices, arch=arch, config=train, seed=0)
     return params, indices, model, metrics
 
@@ -47,7 +49,7 @@ def test_params_declare_only_the_arms_features(reacher):
 
 def test_inverse_model_output_ignores_the_target(reacher):
     _, _, model, _ = reacher
-    t = explore(model.env.spec, ExploreSettings(300, seed=7))
+    t = explore(model.env.spec, ExploreSettings(steps=300, seed=7))
     obs, next_obs = t.obs.copy(), t.next_obs.copy()
     rng = np.random.default_rng(3)
     for a in (obs, next_obs):
@@ -66,7 +68,7 @@ def test_inverse_model_recovers_expert_torques(reacher):
     3.6 and 3.9 s.d. from those means, beyond the worst of the 20 runs."""
     _, _, model, _ = reacher
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
-    demos, true = record_demos(expert, DemoSettings(episodes=10, seed=100, max_transitions=50))
+    demos, true = record_demos(expert, DemosSettings(episodes=10, seed=100, max_transitions=50))
     rows_t, rows_t1 = demos.transition_rows()
     pred = model.act(model.features(demos.obs[rows_t], demos.obs[rows_t1]))
     # The expert's torques are small (std about 0.07 of a [-1, 1] range), so the test is whether
@@ -100,7 +102,9 @@ def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path)
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     targets: dict[int, set] = {}
     for seed in (100, 7000):  # two demo sets, each episode with its own random target
-        demos, true = record_demos(expert, DemoSettings(episodes=10, seed=seed, max_transitions=50))
+        demos, true = record_demos(
+            expert, DemosSettings(episodes=10, seed=seed, max_transitions=50)
+        )
         io.write_demos(tmp_path / f"demos{seed}.parquet", demos)
         out = tmp_path / f"inferred{seed}.parquet"
         r = cli("infer-demo-actions", "--demos", str(tmp_path / f"demos{seed}.parquet"),
@@ -119,7 +123,7 @@ def test_shared_model_mismatches_are_refused_with_what_differs(cli, reacher, tmp
     idm = tmp_path / "idm.safetensors"
     io.write_model(idm, model)
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
-    demos, _ = record_demos(expert, DemoSettings(episodes=1, seed=100, max_transitions=10))
+    demos, _ = record_demos(expert, DemosSettings(episodes=1, seed=100, max_transitions=10))
     path = tmp_path / "demos.parquet"
     io.write_demos(path, demos)
 

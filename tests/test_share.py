@@ -9,7 +9,8 @@ import sys
 from pathlib import Path
 
 from bco import io
-from bco.stages.demos import DemoSettings, record_demos
+from bco.settings import DemosSettings
+from bco.stages.demos import record_demos
 
 from .conftest import REPO
 from .test_dvc import TINY, write_project
@@ -75,7 +76,7 @@ def test_share_an_inverse_model_between_clones(tmp_path, cli):
     model = io.read_model(user / "imported.safetensors", role="inverse_model")
     assert model.env.env_id == "CartPole-v1"
     expert = io.read_model(REPO / "data/experts/cartpole/policy.safetensors")
-    demos, _ = record_demos(expert, DemoSettings(episodes=1, seed=5, max_transitions=50))
+    demos, _ = record_demos(expert, DemosSettings(episodes=1, seed=5, max_transitions=50))
     io.write_demos(user / "demos.parquet", demos)
     shared = user / "imported.safetensors"
     r = cli("infer-demo-actions", "--demos", str(user / "demos.parquet"), "--model", str(shared),

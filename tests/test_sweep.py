@@ -55,6 +55,14 @@ def test_grid_expands_every_method_demo_count_alpha_and_seed(project):
     assert by["bc", 2, 0].pre_demo_key is None
 
 
+def _changed(params, section, **values):
+    """The params with values of cartpole's `section` changed (the models are frozen)."""
+    domain = params.domains["cartpole"]
+    block = getattr(domain, section).model_copy(update=values)
+    domains = {**params.domains, "cartpole": domain.model_copy(update={section: block})}
+    return params.model_copy(update={"domains": domains})
+
+
 def test_keys_change_with_settings_inputs_and_code_only(project):
     params = config.check_params(project / "params.yaml")
     study = config.check_study(project / "paper" / "params.yaml", params)
@@ -65,19 +73,17 @@ def test_keys_change_with_settings_inputs_and_code_only(project):
     base = keys()
     assert keys() == base  # stable: a rerun finds its cells
     assert keys(code="d") != base and keys(inputs="j") != base
-    changed = params.model_copy(deep=True)
-    changed.domains["cartpole"].evaluate.episodes = 4
+    changed = _changed(params, "evaluate", episodes=4)
     assert all(a != b for a, b in zip(keys(changed), base, strict=True))
-    changed = params.model_copy(deep=True)
-    changed.domains["cartpole"].explore.steps = 500  # BC does not explore: its keys stay
+    changed = _changed(params, "explore", steps=500)  # BC does not explore: its keys stay
     plans = grid.expand(changed, study, inputs={"cartpole": "i"}, code="c")
     for plan, old in zip(plans, base, strict=True):
         assert (plan.key == old) == (plan.cell.method == "bc")
 
 
 def test_keys_cover_the_uncertainty_options_only_where_they_change_the_run(project):
-    """The paper's choices (fixed std, unweighted cloning) key a cell as if the options did not
-    exist, so finished cells stay valid; BC, which clones the true actions, ignores weighting."""
+    """A cell's settings hold every value its run reads, and only those: BC, which clones the
+    true actions, ignores the weighting, and a cloning that drops nothing its drop fraction."""
     params = config.check_params(project / "params.yaml")
     study = config.check_study(project / "paper" / "params.yaml", params)
 
@@ -85,19 +91,17 @@ def test_keys_cover_the_uncertainty_options_only_where_they_change_the_run(proje
         return {x.cell: x for x in grid.expand(p, study, inputs={"cartpole": "i"}, code="c")}
 
     base = plans(params)
-    for plan in base.values():
-        assert "std_head" not in plan.settings.get("inverse_model", {})
-        assert not {"weighting", "drop_fraction"} & set(plan.settings["policy"])
-    changed = params.model_copy(deep=True)
-    changed.domains["cartpole"].policy.drop_fraction = 0.3  # weighting none: nothing dropped
+    for cell, plan in base.items():
+        assert ("weighting" in plan.settings["policy"]) == (cell.method != "bc")
+        assert "drop_fraction" not in plan.settings["policy"]
+    changed = _changed(params, "policy", drop_fraction=0.3)  # weighting none: nothing dropped
     assert {c: x.key for c, x in plans(changed).items()} == {c: x.key for c, x in base.items()}
-    changed.domains["cartpole"].policy.weighting = "drop"  # BCO(alpha) clones inferred labels too
-    for cell, plan in plans(changed).items():
+    changed = _changed(params, "policy", drop_fraction=0.3, weighting="drop")
+    for cell, plan in plans(changed).items():  # BCO(alpha) clones inferred labels too
         assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
         if cell.method != "bc":
             assert plan.settings["policy"]["drop_fraction"] == 0.3
-    changed = params.model_copy(deep=True)
-    changed.domains["cartpole"].inverse_model.std_head = "input"
+    changed = _changed(params, "inverse_model", std_head="input")
     for cell, plan in plans(changed).items():
         assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
 

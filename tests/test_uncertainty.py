@@ -14,8 +14,9 @@ from bco.analysis.plots import audit_figure
 from bco.envs import EnvSpec, parse_indices
 from bco.errors import BcoError
 from bco.models import STD_INPUT, Architecture, TrainConfig
+from bco.settings import DemosSettings
 from bco.stages.clone import sample_weights
-from bco.stages.demos import DemoSettings, record_demos
+from bco.stages.demos import record_demos
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.infer import infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
@@ -24,7 +25,9 @@ from . import claims
 from .conftest import REPO
 
 ARM = "0-3,6-7"  # Reacher's own features, as params.yaml declares them
-TRAIN = TrainConfig(learning_rate=1e-3, batch_size=64, max_epochs=150, patience=20)
+TRAIN = TrainConfig(
+    learning_rate=1e-3, batch_size=64, max_epochs=150, patience=20, val_fraction=0.3
+)
 
 
 def test_spearman_matches_hand_computed_values_with_ties():
@@ -67,10 +70,10 @@ def test_uncertainty_ranks_the_errors_where_the_answer_is_known():
 @pytest.fixture(scope="module")
 def reacher_audit():
     spec = EnvSpec("Reacher-v5")
-    exploration = explore(spec, ExploreSettings(4000, seed=0))
+    exploration = explore(spec, ExploreSettings(steps=4000, seed=0))
     indices = parse_indices(ARM, 10)
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
-    demos, true = record_demos(expert, DemoSettings(episodes=10, max_transitions=50, seed=100))
+    demos, true = record_demos(expert, DemosSettings(episodes=10, max_transitions=50, seed=100))
     audits = {}
     for head in ("fixed", "input"):
         arch = Architecture((100, 100), "leaky_relu", std_head=head)
@@ -106,7 +109,7 @@ def test_an_input_std_model_survives_its_file_and_refits(reacher_audit, tmp_path
     np.testing.assert_array_equal(back.forward_with_std(feats)[1], model.forward_with_std(feats)[1])
     fixed_model, _ = audits["fixed"]
     assert b'"std_head"' not in io.model_bytes(fixed_model)  # older models keep their bytes
-    t = explore(model.env.spec, ExploreSettings(300, seed=5))
+    t = explore(model.env.spec, ExploreSettings(steps=300, seed=5))
     refit, _ = fit_inverse_model(t, model.input_indices, arch=model.architecture,
                                  config=dataclasses.replace(TRAIN, max_epochs=2), seed=1,
                                  init=model)  # fmt: skip
@@ -128,8 +131,8 @@ def test_audit_reports_error_by_uncertainty_and_draws_it(reacher_audit):
 def test_sample_weights_weight_or_drop_the_uncertain(reacher_audit):
     audits, _ = reacher_audit
     varied = audits["input"][1]
-    assert sample_weights(varied, "none") is None
-    np.testing.assert_array_equal(sample_weights(varied, "confidence"), varied.confidence)
+    assert sample_weights(varied, "none", 0.1) is None
+    np.testing.assert_array_equal(sample_weights(varied, "confidence", 0.1), varied.confidence)
     dropped = sample_weights(varied, "drop", 0.2)
     assert dropped.sum() == len(varied.confidence) - round(0.2 * len(varied.confidence))
     most_uncertain = varied.uncertainty().argmax()

@@ -9,25 +9,27 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any
 
 import yaml
 from pydantic import (
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Field,
     ValidationError,
     field_validator,
-    model_validator,
 )
 
-from bco import limits
-from bco.envs import EnvSpec, parse_indices
+from bco.envs import EnvSpec
 from bco.errors import BcoError, first_problem
-
-# Keys of an rl-zoo3 block that are not constructor arguments of the algorithm.
-ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
+from bco.settings import (
+    AdversarialSettings,
+    Alpha,
+    Count,
+    DomainSettings,
+    SweptMethod,
+    choices,
+)
 
 
 def load_params(path: Path | str, hint: str = "--params") -> dict[str, Any]:
@@ -66,17 +68,20 @@ def merged_domains(params: dict[str, Any], tree: str = "") -> dict[str, dict[str
     return {name: with_defaults(defaults, block) for name, block in node["domains"].items()}
 
 
-def domain(params: dict[str, Any], name: str) -> dict[str, Any]:
-    """One domain's block of the params, defaults filled in."""
-    domains = merged_domains(params)
+def settings_for(path: Path | str, name: str) -> DomainSettings:
+    """One domain's settings from a params file, defaults filled in and checked."""
+    domains = merged_domains(load_params(path))
     if name not in domains:
-        raise BcoError(f"unknown domain {name!r}; params.yaml defines {sorted(domains)}")
-    return domains[name]
+        raise BcoError(f"unknown domain {name!r}; {path} defines {sorted(domains)}")
+    try:
+        return DomainSettings.model_validate(domains[name])
+    except ValidationError as exc:
+        raise BcoError(f"{path}: domains.{name}.{first_problem(exc)}") from None
 
 
-def env_spec(domain_params: dict[str, Any]) -> EnvSpec:
+def env_spec(domain: DomainSettings) -> EnvSpec:
     """How to build a domain's environment."""
-    return EnvSpec(domain_params["env_id"], dict(domain_params.get("env_kwargs") or {}))
+    return EnvSpec(domain.env_id, dict(domain.env_kwargs))
 
 
 def demos_used(params: dict[str, Any]) -> dict[str, int]:
@@ -107,156 +112,13 @@ def resolve_block(ref: str, option: str = "--generator") -> dict[str, Any]:
     return dict(node)
 
 
-# --------------------------------------------------------------------------- the params schema
-# Every key params.yaml may hold, with its type and range: an unknown or misspelled key, a wrong
-# type or an out-of-range value is refused naming its key path (`bco check-params`, the first
-# stage of the pipeline), instead of being silently ignored by `dvc repro`.
+# The params schema: the settings models of bco.settings, by section. An unknown or misspelled
+# key, a wrong type or an out-of-range value is refused naming its key path (`bco check-params`,
+# the first stage of the pipeline), instead of being silently ignored by `dvc repro`.
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False)
-
-
-Seed = Annotated[int, Field(ge=0, le=limits.SEED_MAX)]
-Count = Annotated[int, Field(ge=1, le=limits.MANY)]
-Steps = Annotated[int, Field(ge=1, le=limits.STEPS_MAX)]
-Budget = Annotated[int, Field(ge=1, le=limits.BIG)]
-Batch = Annotated[int, Field(ge=1, le=limits.BATCH_MAX)]
-LearningRate = Annotated[float, Field(gt=0, le=limits.LR_MAX, allow_inf_nan=False)]
-Fraction = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
-Alpha = Annotated[float, Field(gt=0, le=limits.ALPHA_MAX, allow_inf_nan=False)]
-Activation = Literal["leaky_relu", "relu", "tanh"]
-
-
-def _hidden_sizes(value: str) -> str:
-    text = str(value).strip().lower()
-    if text not in ("linear", "none", "") and not all(
-        part.strip().isdigit() and 0 < int(part) <= limits.HIDDEN_MAX for part in text.split(",")
-    ):
-        raise ValueError(
-            f"must be 'linear' or layer sizes of 1..{limits.HIDDEN_MAX} such as 100,100"
-        )
-    return text
-
-
-def _feature_list(value: str) -> str:
-    text = str(value).strip().lower()
-    if text != "all":
-        try:
-            parse_indices(text, obs_dim=10**6)  # the syntax; the environment checks the range
-        except BcoError as exc:
-            raise ValueError(str(exc)) from None
-    return text
-
-
-Hidden = Annotated[str, BeforeValidator(lambda v: _hidden_sizes(str(v)))]
-Features = Annotated[str, BeforeValidator(lambda v: _feature_list(str(v)))]
-
-
-class DemosParams(_Strict):
-    episodes: Count
-    used: Count
-    max_transitions: Steps | None = None
-    seed: Seed
-
-    @model_validator(mode="after")
-    def _used_recorded(self) -> DemosParams:
-        if self.used > self.episodes:
-            raise ValueError(f"used ({self.used}) is more than the recorded episodes")
-        return self
-
-
-class ExploreParams(_Strict):
-    steps: Steps
-    seed: Seed
-
-
-class TrainParams(_Strict):
-    hidden: Hidden
-    activation: Activation
-    lr: LearningRate
-    batch_size: Batch
-    max_epochs: Count
-    patience: Count
-    val_fraction: Fraction
-    seed: Seed
-
-
-class InverseModelParams(TrainParams):
-    agent_features: Features
-    std_head: Literal["fixed", "input"]
-
-
-class PolicyParams(TrainParams):
-    weighting: Literal["none", "confidence", "drop"]
-    drop_fraction: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
-
-
-class EvaluateParams(_Strict):
-    episodes: Count
-    seed: Seed
-
-
-class AdversarialParams(_Strict):
-    timesteps: Budget
-    eval_every: Budget
-    eval_episodes: Count
-    disc_hidden: Hidden
-    disc_lr: LearningRate
-    disc_epochs: Count
-    fem_decay: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
-    reward_sign: Literal["positive", "negative"]
-    reward_features: Features
-    seed: Seed
-
-
-class BcoAlphaParams(_Strict):
-    alpha: Alpha  # the tool's run (dvc.yaml), with demos.used demos
-    demo_counts: list[Count]  # Table 1 (paper/dvc.yaml); empty: no Table 1 runs for the domain
-    max_iterations: Count
-    patience: Count
-    eval_episodes: Count
-    judge: Literal["shared", "fresh"]
-    refit_max_epochs: Count
-    refit_patience: Count
-    refit_samples: Annotated[int, Field(ge=0, le=limits.BIG)]  # 0: every sample
-    seed: Seed
-
-
-class ExpertParams(_Strict):
-    seed: Seed = 0
-    hyperparams: dict[str, Any]
-    stop_at_return: Annotated[float, Field(allow_inf_nan=False)] | None = None
-    checkpoint_every: Annotated[int, Field(ge=0, le=limits.BIG)] = 0
-
-    @field_validator("hyperparams")
-    @classmethod
-    def _trpo_settings(cls, value: dict[str, Any]) -> dict[str, Any]:
-        if "n_timesteps" not in value:
-            raise ValueError("an rl-zoo3 block needs n_timesteps")
-        unknown = sorted(set(value) - _trpo_keys())
-        if unknown:
-            raise ValueError(f"not TRPO settings: {unknown}")
-        return value
-
-
-class DomainParams(_Strict):
-    env_id: str = Field(min_length=1)
-    env_kwargs: dict[str, Any] = Field(default_factory=dict)
-    expert: ExpertParams
-    demos: DemosParams
-    explore: ExploreParams
-    inverse_model: InverseModelParams
-    policy: PolicyParams
-    evaluate: EvaluateParams
-    bco_alpha: BcoAlphaParams
-
-    @model_validator(mode="after")
-    def _demo_counts_recorded(self) -> DomainParams:
-        too_many = [n for n in self.bco_alpha.demo_counts if n > self.demos.episodes]
-        if too_many:
-            raise ValueError(f"bco_alpha.demo_counts {too_many} exceed demos.episodes")
-        return self
+    model_config = ConfigDict(extra="forbid")
 
 
 class AlphaParams(_Strict):
@@ -266,13 +128,13 @@ class AlphaParams(_Strict):
 class Params(_Strict):
     defaults: dict[str, Any] = Field(default_factory=dict)
     """What every domain inherits; a domain's own block overrides it key by key."""
-    domains: dict[str, DomainParams] = Field(min_length=1)
+    domains: dict[str, DomainSettings] = Field(min_length=1)
     bco_alpha: AlphaParams
 
     @field_validator("defaults")
     @classmethod
     def _known_sections(cls, value: dict[str, Any]) -> dict[str, Any]:
-        unknown = sorted(set(value) - set(DomainParams.model_fields))
+        unknown = sorted(set(value) - set(DomainSettings.model_fields))
         if unknown:
             raise ValueError(f"not sections of a domain: {unknown}")
         return value
@@ -280,26 +142,21 @@ class Params(_Strict):
 
 class StudyDomains(_Strict):
     defaults: dict[str, Any] = Field(default_factory=dict)
-    domains: dict[str, AdversarialParams] = Field(min_length=1)
+    domains: dict[str, AdversarialSettings] = Field(min_length=1)
 
 
-SWEPT_METHODS = ("bco0", "bc", "bco_alpha", "gail", "gaifo", "fem")
-SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
+SWEPT_METHODS = choices(SweptMethod)
 
 
 class SweepParams(_Strict):
     """`bco sweep`'s grid: per domain, each method's demo counts, every one run at seeds
     0..seeds-1 (bco_alpha at every alpha of params.yaml's bco_alpha.alphas)."""
 
-    seeds: Annotated[int, Field(ge=1, le=limits.MANY)]
+    seeds: Count
     domains: dict[str, dict[SweptMethod, list[Count]]] = Field(min_length=1)
-    domain_seeds: dict[str, Annotated[int, Field(ge=1, le=limits.MANY)]] = Field(
-        default_factory=dict
-    )
+    domain_seeds: dict[str, Count] = Field(default_factory=dict)
     """Seed counts of domains that run fewer than `seeds` (where each cell takes minutes)."""
-    domain_alphas: dict[str, list[Annotated[float, Field(gt=0, le=limits.ALPHA_MAX)]]] = Field(
-        default_factory=dict
-    )
+    domain_alphas: dict[str, list[Alpha]] = Field(default_factory=dict)
     """BCO(alpha)'s alphas on domains that run fewer than params.yaml's bco_alpha.alphas."""
 
 
@@ -308,15 +165,6 @@ class StudyParams(_Strict):
 
     adversarial: StudyDomains
     sweep: SweepParams | None = None
-
-
-def _trpo_keys() -> set[str]:
-    """rl-zoo3's own keys and TRPO's constructor arguments (sb3-contrib, imported lazily)."""
-    import inspect
-
-    from sb3_contrib import TRPO
-
-    return set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"} | ZOO_KEYS
 
 
 def check_params(path: Path | str) -> Params:

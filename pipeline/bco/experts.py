@@ -9,36 +9,21 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from bco import seeds
-from bco.config import ZOO_KEYS
 from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLE_EXPERT, Architecture, Model
 from bco.rollout import run_episodes
+from bco.settings import ZOO_KEYS, ExpertSettings
 from bco.types import LogFn
 
 # The export check feeds the policy observations sampled from the space, kept within +-this:
 # unbounded spaces would otherwise sample values no policy ever sees.
 _CHECK_BOUND = 10.0
-
-
-@dataclass(frozen=True)
-class ExpertSettings:
-    """How an expert is trained (the TRPO settings themselves are an rl-zoo3 block)."""
-
-    seed: int = 0
-    """Training seed; expert and random returns are measured on seeds derived from it."""
-    eval_episodes: int = 100
-    """Episodes for the expert's and the random policy's returns."""
-    stop_at_return: float | None = None
-    """Stop once the mean training return of the last 100 episodes reaches this."""
-    checkpoint_every: int = 0
-    """Export the current actor every N steps (0: never)."""
 
 
 def train_expert(

@@ -19,11 +19,11 @@ import numpy as np
 
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
-from bco.limits import HIDDEN_MAX
+from bco.settings import HIDDEN_MAX, Activation, StdHead, TrainSettings, choices, hidden_sizes
 
-ACTIVATIONS = ("leaky_relu", "relu", "tanh")
-STD_FIXED, STD_INPUT = "fixed", "input"
-STD_HEADS = (STD_FIXED, STD_INPUT)
+ACTIVATIONS = choices(Activation)
+STD_HEADS = choices(StdHead)
+STD_FIXED, STD_INPUT = STD_HEADS
 # An input-dependent log std is kept in this range (nats), in training and in use: a model
 # cannot claim certainty (or ignorance) without bound on inputs it saw few of.
 LOG_STD_MIN, LOG_STD_MAX = -7.0, 2.0
@@ -46,9 +46,9 @@ class Architecture:
 
     hidden: tuple[int, ...] = ()
     """Hidden layer sizes; () is a linear model."""
-    activation: str = "leaky_relu"
-    """leaky_relu, relu or tanh."""
-    std_head: str = "fixed"
+    activation: str = ACTIVATIONS[0]
+    """One of ACTIVATIONS."""
+    std_head: str = STD_FIXED
     """Continuous actions: 'fixed' (the paper's: one learned std for every input) or 'input'
     (the network also outputs each input's log std: heteroscedastic)."""
 
@@ -69,16 +69,10 @@ class Architecture:
         return "x".join(str(h) for h in self.hidden) + f" {self.activation}{head}"
 
     @classmethod
-    def parse(cls, hidden: str, activation: str, std_head: str = "fixed") -> Architecture:
-        """From hidden sizes written as in params.yaml and --hidden (8,8, or 'linear')."""
-        text = str(hidden).strip().lower()
-        if text in ("", "linear", "none"):
-            return cls((), activation, std_head)
-        try:
-            sizes = tuple(int(h) for h in text.split(","))
-        except ValueError:
-            raise BcoError(f"--hidden must be sizes like 8,8 or 'linear', got {hidden!r}") from None
-        return cls(sizes, activation, std_head)
+    def of(cls, settings: TrainSettings) -> Architecture:
+        """The architecture a training section asks for (std_head: inverse models only)."""
+        hidden = hidden_sizes(settings.hidden)
+        return cls(hidden, settings.activation, getattr(settings, "std_head", STD_FIXED))
 
 
 @dataclass
@@ -228,16 +222,12 @@ _NUMPY_ACTIVATIONS = {"leaky_relu": _leaky_relu, "relu": _relu, "tanh": np.tanh}
 class TrainConfig:
     """Maximum-likelihood training with Adam and early stopping on a held-out split."""
 
-    learning_rate: float = 1e-2
-    """Adam's learning rate."""
-    batch_size: int = 64
-    """Minibatch size."""
-    max_epochs: int = 500
-    """Upper bound on training epochs."""
-    patience: int = 20
-    """Stop after this many epochs without a better validation loss."""
-    val_fraction: float = 0.3
-    """Share of the data held out for early stopping (the paper's 70/30 split)."""
+    learning_rate: float
+    batch_size: int
+    max_epochs: int
+    patience: int
+    val_fraction: float
+    """The settings' meanings: bco.settings.TrainSettings."""
     epoch_samples: int | None = None
     """Train on a fresh random draw of at most this many training samples per epoch
     (None: all of them). BCO(alpha)'s refits use it: M new samples barely move a model fit on
@@ -252,6 +242,18 @@ class TrainConfig:
             raise BcoError("batch size, max epochs and patience must be positive")
         if self.learning_rate <= 0:
             raise BcoError(f"learning rate must be positive, got {self.learning_rate}")
+
+    @classmethod
+    def of(cls, settings: TrainSettings, **changes: Any) -> TrainConfig:
+        """The training a section asks for, with `changes` (a refit's epochs) laid over it."""
+        values = {
+            "learning_rate": settings.lr,
+            "batch_size": settings.batch_size,
+            "max_epochs": settings.max_epochs,
+            "patience": settings.patience,
+            "val_fraction": settings.val_fraction,
+        }
+        return cls(**{**values, **changes})
 
 
 def check_model_fits(model: Model, env: EnvInfo, data_name: str, what: str) -> None:

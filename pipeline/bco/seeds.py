@@ -31,7 +31,7 @@ IMPROVE_ROLLOUT_SEED = 3_000_000
 RUN_SEED_STRIDE = 2**31
 """A BCO(alpha) run's seed moves every reset seed of its post-demonstration and judging episodes
 this far, past the offsets of any run judged fewer than 200,000 times, so runs of different seeds
-share no episode; with seeds below 2**31 (bco.limits) the reset seeds still fit an int64."""
+share no episode; with seeds below 2**31 (bco.settings) the reset seeds still fit an int64."""
 
 ADVERSARIAL_EVALUATION_SEED = 2_000_000
 """First reset seed of the adversarial baselines' learning-curve episodes."""

@@ -31,11 +31,12 @@ from bco.baselines.rewards import (
     RewardInputs,
     RewardModel,
 )
-from bco.envs import EnvInfo
+from bco.envs import EnvInfo, parse_indices
 from bco.errors import BcoError
 from bco.experts import build_trpo, export_policy
 from bco.models import ROLE_POLICY, Model
 from bco.rollout import run_episodes
+from bco.settings import AdversarialSettings, hidden_sizes
 from bco.stages.evaluate import stderr
 from bco.types import DemoActions, Demos, ExpertReference, LogFn
 
@@ -44,49 +45,45 @@ NEEDS_ACTIONS = {name: m.uses_true_actions for name, m in methods.ADVERSARIAL.it
 
 
 @dataclass(frozen=True)
-class AdversarialSettings:
-    """What one run of GAIL, GAIfO or FEM does; the generator's settings come separately."""
+class AdversarialRun:
+    """One run of GAIL, GAIfO or FEM as the loop reads it: the method and its resolved settings
+    (their meanings: bco.settings.AdversarialSettings); the generator's come separately."""
 
     method: str
-    """gail (s,a), gaifo (s,s', state-only) or fem (linear)."""
-    timesteps: int = 100_000
-    """Generator environment steps (the budget)."""
-    eval_every: int = 5_000
-    """A learning-curve point every N steps."""
-    eval_episodes: int = 10
-    """Episodes per learning-curve point."""
-    seed: int = 0
-    """Seed of the generator, the reward model and the curve's episodes."""
-    disc_hidden: tuple[int, ...] = (100, 100)
-    """Discriminator hidden sizes (gail, gaifo)."""
-    disc_lr: float = 3e-4
-    """Discriminator Adam learning rate."""
-    disc_epochs: int = 1
-    """Discriminator passes over each rollout."""
-    disc_batch_size: int = 256
-    """Discriminator minibatch size."""
-    fem_decay: float = 0.9
-    """FEM: weight of past rollouts' feature means in the policy's running expectations."""
-    reward_sign: str = "positive"
-    """positive: reward surviving (termination = failure); negative: ending."""
+    timesteps: int
+    eval_every: int
+    eval_episodes: int
+    seed: int
+    disc_hidden: tuple[int, ...]
+    disc_lr: float
+    disc_epochs: int
+    disc_batch_size: int
+    fem_decay: float
+    reward_sign: str
+    reward_features: tuple[int, ...] | None
     # Where an episode can end early, a reward's sign decides whether ending is attractive:
     # "positive" (GAIL's -log(1 - D)) pays for surviving, right where termination is failure
     # (CartPole, Ant falling); "negative" (log D) pays for ending, right where termination is
-    # the goal (MountainCar). Fixed-length tasks (Reacher) do not care.
-    reward_features: tuple[int, ...] | None = None
-    """Observation indices the reward model sees (None: all)."""
-    # Features the discriminator can separate on without them mattering for the task (Ant's
-    # contact forces) can be left out.
+    # the goal (MountainCar). Fixed-length tasks (Reacher) do not care. Features the
+    # discriminator can separate on without them mattering for the task (Ant's contact forces)
+    # can be left out of `reward_features`.
 
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise BcoError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
-        if self.timesteps <= 0 or self.eval_every <= 0 or self.eval_episodes <= 0:
-            raise BcoError("--timesteps, --eval-every and --eval-episodes must be positive")
-        if self.reward_sign not in ("positive", "negative"):
-            raise BcoError(f"--reward-sign must be positive or negative, got {self.reward_sign!r}")
-        if not 0.0 <= self.fem_decay < 1.0:
-            raise BcoError(f"--fem-decay must be in [0, 1), got {self.fem_decay}")
+    @classmethod
+    def of(cls, method: str, s: AdversarialSettings, obs_dim: int) -> AdversarialRun:
+        """The run `method` makes with settings `s` in an environment of `obs_dim` features."""
+        if method not in METHODS:
+            raise BcoError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        features = None if s.reward_features == "all" else parse_indices(s.reward_features, obs_dim)
+        return cls(
+            method=method, timesteps=s.timesteps, eval_every=s.eval_every,
+            eval_episodes=s.eval_episodes, seed=s.seed, disc_hidden=hidden_sizes(s.disc_hidden),
+            disc_lr=s.disc_lr, disc_epochs=s.disc_epochs, disc_batch_size=DISC_BATCH_SIZE,
+            fem_decay=s.fem_decay, reward_sign=s.reward_sign, reward_features=features,
+        )  # fmt: skip
+
+
+DISC_BATCH_SIZE = 256
+"""Discriminator minibatch size."""
 
 
 def expert_transitions(method: str, demos: Demos, true: DemoActions | None) -> RewardBatch:
@@ -105,7 +102,7 @@ def expert_transitions(method: str, demos: Demos, true: DemoActions | None) -> R
     return RewardBatch(obs.astype(np.float64), actions, next_obs.astype(np.float64))
 
 
-def make_reward_model(s: AdversarialSettings, info: EnvInfo, expert: RewardBatch) -> RewardModel:
+def make_reward_model(s: AdversarialRun, info: EnvInfo, expert: RewardBatch) -> RewardModel:
     use = STATE_ACTION if NEEDS_ACTIONS[s.method] else STATE_TRANSITION
     inputs = RewardInputs(info, expert, use, s.reward_features)
     positive = s.reward_sign == "positive"
@@ -214,7 +211,7 @@ class _LearningCurve:
     algo: Any
     vecnorm: Any
     info: EnvInfo
-    settings: AdversarialSettings
+    settings: AdversarialRun
     reference: ExpertReference
     log: LogFn | None
     start: float = field(default_factory=time.perf_counter)
@@ -260,7 +257,7 @@ class _LearningCurve:
 
 
 def train_adversarial(
-    settings: AdversarialSettings,
+    settings: AdversarialRun,
     demos: Demos,
     true: DemoActions | None,
     *,
@@ -318,7 +315,7 @@ def train_adversarial(
 
 
 def _metrics(
-    settings: AdversarialSettings,
+    settings: AdversarialRun,
     demos: Demos,
     expert: RewardBatch,
     hyperparams: dict[str, Any],

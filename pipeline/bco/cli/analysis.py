@@ -16,7 +16,7 @@ from bco.cli.common import (
 )
 from bco.cli.ui import info
 from bco.errors import BcoError
-from bco.limits import MANY
+from bco.settings import MANY
 
 
 @app.command("score-inference")

@@ -14,6 +14,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts hold literal [brackets]: "[default: beside --out]"
 )
 expert_app = typer.Typer(help="Train and inspect the experts that produce demonstrations.")
 app.add_typer(expert_app, name="expert")

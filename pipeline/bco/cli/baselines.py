@@ -2,35 +2,25 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from bco import config, io, layout
-from bco.baselines.adversarial import AdversarialSettings
 from bco.cli.app import app
 from bco.cli.common import (
-    LEARNING_RATE,
     DemoEpisodesOpt,
     ExpertSummaryOpt,
-    SeedOpt,
-    Training,
-    architecture,
-    doc,
-    finite,
-    option,
     reference_for,
-    training_options,
     write_model_and_metrics,
     wrote,
 )
+from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
-from bco.envs import parse_indices
-from bco.limits import BIG, MANY
+from bco.models import Architecture, TrainConfig
+from bco.settings import AdversarialSettings, PolicySettings
 
-A = AdversarialSettings
 DemosOpt = Annotated[Path, typer.Option(help="Demos (parquet).")]
 DEFAULT_DEMOS = layout.DATA / "cartpole" / layout.DEMOS
 WithheldOpt = Annotated[
@@ -40,7 +30,7 @@ WithheldOpt = Annotated[
 
 
 @app.command()
-@training_options()
+@settings_options("bc")
 def bc(
     demos: DemosOpt = DEFAULT_DEMOS,
     true_actions: WithheldOpt = None,
@@ -52,7 +42,7 @@ def bc(
         Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/bc.json]")
     ] = None,
     *,
-    training: Training,
+    policy: PolicySettings,
 ) -> None:
     """Baseline BC: the same policy class as BCO's, cloned from the demonstrator's TRUE actions.
 
@@ -65,7 +55,7 @@ def bc(
     if episodes:
         d = d.first_episodes(episodes, str(demos))
     a = io.read_demo_actions(true_actions)
-    arch, cfg, seed = training.arch, training.config, training.seed
+    arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
     outputs = io.Outputs(
         out or layout.method_policy(demos.parent, "bc"),
         metrics_out or layout.metrics_file(demos.parent, "bc"),
@@ -80,70 +70,44 @@ def bc(
     wrote(*outputs.paths)
 
 
-MethodArg = Annotated[str, typer.Argument(help=doc(A, "method"))]
 GeneratorOpt = Annotated[
     str | None,
     typer.Option(
         help="TRPO settings, FILE:KEY [default: params.yaml:domains.<d>.expert.hyperparams]"
     ),
 ]
-TimestepsOpt = Annotated[int, option(A, "timesteps", min=1, max=BIG)]
-EvalEveryOpt = Annotated[int, option(A, "eval_every", min=1, max=BIG)]
-EvalEpisodesOpt = Annotated[int, option(A, "eval_episodes", min=1, max=MANY)]
-DiscHiddenOpt = Annotated[str, option(A, "disc_hidden")]
-DiscLrOpt = Annotated[float, option(A, "disc_lr", callback=LEARNING_RATE)]
-DiscEpochsOpt = Annotated[int, option(A, "disc_epochs", min=1, max=MANY)]
-FemDecayOpt = Annotated[float, option(A, "fem_decay", callback=finite(0, 1, open_high=True))]
-RewardSignOpt = Annotated[str, option(A, "reward_sign")]
-RewardFeaturesOpt = Annotated[
-    str, typer.Option(help="Observation indices the reward sees, e.g. 0-26; 'all'.")
-]
 
 
 @app.command()
+@settings_options("imitate")
 def imitate(
-    method: MethodArg,
+    method: Annotated[str, typer.Argument(help="gail (s,a), gaifo (s,s', state-only) or fem.")],
     demos: DemosOpt = DEFAULT_DEMOS,
     true_actions: WithheldOpt = None,
     episodes: DemoEpisodesOpt = 0,
     generator: GeneratorOpt = None,
-    timesteps: TimestepsOpt = A.timesteps,
-    eval_every: EvalEveryOpt = A.eval_every,
-    eval_episodes: EvalEpisodesOpt = A.eval_episodes,
-    disc_hidden: DiscHiddenOpt = ",".join(map(str, A.disc_hidden)),
-    disc_lr: DiscLrOpt = A.disc_lr,
-    disc_epochs: DiscEpochsOpt = A.disc_epochs,
-    fem_decay: FemDecayOpt = A.fem_decay,
-    reward_sign: RewardSignOpt = A.reward_sign,
-    reward_features: RewardFeaturesOpt = "all",
     expert_summary: ExpertSummaryOpt = None,
-    seed: SeedOpt = A.seed,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: <folder>/<method>/policy.safetensors]")
     ] = None,
     metrics_out: Annotated[
         Path | None, typer.Option(help="Metrics [default: <folder>/metrics/<method>.json]")
     ] = None,
+    *,
+    adversarial: AdversarialSettings,
 ) -> None:
     """Baselines GAIL, GAIfO and FEM: learn a reward from the demos, optimise it with TRPO.
 
     Every generator step is a post-demonstration interaction. Writes the final policy, metrics
     and the learning curve (<metrics>.curve.json: score against interactions, for Figure 3).
     """
-    from bco.baselines.adversarial import NEEDS_ACTIONS, train_adversarial
+    from bco.baselines.adversarial import NEEDS_ACTIONS, AdversarialRun, train_adversarial
 
     method = method.lower()
-    settings = AdversarialSettings(
-        method=method, timesteps=timesteps, eval_every=eval_every, eval_episodes=eval_episodes,
-        seed=seed, disc_hidden=architecture(disc_hidden, "tanh").hidden, disc_lr=disc_lr,
-        disc_epochs=disc_epochs, fem_decay=fem_decay, reward_sign=reward_sign,
-    )  # fmt: skip
     d = io.read_demos(demos)
     if episodes:
         d = d.first_episodes(episodes, str(demos))
-    if reward_features.strip().lower() != "all":
-        indices = parse_indices(reward_features, d.env.obs_dim)
-        settings = dataclasses.replace(settings, reward_features=indices)
+    settings = AdversarialRun.of(method, adversarial, d.env.obs_dim)
     slug = layout.domain_slug(d.env.env_id)
     hyper = config.resolve_block(generator or f"{layout.PARAMS}:domains.{slug}.expert.hyperparams")
     true = None
@@ -155,7 +119,7 @@ def imitate(
         out or layout.method_policy(demos.parent, method), metrics_out,
         layout.curve_file(metrics_out),
     )  # fmt: skip
-    with progress_bar(f"{method} {d.env.env_id}", timesteps) as advance:
+    with progress_bar(f"{method} {d.env.env_id}", adversarial.timesteps) as advance:
         done = [0]
 
         def step_to(n: int) -> None:

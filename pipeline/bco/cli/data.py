@@ -11,27 +11,19 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app, demos_app
-from bco.cli.common import (
-    EnvKwargsOpt,
-    EnvOpt,
-    SeedOpt,
-    WorkersOpt,
-    acting_model,
-    finite,
-    option,
-    wrote,
-)
+from bco.cli.common import EnvKwargsOpt, EnvOpt, WorkersOpt, acting_model, wrote
+from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
-from bco.limits import MANY, STEPS_MAX
 from bco.models import ROLE_EXPERT
-from bco.stages.demos import DemoSettings
+from bco.settings import DemosSettings
 
 EXPORT_FORMATS = ("mcap", "imitation", "minari")
 
 
 @demos_app.callback(invoke_without_command=True)
+@settings_options("demos")
 def demos(
     ctx: typer.Context,
     expert: Annotated[
@@ -41,13 +33,6 @@ def demos(
     env: Annotated[
         str, typer.Option(help="Environment, to find the default expert.")
     ] = DEFAULT_ENV_ID,
-    episodes: Annotated[
-        int, option(DemoSettings, "episodes", min=1, max=MANY)
-    ] = DemoSettings.episodes,
-    max_transitions: Annotated[
-        int | None, option(DemoSettings, "max_transitions", min=1, max=STEPS_MAX)
-    ] = DemoSettings.max_transitions,
-    seed: SeedOpt = DemoSettings.seed,
     workers: WorkersOpt = 0,
     out: Annotated[
         Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
@@ -58,6 +43,8 @@ def demos(
             help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"
         ),
     ] = None,
+    *,
+    demos: DemosSettings,
 ) -> None:
     """Record expert trajectories as state-only demos; true actions go to a withheld file.
 
@@ -73,9 +60,8 @@ def demos(
         raise BcoError(f"{expert_path}: expected an expert, found a {model.role}")
     out = out or layout.domain_folder(model.env.env_id) / layout.DEMOS
     outputs = io.Outputs(out, actions_out or out.parent / layout.WITHHELD_ACTIONS)
-    settings = DemoSettings(episodes, max_transitions, seed)
-    with progress_bar("demos", episodes) as advance:
-        d, a = record_demos(model, settings, workers=workers, progress=advance)
+    with progress_bar("demos", demos.episodes) as advance:
+        d, a = record_demos(model, demos, workers=workers, progress=advance)
     d.meta["expert_sha256"] = io.file_sha256(expert_path)
     with outputs.staged() as (demos_tmp, actions_tmp):
         io.write_demos(demos_tmp, d)
@@ -107,7 +93,7 @@ def demos_import(
         float,
         typer.Option(
             help="Without an episode field: a new episode after this many seconds.",
-            callback=finite(0),
+            min=0.0,
         ),
     ] = 0.0,
     out: Annotated[

@@ -10,106 +10,48 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app
-from bco.cli.common import (
-    ALPHA,
-    LEARNING_RATE,
-    TRAIN,
-    DemoEpisodesOpt,
-    DropFractionOpt,
-    ExpertSummaryOpt,
-    Training,
-    WeightingOpt,
-    WorkersOpt,
-    doc,
-    finite,
-    option,
-    reference_for,
-    train_config,
-    training_options,
-    wrote,
-)
+from bco.cli.common import DemoEpisodesOpt, ExpertSummaryOpt, WorkersOpt, reference_for, wrote
+from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
-from bco.limits import BATCH_MAX, BIG, MANY, SEED_MAX
 from bco.models import ROLE_INVERSE_MODEL
-from bco.stages.clone import DROP_FRACTION, WEIGHTING
-from bco.stages.improve import ImproveResult, ImproveSettings, ImproveTraining
+from bco.settings import BcoAlphaSettings, EvaluateSettings, InverseModelSettings, PolicySettings
+from bco.stages.improve import ImproveResult, ImproveSettings
 from bco.types import IterationRecord
-
-S = ImproveSettings
-
-
-def _opt(name: str, **bounds: Any) -> Any:
-    return option(S, name, **bounds)
-
-
-ExplorationOpt = Annotated[
-    Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
-]
-IdmOpt = Annotated[
-    Path | None, typer.Option(help="BCO(0)'s inverse model [default: beside --exploration]")
-]
-DemosOpt = Annotated[
-    Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
-]
-BudgetOpt = Annotated[
-    int, typer.Option(help="Post-demo interaction budget; 0 = none.", min=0, max=BIG)
-]
-TargetOpt = Annotated[
-    float,
-    typer.Option(
-        help="Stop once an iteration scores this (normalized); 0 = never.", callback=finite()
-    ),
-]
-IdmLrOpt = Annotated[
-    float, typer.Option(help="Adam learning rate of the IDM refits.", callback=LEARNING_RATE)
-]
-IdmBatchOpt = Annotated[
-    int, typer.Option(help="Minibatch size of the IDM refits.", min=1, max=BATCH_MAX)
-]
-RunOpt = Annotated[
-    Path | None, typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]")
-]
-MetricsOpt = Annotated[
-    Path | None,
-    typer.Option(help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"),
-]
-
-RefitSamplesOpt = Annotated[
-    int, typer.Option(help=doc(S, "refit_samples") + " 0: every sample.", min=0, max=BIG)
-]
 
 
 @app.command()
-@training_options(patience="policy_patience")
+@settings_options("improve")
 def improve(
-    alpha: Annotated[float, _opt("alpha", callback=ALPHA)] = S.alpha,
-    exploration: ExplorationOpt = layout.DATA / "cartpole" / layout.EXPLORATION,
-    inverse_model: IdmOpt = None,
-    demos: DemosOpt = None,
+    exploration: Annotated[
+        Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
+    ] = layout.DATA / "cartpole" / layout.EXPLORATION,
+    inverse_model_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--inverse-model", help="BCO(0)'s inverse model [default: beside --exploration]"
+        ),
+    ] = None,
+    demos: Annotated[
+        Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
+    ] = None,
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
-    max_iterations: Annotated[int, _opt("max_iterations", min=1, max=MANY)] = S.max_iterations,
-    patience: Annotated[int, _opt("patience", min=1, max=MANY)] = S.patience,
-    max_post_interactions: BudgetOpt = 0,
-    target_score: TargetOpt = 0.0,
-    eval_episodes: Annotated[int, _opt("eval_episodes", min=1, max=MANY)] = S.eval_episodes,
-    judge: Annotated[str, _opt("judge")] = S.judge,
-    final_episodes: Annotated[int, _opt("final_episodes", min=1, max=MANY)] = S.final_episodes,
-    final_seed: Annotated[int, _opt("final_seed", min=0, max=SEED_MAX)] = S.final_seed,
-    idm_lr: IdmLrOpt = TRAIN.learning_rate,
-    idm_batch_size: IdmBatchOpt = TRAIN.batch_size,
-    refit_max_epochs: Annotated[
-        int, _opt("refit_max_epochs", min=1, max=MANY)
-    ] = S.refit_max_epochs,
-    refit_patience: Annotated[int, _opt("refit_patience", min=1, max=MANY)] = S.refit_patience,
-    refit_samples: RefitSamplesOpt = 0,
-    weighting: WeightingOpt = WEIGHTING,
-    drop_fraction: DropFractionOpt = DROP_FRACTION,
     workers: WorkersOpt = 0,
-    out: RunOpt = None,
-    metrics_out: MetricsOpt = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"),
+    ] = None,
+    metrics_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
+        ),
+    ] = None,
     *,
-    training: Training,
+    bco_alpha: BcoAlphaSettings,
+    evaluate: EvaluateSettings,
+    policy: PolicySettings,
+    inverse_model: InverseModelSettings,
 ) -> None:
     """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
 
@@ -123,40 +65,31 @@ def improve(
 
     folder = exploration.parent
     t = io.read_transitions(exploration)
-    idm = io.read_model(inverse_model or folder / layout.INVERSE_MODEL, role=ROLE_INVERSE_MODEL)
+    idm_file = inverse_model_file or folder / layout.INVERSE_MODEL
+    idm = io.read_model(idm_file, role=ROLE_INVERSE_MODEL)
     d = io.read_demos(demos or folder / layout.DEMOS)
     d = d.first_episodes(demo_episodes) if demo_episodes else d
     reference = reference_for(d.env, expert_summary)
-    settings = ImproveSettings(
-        alpha=alpha, max_iterations=max_iterations, patience=patience,
-        max_post_interactions=max_post_interactions or None, target_score=target_score or None,
-        eval_episodes=eval_episodes, judge=judge, final_episodes=final_episodes,
-        final_seed=final_seed,
-        refit_max_epochs=refit_max_epochs, refit_patience=refit_patience,
-        refit_samples=refit_samples or None, seed=training.seed,
-    )  # fmt: skip
-    val = training.config.val_fraction
-    idm_refit = train_config(idm_lr, idm_batch_size, refit_max_epochs, refit_patience, val)
-    plan = ImproveTraining(training.arch, training.config, idm_refit, weighting, drop_fraction)
+    settings = ImproveSettings(bco_alpha, evaluate, policy, inverse_model)
+    alpha = bco_alpha.alpha
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
     outputs = io.Outputs(
         metrics_out,
         layout.iterations_plot_file(metrics_out),
         folders=(out or layout.bco_alpha_run(folder, alpha, d.n_episodes),),
     )
-    with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", max_iterations + 1) as advance:
+    with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", bco_alpha.max_iterations + 1) as advance:
         result = run(
-            t, idm, d, reference=reference, settings=settings, training=plan,
-            model_hash=io.model_sha256, workers=workers,
-            on_iteration=lambda row: _report(row, advance),
+            t, idm, d, reference=reference, settings=settings, model_hash=io.model_sha256,
+            workers=workers, on_iteration=lambda row: _report(row, advance),
         )  # fmt: skip
     summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
-    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(plan)})
+    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(policy)})
     info(
         f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
         f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
         f"post-demo interactions; normalized score {summary.normalized_score:.3f} over "
-        f"{final_episodes} episodes"
+        f"{evaluate.episodes} episodes"
     )
     wrote(*written)
 
@@ -170,11 +103,11 @@ def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:
     )
 
 
-def _labels(plan: ImproveTraining) -> dict[str, Any]:
+def _labels(policy: PolicySettings) -> dict[str, Any]:
     """How the inferred labels counted in every iteration's cloning (as policy.json says)."""
-    labels: dict[str, Any] = {"weighting": plan.weighting}
-    if plan.weighting == "drop":
-        labels["drop_fraction"] = plan.drop_fraction
+    labels: dict[str, Any] = {"weighting": policy.weighting}
+    if policy.weighting == "drop":
+        labels["drop_fraction"] = policy.drop_fraction
     return labels
 
 

@@ -3,7 +3,6 @@ evaluate. Each reads its inputs, calls its stage core, writes its outputs and pr
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Annotated
 
@@ -13,46 +12,43 @@ from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
     DemoEpisodesOpt,
-    DropFractionOpt,
     EnvKwargsOpt,
     EnvOpt,
     ExpertSummaryOpt,
-    SeedOpt,
-    Training,
-    WeightingOpt,
     WorkersOpt,
     acting_model,
-    option,
     reference_for,
-    training_options,
     write_model_and_metrics,
     wrote,
 )
+from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
-from bco.limits import MANY, SEED_MAX, STEPS_MAX
-from bco.models import ROLE_INVERSE_MODEL, Architecture
-from bco.stages.clone import DROP_FRACTION, WEIGHTING
-from bco.stages.evaluate import EvaluateSettings
-from bco.stages.explore import ExploreSettings
+from bco.models import ROLE_INVERSE_MODEL, Architecture, TrainConfig
+from bco.settings import (
+    MANY,
+    EvaluateSettings,
+    ExploreSettings,
+    InverseModelSettings,
+    PolicySettings,
+)
 
 CARTPOLE = layout.DATA / layout.domain_slug(DEFAULT_ENV_ID)
 
 
 @app.command()
+@settings_options("explore")
 def explore(
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
-    steps: Annotated[
-        int, option(ExploreSettings, "steps", min=1, max=STEPS_MAX)
-    ] = ExploreSettings.steps,
-    seed: SeedOpt = ExploreSettings.seed,
     workers: WorkersOpt = 0,
     out: Annotated[
         Path | None,
         typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]"),
     ] = None,
+    *,
+    explore: ExploreSettings,
 ) -> None:
     """Run a uniformly random policy for --steps interactions (the pre-demonstration data).
 
@@ -62,8 +58,8 @@ def explore(
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
     outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
-    with progress_bar(f"explore {env}", steps) as advance:
-        transitions = run(spec, ExploreSettings(steps, seed), workers=workers, progress=advance)
+    with progress_bar(f"explore {env}", explore.steps) as advance:
+        transitions = run(spec, explore, workers=workers, progress=advance)
     with outputs.staged() as (tmp,):
         io.write_transitions(tmp, transitions)
     info(f"{len(transitions)} transitions in {transitions.n_episodes} episodes of {env}")
@@ -71,20 +67,10 @@ def explore(
 
 
 @app.command("fit-inverse-model")
-@training_options()
+@settings_options("fit-inverse-model")
 def fit_inverse_model(
     transitions: Annotated[Path, typer.Option(help="Exploration transitions (parquet).")] = CARTPOLE
     / layout.EXPLORATION,
-    agent_features: Annotated[
-        str, typer.Option(help="Agent-specific observation indices (0,1,6-7) or 'all'.")
-    ] = "all",
-    std_head: Annotated[
-        str,
-        typer.Option(
-            help="Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, "
-            "the audit's uncertainty)."
-        ),
-    ] = Architecture().std_head,
     out: Annotated[
         Path | None,
         typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
@@ -94,15 +80,15 @@ def fit_inverse_model(
         typer.Option(help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"),
     ] = None,
     *,
-    training: Training,
+    inverse_model: InverseModelSettings,
 ) -> None:
     """Fit the agent-specific inverse dynamics model M(a | s_t, s_t+1) on exploration data."""
     from bco.stages.inverse_model import fit_inverse_model as fit
 
     data = io.read_transitions(transitions)
-    indices = parse_indices(agent_features, data.env.obs_dim)
-    arch = dataclasses.replace(training.arch, std_head=std_head)
-    cfg, seed = training.config, training.seed
+    indices = parse_indices(inverse_model.agent_features, data.env.obs_dim)
+    arch, cfg = Architecture.of(inverse_model), TrainConfig.of(inverse_model)
+    seed = inverse_model.seed
     outputs = io.Outputs(
         out or transitions.parent / layout.INVERSE_MODEL,
         metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
@@ -171,13 +157,11 @@ def infer_demo_actions(
 
 
 @app.command("behavioral-clone")
-@training_options()
+@settings_options("behavioral-clone")
 def behavioral_clone(
     inferred: Annotated[
         Path, typer.Option(help="Inferred demo actions (the audit file).")
     ] = CARTPOLE / layout.INFERRED,
-    weighting: WeightingOpt = WEIGHTING,
-    drop_fraction: DropFractionOpt = DROP_FRACTION,
     out: Annotated[
         Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
     ] = None,
@@ -185,15 +169,16 @@ def behavioral_clone(
         Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/policy.json]")
     ] = None,
     *,
-    training: Training,
+    policy: PolicySettings,
 ) -> None:
     """Clone the policy pi(a | s) from the demo states and their inferred actions."""
     from bco.stages.clone import behavioral_clone as clone
     from bco.stages.clone import sample_weights
 
     x = io.read_inferred(inferred)
-    weights = sample_weights(x, weighting, drop_fraction)
-    arch, cfg, seed = training.arch, training.config, training.seed
+    weighting = policy.weighting
+    weights = sample_weights(x, weighting, policy.drop_fraction)
+    arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
     outputs = io.Outputs(
         out or inferred.parent / layout.POLICY,
         metrics_out or layout.metrics_file(inferred.parent, "policy"),
@@ -214,15 +199,10 @@ def behavioral_clone(
 
 
 @app.command()
+@settings_options("evaluate")
 def evaluate(
     policy: Annotated[Path, typer.Option(help="Policy to evaluate (safetensors).")] = CARTPOLE
     / layout.POLICY,
-    episodes: Annotated[
-        int, option(EvaluateSettings, "episodes", min=1, max=MANY)
-    ] = EvaluateSettings.episodes,
-    seed: Annotated[
-        int, option(EvaluateSettings, "seed", min=0, max=SEED_MAX)
-    ] = EvaluateSettings.seed,
     expert_summary: ExpertSummaryOpt = None,
     stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
     workers: WorkersOpt = 0,
@@ -235,13 +215,15 @@ def evaluate(
     mcap_out: Annotated[
         Path | None, typer.Option(help="Also log the episodes as MCAP (state, action, reward).")
     ] = None,
+    *,
+    evaluate: EvaluateSettings,
 ) -> None:
     """Average return over many episodes and the score normalised to random = 0, expert = 1."""
     from bco.stages.evaluate import evaluate as run
 
     model = acting_model(policy)
     reference = reference_for(model.env, expert_summary)
-    settings = EvaluateSettings(episodes, seed, deterministic=not stochastic)
+    episodes = evaluate.episodes
     extra = () if mcap_out is None else (mcap_out,)
     outputs = io.Outputs(
         out or policy.parent / layout.RETURNS,
@@ -249,7 +231,10 @@ def evaluate(
         *extra,
     )
     with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
-        table, result = run(model, settings, reference, workers=workers, progress=advance)
+        table, result = run(
+            model, evaluate, reference, deterministic=not stochastic, workers=workers,
+            progress=advance,
+        )  # fmt: skip
     metrics = {**result.to_dict(), "policy_sha256": io.file_sha256(policy)}
     with outputs.staged() as tmps:
         io.write_returns(tmps[0], table)

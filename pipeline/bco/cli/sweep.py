@@ -13,8 +13,9 @@ from bco import io, layout, pipelines
 from bco.cli.app import app
 from bco.cli.common import wrote
 from bco.cli.ui import info, sweep_progress
+from bco.config import SWEPT_METHODS
 from bco.errors import BcoError
-from bco.limits import MANY
+from bco.settings import MANY
 
 if TYPE_CHECKING:
     from bco.io.sweeps import CellStore
@@ -42,7 +43,7 @@ def sweep(
     ] = layout.DATA / "sweeps",
     domains: Annotated[str | None, typer.Option(help="Only these domains, e.g. cartpole.")] = None,
     methods: Annotated[
-        str | None, typer.Option(help="Only these methods (bco0,bc,bco_alpha,gail,gaifo,fem).")
+        str | None, typer.Option(help=f"Only these methods ({','.join(SWEPT_METHODS)}).")
     ] = None,
     seeds: Annotated[
         int | None, typer.Option(help="Seeds 0..N-1 instead of the grid's.", min=1, max=MANY)

@@ -9,8 +9,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from bco import limits
 from bco.errors import BcoError, first_problem
+from bco.settings import HIDDEN_MAX, Activation, StdHead
 
 
 class _Schema(BaseModel):
@@ -61,14 +61,14 @@ class TableMeta(_Schema):
 
 class ArchitectureMeta(_Schema):
     hidden: list[int]
-    activation: Literal["leaky_relu", "relu", "tanh"]
-    std_head: Literal["fixed", "input"] = "fixed"
+    activation: Activation
+    std_head: StdHead = "fixed"
 
     @field_validator("hidden")
     @classmethod
     def _positive(cls, value: list[int]) -> list[int]:
-        if any(not 0 < h <= limits.HIDDEN_MAX for h in value):
-            raise ValueError(f"hidden layer sizes must be 1..{limits.HIDDEN_MAX}")
+        if any(not 0 < h <= HIDDEN_MAX for h in value):
+            raise ValueError(f"hidden layer sizes must be 1..{HIDDEN_MAX}")
         return value
 
 

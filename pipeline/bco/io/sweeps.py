@@ -21,17 +21,35 @@ CELLS = "cells"
 
 # Modules that present, store or schedule results but do not change a cell's numbers: editing
 # them keeps finished cells valid. Everything else in the package is part of the code version.
-# (config.py and sweeps/grid.py shape the settings, which are in the key themselves.)
-_NOT_COMPUTING = ("cli/", "io/", "analysis/report.py", "analysis/plots.py", "analysis/sweeps.py",
-                  "analysis/compare.py",
-                  "pipelines.py", "config.py", "errors.py", "layout.py", "limits.py", "methods.py",
-                  "sweeps/__init__.py", "sweeps/driver.py", "sweeps/grid.py")  # fmt: skip
+# (settings.py, config.py and sweeps/grid.py shape the settings, which are in the key
+# themselves: a cell's settings hold every value its run reads, so no default decides one.)
+_NOT_COMPUTING = (
+    "cli/",
+    "io/",
+    "analysis/report.py",
+    "analysis/plots.py",
+    "analysis/sweeps.py",
+    "analysis/compare.py",
+    "pipelines.py",
+    "config.py",
+    "settings.py",
+    "errors.py",
+    "layout.py",
+    "methods.py",
+    "sweeps/__init__.py",
+    "sweeps/driver.py",
+    "sweeps/grid.py",
+)
 # Of the cells, only GAIL, GAIfO and FEM import these (tests/test_sweep.py checks that the
 # others do not; the experts' code reaches BCO cells only through the demos, whose files key
 # them): they are in the adversarial cells' code version alone, so work on the generator or
 # the adversarial loop does not invalidate every BCO and BC cell.
-ADVERSARIAL_ONLY = ("baselines/adversarial.py", "baselines/generator.py", "baselines/rewards.py",
-                    "experts.py")  # fmt: skip
+ADVERSARIAL_ONLY = (
+    "baselines/adversarial.py",
+    "baselines/generator.py",
+    "baselines/rewards.py",
+    "experts.py",
+)
 _PACKAGES = ("torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "sb3-contrib")
 
 

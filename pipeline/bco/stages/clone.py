@@ -9,17 +9,14 @@ import numpy as np
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLE_POLICY, Architecture, Model, TrainConfig
+from bco.settings import Weighting, choices
 from bco.types import EpochFn, InferredActions
 
-WEIGHTINGS = ("none", "confidence", "drop")
-WEIGHTING = "none"
-"""The paper's cloning: every inferred label counts alike."""
-DROP_FRACTION = 0.1
-"""The share of transitions `drop` leaves out."""
+WEIGHTINGS = choices(Weighting)
 
 
 def sample_weights(
-    inferred: InferredActions, weighting: str = WEIGHTING, drop_fraction: float = DROP_FRACTION
+    inferred: InferredActions, weighting: str, drop_fraction: float
 ) -> np.ndarray | None:
     """Per demo transition, how much its inferred action counts in cloning: all alike (none,
     the paper's), its confidence, or 0 for the `drop_fraction` most uncertain and 1 else."""

@@ -6,41 +6,23 @@ audits and the BC baseline read. No BCO stage opens it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from bco.errors import BcoError
 from bco.models import Model
 from bco.rollout import run_episodes
+from bco.settings import DemosSettings
 from bco.types import DemoActions, Demos, ProgressFn
-
-
-@dataclass(frozen=True)
-class DemoSettings:
-    """What to record of the expert."""
-
-    episodes: int = 10
-    """Number of demonstrated trajectories."""
-    max_transitions: int | None = None
-    """Keep only the first N transitions of each trajectory (None: all)."""
-    seed: int = 0
-    """Episode i starts from reset(seed + i)."""
 
 
 def record_demos(
     expert: Model,
-    settings: DemoSettings,
+    settings: DemosSettings,
     *,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> tuple[Demos, DemoActions]:
     """Roll out the expert deterministically; keep at most `max_transitions` per episode."""
     episodes, seed, max_transitions = settings.episodes, settings.seed, settings.max_transitions
-    if episodes <= 0:
-        raise BcoError(f"--episodes must be positive, got {episodes}")
-    if max_transitions is not None and max_transitions <= 0:
-        raise BcoError(f"--max-transitions must be positive, got {max_transitions}")
     info = expert.env
     eps = run_episodes(info, expert, episodes, seed, workers=workers, progress=progress)
     returns = [ep.total_return for ep in eps]  # of the whole episode, before any cut

@@ -2,27 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from bco import seeds
-from bco.errors import BcoError
 from bco.models import Model
 from bco.rollout import run_episodes
+from bco.settings import EvaluateSettings
 from bco.types import EpisodeReturns, Evaluation, ExpertReference, ProgressFn
-
-
-@dataclass(frozen=True)
-class EvaluateSettings:
-    """How a policy is scored."""
-
-    episodes: int = 100
-    """Evaluation episodes (the paper used 5000)."""
-    seed: int = seeds.EVALUATION_SEED
-    """Episode i starts from reset(seed + i)."""
-    deterministic: bool = True
-    """Take the most likely action (the mode) rather than sampling."""
 
 
 def evaluate(
@@ -30,15 +15,14 @@ def evaluate(
     settings: EvaluateSettings,
     reference: ExpertReference | None,
     *,
+    deterministic: bool = True,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> tuple[EpisodeReturns, Evaluation]:
     """Mean return and standard error over `episodes` episodes started from seeds seed + i."""
     episodes, seed = settings.episodes, settings.seed
-    if episodes <= 0:
-        raise BcoError(f"--episodes must be positive, got {episodes}")
     eps = run_episodes(
-        policy.env, policy, episodes, seed, deterministic=settings.deterministic,
+        policy.env, policy, episodes, seed, deterministic=deterministic,
         workers=workers, progress=progress,
     )  # fmt: skip
     returns = np.array([e.total_return for e in eps])
@@ -48,7 +32,7 @@ def evaluate(
         env_id=policy.env.env_id,
         episodes=int(episodes),
         seed=seed,
-        deterministic=settings.deterministic,
+        deterministic=deterministic,
         mean_return=mean,
         stderr_return=stderr(returns),
         mean_length=float(lengths.mean()),

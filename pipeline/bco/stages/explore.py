@@ -2,24 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from bco.envs import EnvSpec
-from bco.errors import BcoError
 from bco.rollout import random_steps
+from bco.settings import ExploreSettings
 from bco.types import ProgressFn, Transitions
 
 RANDOM_POLICY = "random"
-
-
-@dataclass(frozen=True)
-class ExploreSettings:
-    """How much random interaction to gather."""
-
-    steps: int = 1000
-    """Number of environment interactions, |I_pre|."""
-    seed: int = 0
-    """Random seed; same seed and inputs, same bytes."""
 
 
 def explore(
@@ -30,8 +18,6 @@ def explore(
     progress: ProgressFn | None = None,
 ) -> Transitions:
     """`steps` transitions (s, a, s', r) of uniform random actions, reproducible from `seed`."""
-    if settings.steps <= 0:
-        raise BcoError(f"--steps must be positive, got {settings.steps}")
     info = spec.describe()
     t = random_steps(
         info, settings.steps, settings.seed, label=RANDOM_POLICY, workers=workers,

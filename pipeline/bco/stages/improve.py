@@ -11,7 +11,6 @@ evaluation, rollouts); only the loop, its stopping rules and its bookkeeping liv
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,8 +21,14 @@ from bco import seeds
 from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
 from bco.rollout import ContinuingRollout
-from bco.stages.clone import DROP_FRACTION, WEIGHTING, behavioral_clone, sample_weights
-from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.settings import (
+    BcoAlphaSettings,
+    EvaluateSettings,
+    InverseModelSettings,
+    PolicySettings,
+)
+from bco.stages.clone import behavioral_clone, sample_weights
+from bco.stages.evaluate import evaluate
 from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import (
@@ -38,7 +43,6 @@ STOP_TARGET = "target score reached"
 STOP_PATIENCE = "no improvement"
 STOP_ITERATIONS = "iteration budget spent"
 STOP_INTERACTIONS = "interaction budget spent"
-JUDGES = ("shared", "fresh")
 
 ModelHash = Callable[[Model], str]
 """The sha256 a model's file would have (bco.io.model_sha256): audit files name their model."""
@@ -46,58 +50,38 @@ ModelHash = Callable[[Model], str]
 
 @dataclass(frozen=True)
 class ImproveSettings:
-    """How long BCO(alpha) runs and how each iteration is judged."""
+    """One BCO(alpha) run's sections: the loop's, the final evaluation's, the policy's cloning
+    (iteration 0 trains it from scratch, as `behavioral-clone` does, so iteration 0 is the
+    pipeline's BCO(0)) and the inverse model's refits (its learning rate and batch size).
+    Every refit stops by the loop's refit epochs and patience."""
 
-    alpha: float = 0.004
-    """Post-demo interactions per iteration, as a share of |I_pre|."""
-    max_iterations: int = 50
-    """Iteration budget."""
-    patience: int = 10
-    """Stop after this many iterations without a better score."""
-    max_post_interactions: int | None = None
-    """Post-demo interaction budget (None: none)."""
-    target_score: float | None = None
-    """Stop once an iteration scores this (normalized; None: never)."""
-    eval_episodes: int = 20
-    """Episodes judging each iteration."""
-    judge: str = "shared"
-    """Judging episodes' start states: 'shared' (the same ones every iteration, so two
-    iterations' scores differ by their policies, not by their start states) or 'fresh'
-    (new ones every iteration)."""
-    final_episodes: int = 100
-    """Episodes of the final evaluation of the best policy (and of BCO(0), for comparison)."""
-    final_seed: int = seeds.EVALUATION_SEED
-    """Seed of the final evaluation."""
-    refit_max_epochs: int = 100
-    """Epoch bound of each refit (IDM and policy): they continue from the previous weights,
-    so they need far fewer epochs than training from scratch."""
-    refit_patience: int = 5
-    """Early-stopping patience of refits."""
-    refit_samples: int | None = None
-    """Samples per epoch of the inverse model's refits, drawn afresh each epoch from all the
-    data so far (None: every sample, every epoch)."""
-    seed: int = 0
-    """Training seed of iteration 0; iteration i refits with seed + i."""
-
-    def __post_init__(self) -> None:
-        if not self.alpha > 0:
-            raise BcoError(f"--alpha must be positive, got {self.alpha} (alpha 0 is BCO(0))")
-        if self.max_iterations < 1 or self.patience < 1 or self.eval_episodes < 1:
-            raise BcoError("max iterations, patience and evaluation episodes must be positive")
-        if self.judge not in JUDGES:
-            raise BcoError(f"--judge must be one of {', '.join(JUDGES)}, got {self.judge!r}")
+    loop: BcoAlphaSettings
+    final: EvaluateSettings
+    policy: PolicySettings
+    inverse_model: InverseModelSettings
 
     def judging_seed(self, iteration: int) -> int:
         """First reset seed of the episodes judging `iteration`, in this run's seed's range."""
-        return seeds.improve_evaluation_seed(self.seed, 0 if self.judge == "shared" else iteration)
+        shared = self.loop.judge == "shared"
+        return seeds.improve_evaluation_seed(self.loop.seed, 0 if shared else iteration)
 
     def rollout_seed(self) -> int:
         """Reset seed of the first post-demonstration episode (and its action stream)."""
-        return seeds.improve_rollout_seed(self.seed)
+        return seeds.improve_rollout_seed(self.loop.seed)
 
     def interactions_per_iteration(self, pre_demo: int) -> int:
         """M = alpha * |I_pre|, at least one interaction."""
-        return max(1, round(self.alpha * pre_demo))
+        return max(1, round(self.loop.alpha * pre_demo))
+
+    def refits(self) -> tuple[TrainConfig, TrainConfig]:
+        """The inverse model's and the policy's refit training."""
+        loop = self.loop
+        refit = {"max_epochs": loop.refit_max_epochs, "patience": loop.refit_patience}
+        idm = TrainConfig.of(
+            self.inverse_model, **refit, val_fraction=self.policy.val_fraction,
+            epoch_samples=loop.refit_samples or None,
+        )  # fmt: skip
+        return idm, TrainConfig.of(self.policy, **refit)
 
 
 @dataclass
@@ -124,25 +108,6 @@ class ImproveResult:
         return self.rows[self.best_iteration].post_demo_interactions
 
 
-@dataclass(frozen=True)
-class ImproveTraining:
-    """How BCO(alpha) trains: the policy's architecture, its and the inverse model's settings.
-
-    `policy` trains iteration 0's policy from scratch; refits (the inverse model with `idm`'s
-    learning rate and batch size, and the policy) stop by the settings' refit epochs and patience.
-    Every iteration's cloning weights the inferred labels as `behavioral-clone` does
-    (`bco.stages.clone.sample_weights`), so iteration 0 is the pipeline's BCO(0).
-    """
-
-    policy_arch: Architecture
-    policy: TrainConfig
-    idm: TrainConfig
-    weighting: str = WEIGHTING
-    """How each inferred label counts in cloning: none (the paper's), confidence or drop."""
-    drop_fraction: float = DROP_FRACTION
-    """The share of least certain labels `drop` leaves out."""
-
-
 @dataclass
 class _Loop:
     """The loop's running state."""
@@ -167,7 +132,6 @@ def improve(
     *,
     reference: ExpertReference,
     settings: ImproveSettings,
-    training: ImproveTraining,
     model_hash: ModelHash,
     workers: int = 1,
     on_iteration: Callable[[IterationRecord], None] | None = None,
@@ -178,9 +142,7 @@ def improve(
         raise BcoError(
             f"exploration data is for {exploration.env.env_id}, the demos for {info.env_id}"
         )
-    refit = {"max_epochs": settings.refit_max_epochs, "patience": settings.refit_patience}
-    idm_refit = dataclasses.replace(training.idm, **refit, epoch_samples=settings.refit_samples)
-    policy_refit = dataclasses.replace(training.policy, **refit)
+    idm_refit, policy_refit = settings.refits()
     pre_demo = len(exploration)
     m = settings.interactions_per_iteration(pre_demo)
     loop = _Loop(data=exploration, idm=inverse_model)
@@ -189,7 +151,7 @@ def improve(
     # between them), so a small alpha still sees whole episodes over several iterations.
     agent = ContinuingRollout(info, seed=settings.rollout_seed())
     bco0_policy: Model | None = None
-    for iteration in range(settings.max_iterations + 1):
+    for iteration in range(settings.loop.max_iterations + 1):
         idm_loss = float(loop.idm.info.get("metrics", {}).get("val_loss", np.nan))
         if iteration > 0:
             assert loop.policy is not None
@@ -198,12 +160,12 @@ def improve(
             loop.data = loop.data.extend(fresh)
             loop.idm, idm_metrics = fit_inverse_model(
                 loop.data, loop.idm.input_indices, arch=loop.idm.architecture, config=idm_refit,
-                seed=seeds.refit_seed(settings.seed, iteration), init=loop.idm,
+                seed=seeds.refit_seed(settings.loop.seed, iteration), init=loop.idm,
             )  # fmt: skip
             idm_loss = float(idm_metrics["val_loss"])
         record = _iterate(
             loop, demos, iteration=iteration, idm_loss=idm_loss, reference=reference,
-            settings=settings, training=training, policy_refit=policy_refit,
+            settings=settings, policy_refit=policy_refit,
             model_hash=model_hash, workers=workers,
         )  # fmt: skip
         if iteration == 0:
@@ -231,7 +193,6 @@ def _iterate(
     idm_loss: float,
     reference: ExpertReference,
     settings: ImproveSettings,
-    training: ImproveTraining,
     policy_refit: TrainConfig,
     model_hash: ModelHash,
     workers: int,
@@ -242,13 +203,18 @@ def _iterate(
     )
     changed = changed_share(loop.audits[-1], inferred) if loop.audits else 0.0
     loop.audits.append(inferred)
+    policy = settings.policy
     loop.policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, arch=training.policy_arch,
-        config=training.policy if loop.policy is None else policy_refit,
-        seed=seeds.refit_seed(settings.seed, iteration), init=loop.policy,
-        weights=sample_weights(inferred, training.weighting, training.drop_fraction),
+        demos.env, inferred.obs, inferred.actions, arch=Architecture.of(policy),
+        config=TrainConfig.of(policy) if loop.policy is None else policy_refit,
+        seed=seeds.refit_seed(settings.loop.seed, iteration), init=loop.policy,
+        weights=sample_weights(inferred, policy.weighting, policy.drop_fraction),
     )  # fmt: skip
-    judging = EvaluateSettings(settings.eval_episodes, settings.judging_seed(iteration))
+    # Not validated: a run's judging seeds lie beyond the user's seed range by design
+    # (seeds.RUN_SEED_STRIDE), so two runs' seeds never share an episode.
+    judging = EvaluateSettings.model_construct(
+        episodes=settings.loop.eval_episodes, seed=settings.judging_seed(iteration)
+    )
     returns, judged = evaluate(loop.policy, judging, reference, workers=workers)
     loop.evaluation_steps += int(returns.lengths.sum())
     assert judged.normalized_score is not None
@@ -281,12 +247,12 @@ def _stop_reason(
         loop.since_best = 0
     else:
         loop.since_best += 1
-    if settings.target_score is not None and score >= settings.target_score:
+    target, budget = settings.loop.target_score, settings.loop.max_post_interactions
+    if target and score >= target:
         return STOP_TARGET
-    if loop.since_best >= settings.patience:
+    if loop.since_best >= settings.loop.patience:
         return STOP_PATIENCE
-    budget = settings.max_post_interactions
-    if budget is not None and loop.post + m > budget:
+    if budget and loop.post + m > budget:
         return STOP_INTERACTIONS
     return None
 
@@ -350,14 +316,14 @@ def summarize(
 ) -> ImproveSummary:
     """The run's metrics: its iterations, and the final evaluation of its best policy and of
     BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on)."""
-    final = EvaluateSettings(settings.final_episodes, settings.final_seed)
+    final = settings.final
     _, best = evaluate(result.best_policy, final, reference, workers=workers)
     # Same policy, same episodes: where BCO(0) stayed the best, its evaluation is this one.
     same = result.best_policy is result.bco0_policy
     bco0 = best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
     return ImproveSummary(
         env_id=demos.env.env_id,
-        alpha=settings.alpha,
+        alpha=settings.loop.alpha,
         demo_episodes=demos.n_episodes,
         pre_demo_interactions=result.pre_demo_interactions,
         interactions_per_iteration=result.interactions_per_iteration,
@@ -367,7 +333,7 @@ def summarize(
         total_interactions=result.pre_demo_interactions
         + result.post_demo_interactions
         + result.rows[-1].evaluation_interactions,
-        judge=settings.judge,
+        judge=settings.loop.judge,
         iterations=len(result.rows) - 1,
         best_iteration=result.best_iteration,
         stop_reason=result.stop_reason,

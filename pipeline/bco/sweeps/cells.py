@@ -12,11 +12,28 @@ from typing import Any
 from bco.analysis.audit import score_inferred_actions
 from bco.envs import EnvSpec, parse_indices
 from bco.models import Architecture, Model, TrainConfig
-from bco.stages.evaluate import EvaluateSettings, evaluate
+from bco.settings import (
+    AdversarialSettings,
+    BcoAlphaSettings,
+    EvaluateSettings,
+    ExploreSettings,
+    InverseModelSettings,
+    PolicySettings,
+)
+from bco.stages.evaluate import evaluate
 from bco.sweeps.grid import ADVERSARIAL, BC, BCO0, BCO_ALPHA, CellPlan
 from bco.types import DemoActions, Demos, ExpertReference, Transitions
 
 ModelHash = Any  # Callable[[Model], str]: bco.io.model_sha256, passed in by the driver
+INFERENCE_KEYS = (
+    "accuracy",
+    "mae",
+    "uncertainty_error_spearman",
+    "least_certain_error",
+    "rest_error",
+    "least_certain_wrong_share",
+)
+"""The inference audit's figures a BCO(0) cell's row carries (as inference_<key>)."""
 
 
 @dataclass(frozen=True)
@@ -39,29 +56,17 @@ class PreDemo:
     metrics: dict[str, Any]
 
 
-def _train(section: dict[str, Any]) -> tuple[Architecture, TrainConfig]:
-    arch = Architecture.parse(section["hidden"], section["activation"])
-    config = TrainConfig(
-        learning_rate=section["lr"], batch_size=section["batch_size"],
-        max_epochs=section["max_epochs"], patience=section["patience"],
-        val_fraction=section["val_fraction"],
-    )  # fmt: skip
-    return arch, config
-
-
 def pre_demo(settings: dict[str, Any]) -> PreDemo:
     """`bco explore` then `bco fit-inverse-model`, with a cell's settings."""
-    from bco.stages.explore import ExploreSettings, explore
+    from bco.stages.explore import explore
     from bco.stages.inverse_model import fit_inverse_model
 
     spec = EnvSpec(settings["env_id"], settings["env_kwargs"])
-    ex, im = settings["explore"], settings["inverse_model"]
-    transitions = explore(spec, ExploreSettings(ex["steps"], ex["seed"]), workers=1)
-    indices = parse_indices(im["agent_features"], transitions.env.obs_dim)
-    arch, config = _train(im)
-    arch = dataclasses.replace(arch, std_head=im.get("std_head", "fixed"))
+    im = InverseModelSettings(**settings["inverse_model"])
+    transitions = explore(spec, ExploreSettings(**settings["explore"]), workers=1)
+    indices = parse_indices(im.agent_features, transitions.env.obs_dim)
     model, metrics = fit_inverse_model(
-        transitions, indices, arch=arch, config=config, seed=im["seed"]
+        transitions, indices, arch=Architecture.of(im), config=TrainConfig.of(im), seed=im.seed
     )
     return PreDemo(transitions, model, metrics)
 
@@ -95,8 +100,7 @@ def run_cell(
 
 
 def _evaluated(policy: Model, s: dict[str, Any], reference: ExpertReference) -> dict[str, Any]:
-    ev = s["evaluate"]
-    _, result = evaluate(policy, EvaluateSettings(ev["episodes"], ev["seed"]), reference, workers=1)
+    _, result = evaluate(policy, EvaluateSettings(**s["evaluate"]), reference, workers=1)
     return {
         "normalized_score": result.normalized_score,
         "mean_return": result.mean_return,
@@ -111,16 +115,13 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
 
     inferred = infer_demo_actions(demos, pre.inverse_model, model_sha256="", iteration=0)
     score = score_inferred_actions(inferred, inputs.true_actions)
-    p = s["policy"]
-    arch, config = _train(p)
-    weights = sample_weights(inferred, *_weighting(p))
+    p = PolicySettings(**s["policy"])
     policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, arch=arch, config=config, seed=p["seed"],
-        weights=weights,
+        demos.env, inferred.obs, inferred.actions, arch=Architecture.of(p),
+        config=TrainConfig.of(p), seed=p.seed,
+        weights=sample_weights(inferred, p.weighting, p.drop_fraction),
     )  # fmt: skip
-    keys = ("accuracy", "mae", "uncertainty_error_spearman", "least_certain_error", "rest_error",
-            "least_certain_wrong_share")  # fmt: skip
-    quality = {k: score[k] for k in keys if k in score}
+    quality = {k: score[k] for k in INFERENCE_KEYS if k in score}
     return {
         **_evaluated(policy, s, inputs.reference),
         "pre_demo_interactions": len(pre.transitions),
@@ -129,19 +130,12 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
     }
 
 
-def _weighting(policy: dict[str, Any]) -> tuple[str, float]:
-    """The cloning's weighting and drop fraction; a cell's settings leave out the paper's."""
-    from bco.stages.clone import DROP_FRACTION, WEIGHTING
-
-    return policy.get("weighting", WEIGHTING), policy.get("drop_fraction", DROP_FRACTION)
-
-
 def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]:
     from bco.baselines.bc import behavioral_cloning_baseline
 
-    arch, config = _train(s["policy"])
+    p = PolicySettings(**s["policy"])
     policy, _ = behavioral_cloning_baseline(
-        demos, inputs.true_actions, arch=arch, config=config, seed=s["policy"]["seed"]
+        demos, inputs.true_actions, arch=Architecture.of(p), config=TrainConfig.of(p), seed=p.seed
     )
     return {
         **_evaluated(policy, s, inputs.reference),
@@ -153,27 +147,17 @@ def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]
 def _bco_alpha(
     s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo, model_hash: ModelHash
 ) -> dict[str, Any]:
-    from bco.stages.improve import ImproveSettings, ImproveTraining, improve, summarize
+    from bco.stages.improve import ImproveSettings, improve, summarize
 
-    a = s["bco_alpha"]
     settings = ImproveSettings(
-        alpha=s["alpha"], max_iterations=a["max_iterations"], patience=a["patience"],
-        eval_episodes=a["eval_episodes"], judge=a["judge"],
-        final_episodes=s["evaluate"]["episodes"], final_seed=s["evaluate"]["seed"],
-        refit_max_epochs=a["refit_max_epochs"], refit_patience=a["refit_patience"],
-        refit_samples=a["refit_samples"] or None, seed=a["seed"],
-    )  # fmt: skip
-    arch, policy = _train(s["policy"])
-    idm = dataclasses.replace(
-        _train(s["inverse_model"])[1], max_epochs=a["refit_max_epochs"],
-        patience=a["refit_patience"], val_fraction=s["policy"]["val_fraction"],
-    )  # fmt: skip
-    weighting, drop_fraction = _weighting(s["policy"])
-    plan = ImproveTraining(policy_arch=arch, policy=policy, idm=idm, weighting=weighting,
-                           drop_fraction=drop_fraction)  # fmt: skip
+        loop=BcoAlphaSettings(**{**s["bco_alpha"], "alpha": s["alpha"]}),
+        final=EvaluateSettings(**s["evaluate"]),
+        policy=PolicySettings(**s["policy"]),
+        inverse_model=InverseModelSettings(**s["inverse_model"]),
+    )
     result = improve(
         pre.transitions, pre.inverse_model, demos, reference=inputs.reference,
-        settings=settings, training=plan, model_hash=model_hash, workers=1,
+        settings=settings, model_hash=model_hash, workers=1,
     )  # fmt: skip
     m = summarize(result, demos, settings=settings, reference=inputs.reference, workers=1)
     return {
@@ -194,19 +178,11 @@ def _bco_alpha(
 def _adversarial(
     method: str, s: dict[str, Any], demos: Demos, inputs: DomainInputs
 ) -> dict[str, Any]:
-    from bco.baselines.adversarial import NEEDS_ACTIONS, AdversarialSettings, train_adversarial
+    from bco.baselines.adversarial import NEEDS_ACTIONS, AdversarialRun, train_adversarial
 
-    a = s["adversarial"]
-    features = str(a["reward_features"]).strip().lower()
-    settings = AdversarialSettings(
-        method=method, timesteps=a["timesteps"], eval_every=a["eval_every"],
-        eval_episodes=a["eval_episodes"], seed=a["seed"],
-        disc_hidden=Architecture.parse(a["disc_hidden"], "tanh").hidden, disc_lr=a["disc_lr"],
-        disc_epochs=a["disc_epochs"], fem_decay=a["fem_decay"], reward_sign=a["reward_sign"],
-        reward_features=None if features == "all" else parse_indices(features, demos.env.obs_dim),
-    )  # fmt: skip
+    run = AdversarialRun.of(method, AdversarialSettings(**s["adversarial"]), demos.env.obs_dim)
     policy, result = train_adversarial(
-        settings, demos, inputs.true_actions if NEEDS_ACTIONS[method] else None,
+        run, demos, inputs.true_actions if NEEDS_ACTIONS[method] else None,
         hyperparams=s["generator"], reference=inputs.reference,
     )  # fmt: skip
     return {

@@ -13,9 +13,10 @@ from typing import Any
 from bco.config import Params, StudyParams
 from bco.errors import BcoError
 from bco.methods import EVALUATED
+from bco.settings import SweptMethod, choices
 
-BCO0, BC, BCO_ALPHA = "bco0", "bc", "bco_alpha"
-ADVERSARIAL = ("gail", "gaifo", "fem")
+BCO0, BC, BCO_ALPHA, *_ADVERSARIAL = choices(SweptMethod)
+ADVERSARIAL = tuple(_ADVERSARIAL)
 
 SEED_KEYS: dict[str, tuple[str, ...]] = {
     **{name: m.seed_params for name, m in EVALUATED.items()},
@@ -96,20 +97,17 @@ def cell_settings(base: dict[str, Any], cell: Cell) -> dict[str, Any]:
 
 
 def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
-    """Remove options that do not change what the cell computes: the paper's own choices (so
-    cells finished before an option existed keep their keys), the drop fraction of a cloning
-    that drops nothing, and the inferred labels' weighting where no labels are inferred (BC
-    clones the true actions). A BCO(alpha) cell runs at its own alpha, not at the tool's
-    `bco_alpha.alpha`."""
+    """Remove options that do not change what the cell computes, so changing them reruns no
+    cell: the drop fraction of a cloning that drops nothing, and the inferred labels' weighting
+    where no labels are inferred (BC clones the true actions). A BCO(alpha) cell runs at its
+    own alpha, not at the tool's `bco_alpha.alpha`."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
-    inverse_model, policy = settings.get("inverse_model"), settings.get("policy")
-    if inverse_model is not None and inverse_model.get("std_head") == "fixed":
-        del inverse_model["std_head"]
+    policy = settings.get("policy")
     if policy is not None:
-        if method not in (BCO0, BCO_ALPHA) or policy.get("weighting") == "none":
+        if method not in (BCO0, BCO_ALPHA):
             policy.pop("weighting", None)
-        if "weighting" not in policy or policy["weighting"] != "drop":
+        if policy.get("weighting") != "drop":
             policy.pop("drop_fraction", None)
 
 

@@ -1,0 +1,363 @@
+"""Every setting of every stage, declared once: type, bound, choices, default and help.
+
+Each section model is at once a section of params.yaml (`bco check-params` validates the file
+with them), the source of a command's options and `--help` (bco.cli.options), what the
+generated dvc.yaml passes to each command (bco.pipelines) and what the cores and the sweep
+cells take. A field's docstring is its help text. params.yaml's `defaults:` must equal these
+defaults value by value (tests/test_settings.py), so a stand-alone `bco <stage>` with no flags
+runs as `dvc repro` does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal, get_args
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
+
+from bco.seeds import EVALUATION_SEED
+
+SEED_MAX = 2**31 - 1
+"""Seeds stay below 2**31, so seed + episode index fits every integer type a seed passes through
+(gymnasium, numpy, parquet's int64)."""
+MANY = 10**6
+"""Episodes, epochs, iterations: more than any run needs, far from overflow."""
+STEPS_MAX = 10**8
+"""Environment steps of one run; beyond it the transitions would not fit in memory."""
+BIG = 10**10
+"""Interaction budgets (generator steps, post-demo interactions)."""
+HIDDEN_MAX = 16_384
+"""Units of one hidden layer: a 16k x 16k layer is already 1 GiB of float32 weights."""
+
+Seed = Annotated[int, Field(ge=0, le=SEED_MAX)]
+Count = Annotated[int, Field(ge=1, le=MANY)]
+Steps = Annotated[int, Field(ge=1, le=STEPS_MAX)]
+Budget = Annotated[int, Field(ge=1, le=BIG)]
+Batch = Annotated[int, Field(ge=1, le=10**7)]
+LearningRate = Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False)]
+Fraction = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
+Share = Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
+Alpha = Annotated[float, Field(gt=0, le=100.0, allow_inf_nan=False)]
+
+Activation = Literal["leaky_relu", "relu", "tanh"]
+StdHead = Literal["fixed", "input"]
+Weighting = Literal["none", "confidence", "drop"]
+Judge = Literal["shared", "fresh"]
+RewardSign = Literal["positive", "negative"]
+AdversarialMethod = Literal["gail", "gaifo", "fem"]
+SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
+
+
+def choices(kind: Any) -> tuple[str, ...]:
+    """The values of a Literal choice type, in declared order."""
+    return get_args(kind)
+
+
+def hidden_sizes(text: Any) -> tuple[int, ...]:
+    """Hidden layer sizes from '100,100' ('linear', 'none' or '': a linear model)."""
+    text = str(text).strip().lower()
+    if text in ("linear", "none", ""):
+        return ()
+    parts = [p.strip() for p in text.split(",")]
+    if not all(p.isdigit() and 0 < int(p) <= HIDDEN_MAX for p in parts):
+        raise ValueError(f"must be 'linear' or layer sizes of 1..{HIDDEN_MAX} such as 100,100")
+    return tuple(int(p) for p in parts)
+
+
+def _hidden(value: Any) -> str:
+    text = str(value).strip().lower()
+    hidden_sizes(text)
+    return text
+
+
+def _features(value: Any) -> str:
+    from bco.envs import parse_indices  # the syntax only: the environment checks the range
+    from bco.errors import BcoError
+
+    text = str(value).strip().lower()
+    if text != "all":
+        try:
+            parse_indices(text, obs_dim=10**6)
+        except BcoError as exc:
+            raise ValueError(str(exc)) from None
+    return text
+
+
+Hidden = Annotated[str, BeforeValidator(_hidden)]
+Features = Annotated[str, BeforeValidator(_features)]
+
+
+class Section(BaseModel):
+    """A frozen block of settings: unknown keys refused, field docstrings as help."""
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, use_attribute_docstrings=True, validate_default=True
+    )
+
+
+class DemosSettings(Section):
+    """The expert's demonstrations."""
+
+    episodes: Count = 10
+    """Number of demonstrated trajectories to record."""
+    used: Count = 10
+    """Demo trajectories BCO(0), BC and the tool's BCO(alpha) learn from (the first ones)."""
+    max_transitions: Steps | None = None
+    """Keep only the first N transitions of each trajectory (default: all)."""
+    seed: Seed = 100
+    """Episode i starts from reset(seed + i)."""
+
+
+class ExploreSettings(Section):
+    """Pre-demonstration interaction, I_pre."""
+
+    steps: Steps = 1000
+    """Number of environment interactions, |I_pre|."""
+    seed: Seed = 0
+    """Random seed; same seed and inputs, same bytes."""
+
+
+class TrainSettings(Section):
+    """Maximum-likelihood training with Adam and early stopping on a held-out split."""
+
+    hidden: Hidden = "32,32"
+    """Hidden layer sizes, comma-separated; 'linear' for a linear model."""
+    activation: Activation = "leaky_relu"
+    """Activation of the hidden layers."""
+    lr: LearningRate = 1e-3
+    """Adam's learning rate."""
+    batch_size: Batch = 64
+    """Minibatch size."""
+    max_epochs: Count = 1000
+    """Upper bound on training epochs."""
+    patience: Count = 30
+    """Stop after this many epochs without a better validation loss."""
+    val_fraction: Fraction = 0.3
+    """Share of the data held out for early stopping (the paper's 70/30 split)."""
+    seed: Seed = 0
+    """Random seed; same seed and inputs, same bytes."""
+
+
+class _AgentFeatures(Section):
+    agent_features: Features = "all"
+    """Agent-specific observation indices the inverse model sees (0,1,6-7) or 'all'."""
+
+
+# Base order puts agent_features first and std_head last: the command's flag order.
+class InverseModelSettings(TrainSettings, _AgentFeatures):
+    """The inverse dynamics model M(a | s, s')."""
+
+    hidden: Hidden = "100,100"
+    """Hidden layer sizes, comma-separated; 'linear' for a linear model."""
+    std_head: StdHead = "fixed"
+    """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
+    uncertainty)."""
+
+
+class PolicySettings(TrainSettings):
+    """The cloned policy pi(a | s)."""
+
+    weighting: Weighting = "none"
+    """How each inferred label counts in cloning: none (the paper's), its confidence, or drop
+    the --drop-fraction most uncertain."""
+    drop_fraction: Share = 0.1
+    """Share of labels `--weighting drop` leaves out."""
+
+
+class EvaluateSettings(Section):
+    """How a policy is scored."""
+
+    episodes: Count = 100
+    """Evaluation episodes (the paper used 5000)."""
+    seed: Seed = EVALUATION_SEED
+    """Episode i starts from reset(seed + i)."""
+
+
+class BcoAlphaSettings(Section):
+    """BCO(alpha): the post-demonstration improvement loop."""
+
+    alpha: Alpha = 0.004
+    """Post-demo interactions per iteration, as a share of |I_pre|."""
+    demo_counts: list[Count] = [10]
+    """Table 1's demo counts (paper/dvc.yaml); empty: no Table 1 runs for the domain."""
+    max_iterations: Count = 30
+    """Iteration budget."""
+    patience: Count = 15
+    """Stop after this many iterations without a better score."""
+    eval_episodes: Count = 20
+    """Episodes judging each iteration."""
+    judge: Judge = "shared"
+    """Judging episodes' start states: 'shared' (the same ones every iteration, so two
+    iterations' scores differ by their policies) or 'fresh' (new ones every iteration)."""
+    refit_max_epochs: Count = 100
+    """Epoch bound of each refit (IDM and policy), continuing from the previous weights."""
+    refit_patience: Count = 5
+    """Early-stopping patience of refits."""
+    refit_samples: Annotated[int, Field(ge=0, le=BIG)] = 0
+    """Samples per epoch of the inverse model's refits, a fresh draw each epoch (0: every
+    sample)."""
+    seed: Seed = 0
+    """Training seed of iteration 0; iteration i refits with seed + i."""
+    max_post_interactions: Annotated[int, Field(ge=0, le=BIG)] = 0
+    """Post-demo interaction budget (0: none)."""
+    target_score: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+    """Stop once an iteration scores this (normalized; 0: never)."""
+
+
+class ExpertSettings(Section):
+    """A TRPO expert (`bco expert train`); the TRPO settings are an rl-zoo3 block."""
+
+    seed: Seed = 0
+    """Training seed; expert and random returns are measured on seeds derived from it."""
+    hyperparams: dict[str, Any]
+    """rl-zoo3 block: n_timesteps, policy, n_envs, normalize, and TRPO's own arguments."""
+    stop_at_return: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    """Stop once the mean training return of the last 100 episodes reaches this."""
+    checkpoint_every: Annotated[int, Field(ge=0, le=BIG)] = 0
+    """Export the current actor every N steps (0: never)."""
+    eval_episodes: Count = 100
+    """Episodes for the expert's and the random policy's returns."""
+
+    @field_validator("hyperparams")
+    @classmethod
+    def _trpo_settings(cls, value: dict[str, Any]) -> dict[str, Any]:
+        if "n_timesteps" not in value:
+            raise ValueError("an rl-zoo3 block needs n_timesteps")
+        unknown = sorted(set(value) - _trpo_keys())
+        if unknown:
+            raise ValueError(f"not TRPO settings: {unknown}")
+        return value
+
+
+ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
+"""Keys of an rl-zoo3 block that are not constructor arguments of the algorithm."""
+
+
+def _trpo_keys() -> set[str]:
+    """rl-zoo3's own keys and TRPO's constructor arguments (sb3-contrib, imported lazily)."""
+    import inspect
+
+    from sb3_contrib import TRPO
+
+    return set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"} | ZOO_KEYS
+
+
+class AdversarialSettings(Section):
+    """One run of GAIL, GAIfO or FEM (paper/params.yaml); the generator is the expert's block."""
+
+    timesteps: Budget = 100_000
+    """Generator environment steps (the budget)."""
+    eval_every: Budget = 5_000
+    """A learning-curve point every N steps."""
+    eval_episodes: Count = 10
+    """Episodes per learning-curve point."""
+    disc_hidden: Hidden = "100,100"
+    """Discriminator hidden sizes (gail, gaifo)."""
+    disc_lr: LearningRate = 3e-4
+    """Discriminator Adam learning rate."""
+    disc_epochs: Count = 1
+    """Discriminator passes over each rollout."""
+    fem_decay: Share = 0.9
+    """FEM: weight of past rollouts' feature means in the policy's running expectations."""
+    reward_sign: RewardSign = "positive"
+    """positive: reward surviving (termination = failure); negative: ending."""
+    reward_features: Features = "all"
+    """Observation indices the reward sees, e.g. 0-26; 'all'."""
+    seed: Seed = 0
+    """Seed of the generator, the reward model and the curve's episodes."""
+
+
+class DomainSettings(Section):
+    """One environment's block of params.yaml, `defaults:` filled in."""
+
+    env_id: str = Field(min_length=1)
+    """Gymnasium environment id."""
+    env_kwargs: dict[str, Any] = Field(default_factory=dict)
+    """Extra gymnasium.make kwargs."""
+    expert: ExpertSettings
+    demos: DemosSettings
+    explore: ExploreSettings
+    inverse_model: InverseModelSettings
+    policy: PolicySettings
+    evaluate: EvaluateSettings
+    bco_alpha: BcoAlphaSettings
+
+    @model_validator(mode="after")
+    def _demo_counts_recorded(self) -> DomainSettings:
+        if self.demos.used > self.demos.episodes:
+            raise ValueError(f"demos.used ({self.demos.used}) is more than demos.episodes")
+        too_many = [n for n in self.bco_alpha.demo_counts if n > self.demos.episodes]
+        if too_many:
+            raise ValueError(f"bco_alpha.demo_counts {too_many} exceed demos.episodes")
+        return self
+
+
+@dataclass(frozen=True)
+class Flags:
+    """Some fields of one section as a command's options, in this order: the command line
+    (bco.cli.options) and the generated dvc.yaml (bco.pipelines) both read it."""
+
+    section: str
+    """The params section (and the command's keyword argument that receives it)."""
+    model: type[Section]
+    fields: tuple[str, ...] = ()
+    """Which fields, in flag order (empty: every field not in `skip`)."""
+    skip: tuple[str, ...] = ()
+    renames: tuple[tuple[str, str], ...] = ()
+    """(field, flag name) where the flag is not the field's name."""
+    in_pipeline: bool = True
+    """False: the command line has them, dvc.yaml leaves them at their defaults."""
+    label: str = ""
+    """Put before each option's help, where the section is not the command's own."""
+
+    def names(self) -> tuple[str, ...]:
+        return self.fields or tuple(n for n in self.model.model_fields if n not in self.skip)
+
+    def flag(self, name: str) -> str:
+        return "--" + dict(self.renames).get(name, name.replace("_", "-"))
+
+
+_TRAINING = tuple(TrainSettings.model_fields)
+_BCO_ALPHA_LOOP = ("max_iterations", "patience", "eval_episodes", "judge")
+_BCO_ALPHA_REFITS = ("refit_max_epochs", "refit_patience", "refit_samples", "seed")
+_FINAL = (("episodes", "final-episodes"), ("seed", "final-seed"))
+_IDM_REFIT = (("lr", "idm-lr"), ("batch_size", "idm-batch-size"))
+
+COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
+    "demos": (Flags("demos", DemosSettings, skip=("used",)),),
+    "explore": (Flags("explore", ExploreSettings),),
+    "fit-inverse-model": (Flags("inverse_model", InverseModelSettings),),
+    "behavioral-clone": (Flags("policy", PolicySettings),),
+    "evaluate": (Flags("evaluate", EvaluateSettings),),
+    "bc": (Flags("policy", PolicySettings, skip=("weighting", "drop_fraction")),),
+    "improve": (
+        Flags("bco_alpha", BcoAlphaSettings, ("alpha",)),
+        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_LOOP),
+        Flags("evaluate", EvaluateSettings, renames=_FINAL, label="Final evaluation: "),
+        Flags("policy", PolicySettings, _TRAINING[:-1], renames=(("patience", "policy-patience"),)),
+        Flags(
+            "inverse_model",
+            InverseModelSettings,
+            ("lr", "batch_size"),
+            renames=_IDM_REFIT,
+            label="Inverse model refits: ",
+        ),
+        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_REFITS),
+        Flags("policy", PolicySettings, ("weighting", "drop_fraction")),
+        Flags(
+            "bco_alpha",
+            BcoAlphaSettings,
+            ("max_post_interactions", "target_score"),
+            in_pipeline=False,
+        ),
+    ),
+    "imitate": (Flags("adversarial", AdversarialSettings),),
+}
+"""Each stage command's settings options; the first group of `improve` is its --alpha."""

@@ -1,0 +1,93 @@
+"""Each setting is declared once: the stand-alone commands default to params.yaml's `defaults:`,
+every option comes from a settings field, and no choice list is written twice."""
+
+from __future__ import annotations
+
+import re
+from typing import Any, get_args
+
+import pytest
+import typer
+import yaml
+
+from bco import settings as S
+from bco.cli import app
+from bco.cli.experts import OVERRIDES
+
+from .conftest import REPO
+
+PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())
+SECTIONS = {
+    "demos": S.DemosSettings,
+    "explore": S.ExploreSettings,
+    "inverse_model": S.InverseModelSettings,
+    "policy": S.PolicySettings,
+    "evaluate": S.EvaluateSettings,
+    "bco_alpha": S.BcoAlphaSettings,
+    "expert": S.ExpertSettings,
+}
+
+
+def _command(path: str) -> Any:
+    command = typer.main.get_command(app)
+    for name in path.split():
+        command = command.commands[name]
+    return command
+
+
+def _normal(model: type[S.Section], name: str, value: Any) -> Any:
+    """A value as the model holds it (params.yaml writes 1e-3 and 0.001 alike)."""
+    return getattr(model.model_validate({**_required(model), name: value}), name)
+
+
+def _required(model: type[S.Section]) -> dict[str, Any]:
+    return {"hyperparams": {"n_timesteps": 1}} if model is S.ExpertSettings else {}
+
+
+@pytest.mark.parametrize("section", sorted(PARAMS["defaults"]))
+def test_params_defaults_are_the_models_defaults(section):
+    """params.yaml's `defaults:` equal the settings models' defaults value by value, so a
+    stand-alone `bco <stage>` with no flags runs what `dvc repro` runs."""
+    model = SECTIONS[section]
+    defaults = model.model_validate(_required(model))
+    for name, value in PARAMS["defaults"][section].items():
+        assert getattr(defaults, name) == _normal(model, name, value), f"{section}.{name}"
+
+
+def _settings_options() -> list[tuple[str, S.Flags, str]]:
+    groups = {**S.COMMAND_FLAGS, "expert train": OVERRIDES}
+    return [(c, g, n) for c, gs in groups.items() for g in gs for n in g.names()]
+
+
+@pytest.mark.parametrize(("command", "group", "name"), _settings_options(), ids=str)
+def test_every_settings_option_defaults_to_its_field(command, group, name):
+    """A command's option is the field: its flag, default and help (expert train's options
+    override the params file's, so they default to it)."""
+    [param] = [p for p in _command(command).params if group.flag(name) in p.opts]
+    field = group.model.model_fields[name]
+    expected = None if group is OVERRIDES[0] else field.get_default(call_default_factory=True)
+    assert param.default == expected
+    assert " ".join((field.description or "").split()) in param.help
+
+
+def test_the_stand_alone_defaults_are_params_yaml_defaults():
+    """Every option a pipeline stage passes has, when left out, params.yaml's default."""
+    checked = 0
+    for command, group, name in _settings_options():
+        written = PARAMS["defaults"].get(group.section, {})
+        if group is OVERRIDES[0] or name not in written:
+            continue
+        [param] = [p for p in _command(command).params if group.flag(name) in p.opts]
+        assert param.default == _normal(group.model, name, written[name]), (command, name)
+        checked += 1
+    assert checked > 40
+
+
+def test_no_choice_list_is_written_twice():
+    """Each Literal's choices appear as a list in bco.settings only."""
+    sources = {p: p.read_text() for p in (REPO / "pipeline" / "bco").rglob("*.py")}
+    for kind in (S.Activation, S.StdHead, S.Weighting, S.Judge, S.RewardSign, S.SweptMethod):
+        values = get_args(kind)
+        pattern = r"\s*,\s*".join(rf"['\"]{re.escape(v)}['\"]" for v in values[:2])
+        found = [p.name for p, text in sources.items() if re.search(pattern, text)]
+        assert found == ["settings.py"], (values, found)
