@@ -89,28 +89,32 @@ stages:
         explore:
           steps: ${domains.cartpole.explore.steps}
           seed: ${defaults.explore.seed}
+          action_repeat: ${defaults.explore.action_repeat}
       mountaincar:
         env:
           env_id: ${domains.mountaincar.env_id}
         explore:
           steps: ${domains.mountaincar.explore.steps}
           seed: ${defaults.explore.seed}
+          action_repeat: ${defaults.explore.action_repeat}
       reacher:
         env:
           env_id: ${domains.reacher.env_id}
         explore:
           steps: ${domains.reacher.explore.steps}
           seed: ${defaults.explore.seed}
+          action_repeat: ${defaults.explore.action_repeat}
       ant:
         env:
           env_id: ${domains.ant.env_id}
         explore:
           steps: ${domains.ant.explore.steps}
           seed: ${defaults.explore.seed}
+          action_repeat: ${defaults.explore.action_repeat}
     do:
       cmd: >-
         bco explore --env ${item.env.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
-        --out data/${key}/exploration.parquet
+        --action-repeat ${item.explore.action_repeat} --out data/${key}/exploration.parquet
       deps:
       - data/params.checked
       outs:

@@ -13,6 +13,7 @@ defaults:
     seed: 100
   explore:
     seed: 0
+    action_repeat: 1           # each random action held this many steps (1: the paper's)
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)

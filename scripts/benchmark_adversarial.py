@@ -26,7 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 _CHILD = """
 import json, sys, time
-from bco import config, io
+from bco import io
+from bco.io import config
 from bco.baselines.adversarial import AdversarialRun, train_adversarial
 from bco.settings import AdversarialSettings
 domain, data, params_file, method, steps, threads = sys.argv[1:7]
@@ -88,7 +89,7 @@ def main() -> None:
     args = parser.parse_args()
     codes = dict(c.split("=", 1) for c in args.code) or {"this": str(REPO / "pipeline")}
     sys.path.insert(0, str(REPO / "pipeline"))
-    from bco import config
+    from bco.io import config
 
     rows = []
     for domain in args.domains.split(","):

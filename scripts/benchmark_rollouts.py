@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bco import config, io
+from bco import io
 from bco.envs import EnvInfo, random_actions
+from bco.io import config
 from bco.models import INPUT_STATE, Architecture, Model
 from bco.rollout import EPISODES_PER_TASK
 from bco.stages.evaluate import EvaluateSettings, evaluate
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     print(header)
     for name in args.domains.split(","):
         dom = config.settings_for(args.params, name)
-        info = config.env_spec(dom).describe()
+        info = dom.env_spec().describe()
         raw = raw_step_rate(info, args.seconds)
         target = raw * args.workers * args.seconds  # steps for about `seconds` of rollouts
 

@@ -18,7 +18,8 @@ from pathlib import Path
 import ray
 from ray.cluster_utils import Cluster
 
-from bco import config, io
+from bco import io
+from bco.io import config
 from bco.io import sweeps as sweep_io
 from bco.sweeps import driver, grid
 from bco.sweeps.cells import DomainInputs

@@ -26,7 +26,8 @@ import json, sys, time
 import torch
 threads, samples, epochs, data, domain, params_file, batch = sys.argv[1:8]
 torch.set_num_threads(int(threads))
-from bco import config, io
+from bco import io
+from bco.io import config
 from bco.models import Architecture, TrainConfig
 from bco.envs import parse_indices
 from bco.stages.inverse_model import fit_inverse_model

@@ -21,7 +21,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from bco import config, io
+from bco import io
+from bco.io import config
 from bco.io import sweeps as sweep_io
 from bco.sweeps import driver, grid
 from bco.sweeps.cells import DomainInputs

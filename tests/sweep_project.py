@@ -10,7 +10,8 @@ from typing import Any
 
 import yaml
 
-from bco import config, io
+from bco import io
+from bco.io import config
 from bco.io import sweeps as sweep_io
 from bco.settings import DemosSettings
 from bco.stages.demos import record_demos

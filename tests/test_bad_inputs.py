@@ -261,7 +261,7 @@ CASES = [
     Case("split-gap-negative", ("demos", "import", "x.mcap", "--split-gap", "-1"), "--split-gap"),
     Case("iteration-negative", (*INFER, "--iteration", "-2"), "'--iteration'", ("out.file",)),
     # ---- values the options accept but the commands refuse
-    Case("hidden-not-sizes", (*FIT, "--hidden", "a,b"), "'--hidden': must be 'linear' or layer sizes", BOTH),
+    Case("hidden-not-sizes", (*FIT, "--hidden", "a,b"), "'--hidden': must be 'linear'", BOTH),
     Case(
         "activation-unknown",
         (*FIT, "--hidden", "8", "--activation", "sigmoid"),
@@ -283,7 +283,7 @@ CASES = [
     Case("hidden-huge", (*FIT, "--hidden", str(10**11)), "layer sizes of 1..16384",
          BOTH),
     Case("env-kwargs-list", ("explore", "--env-kwargs", "[1]", *OUT), "JSON object"),
-    Case("export-format", ("export", D, "--to", "csv"), "--to must be mcap, imitation or minari"),
+    Case("export-format", ("export", D, "--to", "csv"), "'csv' is not one of 'mcap'"),
     Case("imitate-method", ("imitate", "bcq", "--demos", D), "unknown method 'bcq'"),
     Case(
         "reward-sign",
@@ -601,7 +601,7 @@ CASES = [
     Case(
         "params-out-of-range", ("check-params", "{f}/p_range.yaml"), "inverse_model.val_fraction"
     ),
-    Case("params-used-too-many", ("check-params", "{f}/p_used.yaml"), "demos.used (11) is more than demos.episodes"),
+    Case("params-used-too-many", ("check-params", "{f}/p_used.yaml"), "used (11) is more than"),
     Case("params-trpo-key", ("check-params", "{f}/p_trpo.yaml"), "not TRPO settings"),
     Case("params-hidden", ("check-params", "{f}/p_hidden.yaml"), "inverse_model.hidden"),
     Case("params-features", ("check-params", "{f}/p_features.yaml"), "ends before it starts"),

@@ -11,15 +11,16 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bco import config, pipelines
+from bco import pipelines
 from bco.errors import BcoError
+from bco.io import config
 
 from .conftest import REPO
 from .test_dvc import STUDY, TINY, write_project
 
 
 def _texts(params: dict, study: dict) -> dict[str, str]:
-    return pipelines.generated(params, study)
+    return pipelines.generated(params, study, config.read_template())
 
 
 def _stage_commands(folder) -> dict[str, str]:
@@ -97,9 +98,28 @@ def test_a_stale_pipeline_is_refused_with_one_line(tmp_path):
 
 def test_a_value_missing_from_domain_and_defaults_names_both():
     params = {"domains": copy.deepcopy(TINY), "bco_alpha": {"alphas": [0.01]}}
-    del params["domains"]["cartpole"]["explore"]["seed"]
-    with pytest.raises(BcoError, match=r"neither domains\.cartpole\.explore\.seed nor defaults"):
-        pipelines.tool_pipeline(params)
+    del params["domains"]["cartpole"]["demos"]["used"]  # read by name: it has to be written
+    with pytest.raises(BcoError, match=r"neither domains\.cartpole\.demos\.used nor defaults"):
+        pipelines.tool_pipeline(params, config.read_template())
+
+
+def test_a_setting_no_params_file_writes_runs_at_its_default():
+    """A params file written before a setting existed keeps its dvc.yaml: the flag is left out
+    and the command runs the model's default. Where another domain writes it, a domain without
+    it gets the default as a value."""
+    domains = copy.deepcopy(TINY)
+    params = {"domains": domains, "bco_alpha": {"alphas": [0.01]}}
+    text = pipelines.tool_pipeline(params, config.read_template())
+    assert "--action-repeat" not in text and "--seed ${item.explore.seed}" in text
+    domains["other"] = copy.deepcopy(domains["cartpole"])
+    domains["other"]["explore"]["action_repeat"] = 4
+    stage = yaml.safe_load(pipelines.tool_pipeline(params, config.read_template()))
+    explore = stage["stages"]["explore"]
+    assert "--action-repeat ${item.explore.action_repeat}" in explore["do"]["cmd"]
+    assert explore["foreach"]["cartpole"]["explore"]["action_repeat"] == 1
+    assert explore["foreach"]["other"]["explore"]["action_repeat"] == (
+        "${domains.other.explore.action_repeat}"
+    )
 
 
 def test_a_bad_default_is_named_under_defaults(tmp_path):

@@ -7,8 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bco import config, io
+from bco import io
 from bco.envs import parse_indices
+from bco.io import config
 from bco.models import Architecture, TrainConfig
 from bco.settings import DemosSettings
 from bco.stages.demos import record_demos
@@ -27,7 +28,7 @@ ARM_FEATURES = (0, 1, 2, 3, 6, 7)
 @pytest.fixture(scope="module")
 def reacher():
     params = config.settings_for(REPO / "params.yaml", "reacher")
-    spec = config.env_spec(params)
+    spec = params.env_spec()
     indices = parse_indices(params.inverse_model.agent_features, 10)
     exploration = explore(spec, ExploreSettings(steps=5000, seed=0))
     arch = Architecture((100, 100), "leaky_relu")

@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bco import config, io
+from bco import io
 from bco.analysis.sweeps import aggregate_sweep, merge_runs
+from bco.io import config
 from bco.io import sweeps as sweep_io
 from bco.sweeps import cells, grid
 

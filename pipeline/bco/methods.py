@@ -31,24 +31,51 @@ class Method:
 
 
 BCO0 = Method(
-    "bco0", "BCO(0)", False, "evaluate.json", "inverse_model.json", "evaluate",
-    ("explore.seed", "inverse_model.seed", "policy.seed"), "black",
-)  # fmt: skip
+    "bco0",
+    "BCO(0)",
+    False,
+    "evaluate.json",
+    "inverse_model.json",
+    "evaluate",
+    ("explore.seed", "inverse_model.seed", "policy.seed"),
+    "black",
+)
 BC = Method(
     "bc", "BC", True, "bc_evaluate.json", "bc.json", "evaluate-bc", ("policy.seed",), "tab:grey"
 )
 GAIL = Method(
-    "gail", "GAIL", True, "gail_evaluate.json", "gail.json", "evaluate-gail",
-    ("adversarial.seed",), "tab:red", adversarial=True,
-)  # fmt: skip
+    "gail",
+    "GAIL",
+    True,
+    "gail_evaluate.json",
+    "gail.json",
+    "evaluate-gail",
+    ("adversarial.seed",),
+    "tab:red",
+    adversarial=True,
+)
 FEM = Method(
-    "fem", "FEM", True, "fem_evaluate.json", "fem.json", "evaluate-fem",
-    ("adversarial.seed",), "tab:green", adversarial=True,
-)  # fmt: skip
+    "fem",
+    "FEM",
+    True,
+    "fem_evaluate.json",
+    "fem.json",
+    "evaluate-fem",
+    ("adversarial.seed",),
+    "tab:green",
+    adversarial=True,
+)
 GAIFO = Method(
-    "gaifo", "GAIfO", False, "gaifo_evaluate.json", "gaifo.json", "evaluate-gaifo",
-    ("adversarial.seed",), "tab:purple", adversarial=True,
-)  # fmt: skip
+    "gaifo",
+    "GAIfO",
+    False,
+    "gaifo_evaluate.json",
+    "gaifo.json",
+    "evaluate-gaifo",
+    ("adversarial.seed",),
+    "tab:purple",
+    adversarial=True,
+)
 
 EVALUATED: dict[str, Method] = {m.name: m for m in (BCO0, BC, GAIL, FEM, GAIFO)}
 """Methods with one final evaluation per domain, in the order the report lists them."""

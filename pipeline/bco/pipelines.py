@@ -17,7 +17,6 @@ stage when one changes. Only a new or removed key or domain needs a regeneration
 
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -27,7 +26,7 @@ import yaml
 
 from bco import methods
 from bco.errors import BcoError
-from bco.settings import COMMAND_FLAGS
+from bco.settings import COMMAND_FLAGS, setting_default
 
 ROOT_FILE = "dvc.yaml"
 STUDY_FILE = "paper/dvc.yaml"
@@ -48,9 +47,8 @@ Ref = Callable[[str, str, str], str]
 """(domain, dotted key, stage) -> the interpolation of where the value is written."""
 
 
-@functools.cache
-def _template() -> dict[str, Any]:
-    return yaml.safe_load((Path(__file__).parent / "pipelines.yaml").read_text())
+TEMPLATE = Path(__file__).parent / "pipelines.yaml"
+"""The stages, as DVC writes them (read by bco.io.config.read_template)."""
 
 
 class _Refs:
@@ -61,13 +59,21 @@ class _Refs:
         self.prefix = f"{tree}." if tree else ""
         self.source = source
 
-    def __call__(self, domain: str, path: str, stage: str) -> str:
+    def written(self, path: str) -> bool:
+        """Whether the defaults or any domain write the key."""
+        parts = path.removeprefix(self.prefix).split(".")
+        blocks = [self.node.get("defaults"), *self.node["domains"].values()]
+        return any(_has(block, parts) for block in blocks)
+
+    def __call__(self, domain: str, path: str, stage: str) -> Any:
         path = path.removeprefix(self.prefix)  # a tree's domains hold its section's keys
         parts = path.split(".")
         if _has(self.node["domains"][domain], parts):
             return f"${{{self.prefix}domains.{domain}.{path}}}"
         if _has(self.node.get("defaults"), parts):
             return f"${{{self.prefix}defaults.{path}}}"
+        if self.written(path) and (default := setting_default(self.prefix + path)) is not None:
+            return default  # another domain sets it: this one runs at the model's default
         raise BcoError(
             f"{self.source}: neither domains.{domain}.{path} nor defaults.{path} is set "
             f"(the {stage} stage needs it)"
@@ -108,11 +114,13 @@ def _fill(value: Any, **words: str) -> Any:
     return value
 
 
-def _command(cmd: str, ref: str = "item", skip: tuple[str, ...] = (), **fixed: str) -> str:
+def _command(
+    t: dict[str, Any], cmd: str, ref: str = "item", skip: tuple[str, ...] = (), **fixed: str
+) -> str:
     """The command with each SETTINGS replaced by the next group of its settings flags, as
     interpolations `${<ref>.<section>.<field>}` (`fixed`: other values by field; `skip`: fields
-    this stage leaves at their defaults)."""
-    name = cmd.split()[1]
+    this stage leaves at their defaults, as are those no params file writes)."""
+    name, unwritten = cmd.split()[1], t["unwritten"]
     groups = iter(g for g in COMMAND_FLAGS.get(name, ()) if g.in_pipeline)
 
     def flags(_: re.Match[str]) -> str:
@@ -120,7 +128,7 @@ def _command(cmd: str, ref: str = "item", skip: tuple[str, ...] = (), **fixed: s
         return " ".join(
             f"{group.flag(n)} {fixed.get(n) or f'${{{ref}.{group.section}.{n}}}'}"
             for n in group.names()
-            if n not in skip
+            if n not in skip and f"{group.section}.{n}" not in unwritten
         )
 
     return " ".join(re.sub(re.escape(SETTINGS), flags, cmd).split())
@@ -154,24 +162,26 @@ def _foreach(name: str, spec: dict[str, Any], domains: list[str], refs: dict[str
     return {"foreach": items, "do": _body(spec, spec["cmd"])}
 
 
-def _improve(data: str, domain: str, demos: str, run: str, **fixed: str) -> dict[str, Any]:
+def _improve(
+    t: dict[str, Any], data: str, domain: str, demos: str, run: str, **fixed: str
+) -> dict[str, Any]:
     """`bco improve` (BCO(alpha)) with a domain's settings and its input files."""
-    spec = _fill(_template()["bco_alpha"], data=data, domain=domain, demos=demos, run=run)
-    return {**spec, "cmd": _command(spec["cmd"], **fixed)}
+    spec = _fill(t["bco_alpha"], data=data, domain=domain, demos=demos, run=run)
+    return {**spec, "cmd": _command(t, spec["cmd"], **fixed)}
 
 
-def _tool_stage(spec: dict[str, Any]) -> dict[str, Any]:
+def _tool_stage(t: dict[str, Any], spec: dict[str, Any]) -> dict[str, Any]:
     """A stage of dvc.yaml from its template, its command's settings filled in."""
     if "evaluation" in spec:
-        return _evaluation("data", **spec["evaluation"])
+        return _evaluation(t, "data", **spec["evaluation"])
     if "bco_alpha" in spec:
-        return {**_improve("data", "${key}", **spec["bco_alpha"]), **spec}
-    return {**spec, "cmd": _command(spec["cmd"]) if isinstance(spec["cmd"], str) else spec["cmd"]}
+        return {**_improve(t, "data", "${key}", **spec["bco_alpha"]), **spec}
+    return {**spec, "cmd": _command(t, spec["cmd"])}
 
 
-def _evaluation(data: str, folder: str, metrics: str) -> dict[str, Any]:
-    spec = _fill(_template()["evaluation"], data=data, folder=folder, metrics=metrics)
-    return {**spec, "cmd": _command(spec["cmd"])}
+def _evaluation(t: dict[str, Any], data: str, folder: str, metrics: str) -> dict[str, Any]:
+    spec = _fill(t["evaluation"], data=data, folder=folder, metrics=metrics)
+    return {**spec, "cmd": _command(t, spec["cmd"])}
 
 
 def _comment(text: str) -> str:
@@ -193,16 +203,27 @@ def _dump(document: dict[str, Any], comments: dict[str, str], sources: str) -> s
     return "".join(part if part.endswith("\n") else part + "\n" for part in out)
 
 
-def tool_pipeline(params: dict[str, Any]) -> str:
+def _unwritten(refs: dict[str, Any]) -> set[str]:
+    """The settings the stages pass that no params file writes: their stages leave them out
+    and the commands run them at the models' defaults, so a params file written before a
+    setting existed stays valid (and its dvc.yaml the same)."""
+    fields = {
+        f"{g.section}.{n}" for groups in COMMAND_FLAGS.values() for g in groups for n in g.names()
+    }
+    return {f for f in fields if not refs.get(f.split(".")[0], refs[""]).written(f)}
+
+
+def tool_pipeline(params: dict[str, Any], template: dict[str, Any]) -> str:
     """dvc.yaml's text for a params.yaml mapping (checked by config.check_params first)."""
-    template = _template()
-    refs = {"": _Refs(params, ROOT_PARAMS), "env": _env_ref}
+    refs: dict[str, Any] = {"": _Refs(params, ROOT_PARAMS)}
+    template = {**template, "unwritten": _unwritten(refs)}
+    refs["env"] = _env_ref
     domains = list(params["domains"])
     check = {k: v for k, v in template["check-params"].items() if k != "comment"}
     stages: dict[str, Any] = {"check-params": check}
     comments = {"check-params": template["check-params"]["comment"]}
     for name, spec in template["tool"].items():
-        stages[name] = _foreach(name, _tool_stage(spec), domains, refs)
+        stages[name] = _foreach(name, _tool_stage(template, spec), domains, refs)
         comments[name] = spec["comment"]
     artifacts = {
         f"{d}-inverse-model": {
@@ -222,10 +243,10 @@ def _env_ref(domain: str, path: str, stage: str) -> str:
     return f"${{domains.{domain}.env_id}}"
 
 
-def _adversarial(method: str) -> dict[str, Any]:
+def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
     """The method's training stage: its own settings flags only, true actions where it reads
     them."""
-    template = _template()["study"]
+    template = t["study"]
     own = template["methods"][method]
     spec = _fill(template, method=method, what=own["what"])
     withheld = "../data/${key}/demo_actions.withheld.parquet"
@@ -235,15 +256,15 @@ def _adversarial(method: str) -> dict[str, Any]:
     else:
         spec["cmd"] = spec["cmd"].replace(TRUE_ACTIONS, "")
         spec["deps"] = [d for d in spec["deps"] if d != TRUE_ACTIONS]
-    spec["cmd"] = _command(spec["cmd"], skip=tuple(own["unused"]))
+    spec["cmd"] = _command(t, spec["cmd"], skip=tuple(own["unused"]))
     return spec
 
 
-def _table1(domain: str, refs: _Refs) -> dict[str, Any]:
+def _table1(t: dict[str, Any], domain: str, refs: _Refs) -> dict[str, Any]:
     """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
     stage, run = f"improve-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
-    spec = _improve("../data", domain, "${item.demos}", run, ref="dom", alpha="${item.alpha}")
-    cmd = _DOMAIN.sub(lambda m: refs(domain, m.group(1), stage), spec["cmd"])
+    spec = _improve(t, "../data", domain, "${item.demos}", run, ref="dom", alpha="${item.alpha}")
+    cmd = _DOMAIN.sub(lambda m: str(refs(domain, m.group(1), stage)), spec["cmd"])
     metrics = f"../data/{domain}/metrics/{run}"
     matrix = {"alpha": "${bco_alpha.alphas}", "demos": refs(domain, "bco_alpha.demo_counts", stage)}
     files = {"outs": [f"../data/{domain}/{run}"], "metrics": [f"{metrics}.json"]}
@@ -251,9 +272,9 @@ def _table1(domain: str, refs: _Refs) -> dict[str, Any]:
     return {"matrix": matrix, **body}
 
 
-def _report(params: dict[str, Any], refs: _Refs) -> dict[str, Any]:
+def _report(t: dict[str, Any], params: dict[str, Any], refs: _Refs) -> dict[str, Any]:
     """The report stage: it reads every domain's metrics, the sweeps and the demo counts."""
-    template = _template()["report"]
+    template = t["report"]
     used = dict.fromkeys(refs(d, "demos.used", "report")[2:-1] for d in params["domains"])
     return {
         "cmd": template["cmd"],
@@ -264,21 +285,24 @@ def _report(params: dict[str, Any], refs: _Refs) -> dict[str, Any]:
     }
 
 
-def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
+def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict[str, Any]) -> str:
     """paper/dvc.yaml's text for params.yaml and paper/params.yaml (both checked first)."""
-    template = _template()
     refs = {
         "": _Refs(params, ROOT_PARAMS),
         "adversarial": _Refs(study, STUDY_PARAMS, "adversarial"),
     }
+    template = {**template, "unwritten": _unwritten(refs)}
     domains = list(study["adversarial"]["domains"])
     stages: dict[str, Any] = {}
     comments: dict[str, str] = {}
     for method in template["study"]["methods"]:
         evaluate = f"evaluate-{method}"
-        stages[method] = _foreach(method, _adversarial(method), domains, refs)
+        stages[method] = _foreach(method, _adversarial(template, method), domains, refs)
         stages[evaluate] = _foreach(
-            evaluate, _evaluation("../data", f"{method}/", f"{method}_evaluate"), domains, refs
+            evaluate,
+            _evaluation(template, "../data", f"{method}/", f"{method}_evaluate"),
+            domains,
+            refs,
         )
         comments[method] = _fill(
             template["study"]["comment"], what=template["study"]["methods"][method]["what"]
@@ -287,9 +311,9 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
             f"The {methods.label(method)} policy, by the tool's evaluation protocol."
         )
     for domain in params["domains"]:
-        stages[f"improve-{domain}"] = _table1(domain, refs[""])
+        stages[f"improve-{domain}"] = _table1(template, domain, refs[""])
         comments[f"improve-{domain}"] = _fill(template["table1"]["comment"], domain=domain)
-    stages["report"] = _report(params, refs[""])
+    stages["report"] = _report(template, params, refs[""])
     comments["report"] = template["report"]["comment"]
     document = {
         "vars": ["../params.yaml"],
@@ -299,6 +323,12 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any]) -> str:
     return _dump(document, comments, f"{ROOT_PARAMS} and {STUDY_PARAMS}")
 
 
-def generated(params: dict[str, Any], study: dict[str, Any]) -> dict[str, str]:
-    """Both pipelines' texts by file (relative to the repository root)."""
-    return {ROOT_FILE: tool_pipeline(params), STUDY_FILE: study_pipeline(params, study)}
+def generated(
+    params: dict[str, Any], study: dict[str, Any], template: dict[str, Any]
+) -> dict[str, str]:
+    """Both pipelines' texts by file (relative to the repository root), from the stages'
+    template (pipelines.yaml)."""
+    return {
+        ROOT_FILE: tool_pipeline(params, template),
+        STUDY_FILE: study_pipeline(params, study, template),
+    }

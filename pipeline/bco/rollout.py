@@ -44,18 +44,23 @@ def _envs_for(spec: EnvSpec, n: int) -> list[gym.Env]:
 class _RandomActions:
     """Uniform random actions of one episode, from that episode's own generator."""
 
-    def __init__(self, info: EnvInfo, rng: np.random.Generator) -> None:
+    def __init__(self, info: EnvInfo, rng: np.random.Generator, repeat: int = 1) -> None:
         self.space = info.action_space
         self.rng = rng
+        self.repeat = repeat
         self.block: np.ndarray | list = []
         self.pos = 0
+        self.held = 0
 
     def next(self):
-        if self.pos == len(self.block):
-            block = random_actions(self.space, self.rng, RANDOM_BLOCK)
-            self.block = block.tolist() if self.space.is_discrete else block
-            self.pos = 0
-        self.pos += 1
+        if self.held == 0:
+            if self.pos == len(self.block):
+                block = random_actions(self.space, self.rng, RANDOM_BLOCK)
+                self.block = block.tolist() if self.space.is_discrete else block
+                self.pos = 0
+            self.pos += 1
+            self.held = self.repeat
+        self.held -= 1
         return self.block[self.pos - 1]
 
 
@@ -65,15 +70,17 @@ def _play(
     deterministic: bool,
     episode_seeds: list[int],
     max_steps: int | None,
+    action_repeat: int = 1,
 ) -> list[Episode]:
-    """One episode per seed, from reset(seed), cut after max_steps if given (then truncated).
+    """One episode per seed, from reset(seed), cut after max_steps if given (then truncated);
+    without a model, uniformly random actions, each held for `action_repeat` steps.
 
     The episodes run in lock-step on one environment each, so a policy's forward pass is one
     batched numpy call per step for all of them rather than one call per episode and step.
     """
     envs = _envs_for(info.spec, len(episode_seeds))
     rngs = [seeds.episode_rng(seed) for seed in episode_seeds]
-    randoms = [_RandomActions(info, rng) for rng in rngs] if model is None else []
+    randoms = [_RandomActions(info, rng, action_repeat) for rng in rngs] if model is None else []
     discrete = info.action_space.is_discrete
     states: list[list[np.ndarray]] = []
     for env, seed in zip(envs, episode_seeds, strict=True):
@@ -122,15 +129,15 @@ def _play(
 # --------------------------------------------------------------------------- tasks
 
 
-def _random_steps_task(args: tuple[EnvInfo, int, int]) -> list[Episode]:
-    info, shard_seed, steps = args
+def _random_steps_task(args: tuple[EnvInfo, int, int, int]) -> list[Episode]:
+    info, shard_seed, steps, repeat = args
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
         # Sequential: each episode may use only the steps that the previous ones left.
         episode_seed = seeds.shard_episode_seed(shard_seed, k)
-        [ep] = _play(info, None, False, [episode_seed], max_steps=remaining)
+        [ep] = _play(info, None, False, [episode_seed], remaining, action_repeat=repeat)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -180,15 +187,17 @@ def random_steps(
     seed: int,
     *,
     label: str,
+    action_repeat: int = 1,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> Transitions:
-    """Exactly `steps` interactions of a uniformly random policy, as transitions."""
+    """Exactly `steps` interactions of a uniformly random policy, each action held for
+    `action_repeat` steps, as transitions."""
     shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
     if steps % SHARD_STEPS:
         shard_sizes.append(steps % SHARD_STEPS)
     shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
-    tasks = [(info, s, n) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
+    tasks = [(info, s, n, action_repeat) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
     shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
     episodes = [ep for shard in shards for ep in shard]
     return episodes_to_transitions(info, episodes, label)

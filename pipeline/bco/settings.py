@@ -22,6 +22,8 @@ from pydantic import (
     model_validator,
 )
 
+from bco.envs import EnvSpec
+from bco.errors import BcoError
 from bco.seeds import EVALUATION_SEED
 
 SEED_MAX = 2**31 - 1
@@ -79,7 +81,6 @@ def _hidden(value: Any) -> str:
 
 def _features(value: Any) -> str:
     from bco.envs import parse_indices  # the syntax only: the environment checks the range
-    from bco.errors import BcoError
 
     text = str(value).strip().lower()
     if text != "all":
@@ -122,6 +123,9 @@ class ExploreSettings(Section):
     """Number of environment interactions, |I_pre|."""
     seed: Seed = 0
     """Random seed; same seed and inputs, same bytes."""
+    action_repeat: Annotated[int, Field(ge=1, le=1000)] = 1
+    """Hold each uniformly random action for this many steps (1: a new one every step, the
+    paper's); longer holds carry the agent farther from its start states."""
 
 
 class TrainSettings(Section):
@@ -297,6 +301,77 @@ class DomainSettings(Section):
         if too_many:
             raise ValueError(f"bco_alpha.demo_counts {too_many} exceed demos.episodes")
         return self
+
+    def env_spec(self) -> EnvSpec:
+        """How to build the domain's environment."""
+        return EnvSpec(self.env_id, dict(self.env_kwargs))
+
+
+# The params files' schema, by section the models above. An unknown or misspelled key, a wrong
+# type or an out-of-range value is refused naming its key path (`bco check-params`, the first
+# stage of the pipeline), instead of being silently ignored by `dvc repro`.
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class AlphaParams(_Strict):
+    alphas: list[Alpha]  # Table 1's alphas (paper/dvc.yaml); empty: no Table 1 runs at all
+
+
+class Params(_Strict):
+    defaults: dict[str, Any] = Field(default_factory=dict)
+    """What every domain inherits; a domain's own block overrides it key by key."""
+    domains: dict[str, DomainSettings] = Field(min_length=1)
+    bco_alpha: AlphaParams
+
+    @field_validator("defaults")
+    @classmethod
+    def _known_sections(cls, value: dict[str, Any]) -> dict[str, Any]:
+        unknown = sorted(set(value) - set(DomainSettings.model_fields))
+        if unknown:
+            raise ValueError(f"not sections of a domain: {unknown}")
+        return value
+
+
+class StudyDomains(_Strict):
+    defaults: dict[str, Any] = Field(default_factory=dict)
+    domains: dict[str, AdversarialSettings] = Field(min_length=1)
+
+
+SWEPT_METHODS = choices(SweptMethod)
+
+
+class SweepParams(_Strict):
+    """`bco sweep`'s grid: per domain, each method's demo counts, every one run at seeds
+    0..seeds-1 (bco_alpha at every alpha of params.yaml's bco_alpha.alphas)."""
+
+    seeds: Count
+    domains: dict[str, dict[SweptMethod, list[Count]]] = Field(min_length=1)
+    domain_seeds: dict[str, Count] = Field(default_factory=dict)
+    """Seed counts of domains that run fewer than `seeds` (where each cell takes minutes)."""
+    domain_alphas: dict[str, list[Alpha]] = Field(default_factory=dict)
+    """BCO(alpha)'s alphas on domains that run fewer than params.yaml's bco_alpha.alphas."""
+
+
+class StudyParams(_Strict):
+    """paper/params.yaml: the settings of the paper's study that the tool's pipeline lacks."""
+
+    adversarial: StudyDomains
+    sweep: SweepParams | None = None
+
+
+def setting_default(path: str) -> Any:
+    """The default of a domain's setting 'section.field' (None where there is none)."""
+    section, _, name = path.partition(".")
+    field = DomainSettings.model_fields.get(section)
+    model = field.annotation if field is not None else None
+    if section == "adversarial":
+        model = AdversarialSettings
+    if not isinstance(model, type) or name not in model.model_fields:
+        return None
+    return model.model_fields[name].get_default(call_default_factory=True)
 
 
 @dataclass(frozen=True)

@@ -119,14 +119,27 @@ def train_max_likelihood(
     x_va, y_va = x[val_idx], y[val_idx]
     w = None if weights is None else torch.from_numpy(np.asarray(weights, dtype=np.float32))
     sample_weights = None if w is None else (w[train_idx], w[val_idx])
-    epochs, best_epoch, best_loss = _fit(model, x_tr, y_tr, x_va, y_va, config, seed,
-                                         progress, start_from_model=init is not None,
-                                         weights=sample_weights)  # fmt: skip
+    epochs, best_epoch, best_loss = _fit(
+        model,
+        x_tr,
+        y_tr,
+        x_va,
+        y_va,
+        config,
+        seed,
+        progress,
+        start_from_model=init is not None,
+        weights=sample_weights,
+    )
     final = _final_metrics(model, x_tr, y_tr, x_va, y_va, action_space.is_discrete)
     metrics: dict[str, Any] = {
-        "train_samples": len(train_idx), "val_samples": len(val_idx), "epochs_run": epochs,
-        "best_epoch": best_epoch + 1, "val_loss": best_loss, **final,
-    }  # fmt: skip
+        "train_samples": len(train_idx),
+        "val_samples": len(val_idx),
+        "epochs_run": epochs,
+        "best_epoch": best_epoch + 1,
+        "val_loss": best_loss,
+        **final,
+    }
     layers = [
         (lin.weight.detach().numpy().copy(), lin.bias.detach().numpy().copy())
         for lin in model.linears()
@@ -297,9 +310,16 @@ def fit_model(
 
     Returns the model and its training metrics (with the architecture and seed)."""
     result = train_max_likelihood(
-        inputs, targets, action_space=env.action_space, arch=arch, config=config, seed=seed,
-        progress=progress, init=init, weights=weights,
-    )  # fmt: skip
+        inputs,
+        targets,
+        action_space=env.action_space,
+        arch=arch,
+        config=config,
+        seed=seed,
+        progress=progress,
+        init=init,
+        weights=weights,
+    )
     model = Model(
         role=role,
         env=env,

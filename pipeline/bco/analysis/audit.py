@@ -70,8 +70,12 @@ def uncertainty_scores(inferred: InferredActions, truth: np.ndarray) -> dict[str
     error = row_errors(inferred, truth)
     uncertainty = inferred.uncertainty()
     if np.ptp(uncertainty) == 0:  # the paper's fixed std: no transition is less certain
-        return {"uncertainty_error_spearman": None, "least_certain_share": LEAST_CERTAIN,
-                "least_certain_error": None, "rest_error": None}  # fmt: skip
+        return {
+            "uncertainty_error_spearman": None,
+            "least_certain_share": LEAST_CERTAIN,
+            "least_certain_error": None,
+            "rest_error": None,
+        }
     n_least = max(1, round(LEAST_CERTAIN * len(error)))
     # stable order: ties keep file order, so the report does not depend on the sort algorithm
     order = np.argsort(-uncertainty, kind="stable")
@@ -184,9 +188,14 @@ def error_by_uncertainty(
     order = np.argsort(uncertainty, kind="stable")
     out = []
     for i, rows in enumerate(np.array_split(order, min(bins, len(order)))):
-        out.append({"group": i, "transitions": len(rows),
-                    "mean_uncertainty": float(uncertainty[rows].mean()),
-                    "mean_error": float(error[rows].mean())})  # fmt: skip
+        out.append(
+            {
+                "group": i,
+                "transitions": len(rows),
+                "mean_uncertainty": float(uncertainty[rows].mean()),
+                "mean_error": float(error[rows].mean()),
+            }
+        )
     return out
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass
+from typing import Any
 
 from bco import methods
 from bco.analysis.report import DomainResults
@@ -78,3 +79,20 @@ def compare_with_sweeps(results: dict[str, DomainResults]) -> list[Comparison]:
                 )
             )
     return out
+
+
+def comparison_table(rows: list[Comparison], title: str) -> Any:
+    """The comparison as a rich table (the command prints it)."""
+    from rich.table import Table
+
+    table = Table(title=title)
+    columns = ("domain", "method", "demos", "this run", "seeds", "seeds' range", "s.d.", "verdict")
+    for column in columns:
+        table.add_column(column)
+    for c in rows:
+        away = "-" if c.sds_from_mean is None else f"{c.sds_from_mean:+.1f}"
+        range_ = f"{c.seed_min:.3f}-{c.seed_max:.3f}"
+        table.add_row(
+            c.domain, c.method, str(c.demos), f"{c.run:.3f}", str(c.seeds), range_, away, c.verdict
+        )
+    return table

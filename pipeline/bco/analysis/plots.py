@@ -77,24 +77,41 @@ def interactions_figure(results: dict[str, Any]) -> Figure:
     for ax, r in zip(axes, results.values(), strict=True):
         bco0 = r.methods.get("bco0")
         if bco0 is not None:
-            ax.axhline(bco0.normalized_score, color="black", lw=2,
-                       label=f"BCO(0): {bco0.pre_demo_interactions:,} pre-demo")  # fmt: skip
+            ax.axhline(
+                bco0.normalized_score,
+                color="black",
+                lw=2,
+                label=f"BCO(0): {bco0.pre_demo_interactions:,} pre-demo",
+            )
         if "bc" in r.methods:
-            ax.axhline(r.methods["bc"].normalized_score, color="tab:grey", ls="--",
-                       label="BC (true actions, no interaction)")  # fmt: skip
+            ax.axhline(
+                r.methods["bc"].normalized_score,
+                color="tab:grey",
+                ls="--",
+                label="BC (true actions, no interaction)",
+            )
         for name, method in methods.ADVERSARIAL.items():
             m = r.methods.get(name)
             points = [p for p in (m.curve if m else []) if p["post_demo_interactions"] > 0]
             if points:
-                ax.plot([p["post_demo_interactions"] for p in points],
-                        [p["normalized_score"] for p in points], "-", color=method.colour,
-                        label=method.label)  # fmt: skip
+                ax.plot(
+                    [p["post_demo_interactions"] for p in points],
+                    [p["normalized_score"] for p in points],
+                    "-",
+                    color=method.colour,
+                    label=method.label,
+                )
         demos = bco0_demo_count(r)
         markers = iter("o^sDv")
         for run in sorted(r.bco_alpha, key=lambda x: x["alpha"]):
             if int(run["demo_episodes"]) == demos and run["post_demo_interactions"] > 0:
-                ax.plot(run["post_demo_interactions"], run["normalized_score"], next(markers),
-                        ms=8, label=f"BCO(alpha={run['alpha']:g})")  # fmt: skip
+                ax.plot(
+                    run["post_demo_interactions"],
+                    run["normalized_score"],
+                    next(markers),
+                    ms=8,
+                    label=f"BCO(alpha={run['alpha']:g})",
+                )
         ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
         ax.axhline(0.0, color="tab:orange", ls=":", lw=1)
         ax.set_xscale("log")
@@ -111,8 +128,10 @@ def demos_figure(rows: list[dict[str, Any]], env_ids: dict[str, str]) -> Figure:
     fig, axes = _grid(len(domains))
     for ax, domain in zip(axes, domains, strict=True):
         for offset, (name, method) in enumerate(EVALUATED.items()):
-            pts = sorted((r for r in rows if r["domain"] == domain and r["method"] == name),
-                         key=lambda r: r["demos"])  # fmt: skip
+            pts = sorted(
+                (r for r in rows if r["domain"] == domain and r["method"] == name),
+                key=lambda r: r["demos"],
+            )
             if not pts:
                 continue
             seeds = sorted({p["seeds"] for p in pts})
@@ -155,8 +174,9 @@ def alpha_figure(results: dict[str, Any]) -> Figure | None:
         for alpha in sorted({float(x["alpha"]) for x in r.bco_alpha}):
             runs = {int(x["demo_episodes"]): x for x in r.bco_alpha if x["alpha"] == alpha}
             xs = [d for d in demos if d in runs]
-            ax.plot(xs, [runs[d]["normalized_score"] for d in xs], "s--",
-                    label=f"BCO(alpha={alpha:g})")  # fmt: skip
+            ax.plot(
+                xs, [runs[d]["normalized_score"] for d in xs], "s--", label=f"BCO(alpha={alpha:g})"
+            )
         ax.axhline(1.0, color="tab:blue", ls=":", lw=1)
         ax.set_xticks(demos)
         ax.set_xlim(0, demos[-1] + 1)
@@ -167,3 +187,23 @@ def alpha_figure(results: dict[str, Any]) -> Figure | None:
         ax.set_title(f"{r.env_id}: BCO(alpha), one seed per cell")
         ax.legend(fontsize=7, loc="best")
     return fig
+
+
+def report_files(text: str, results: dict[str, Any]) -> dict[str, Any]:
+    """What `bco report --out-dir` writes, by path in that folder: results.md, the DVC plot
+    tables and the figures that have data."""
+    from bco.analysis.report import plot_rows
+
+    rows = plot_rows(results)
+    files: dict[str, Any] = {"results.md": text + "\n"}
+    files.update({f"plots/{name}.json": table for name, table in rows.items()})
+    if not results:
+        return files
+    env_ids = {k: r.env_id for k, r in results.items()}
+    drawn = {
+        "interactions": interactions_figure(results),
+        "demos": demos_figure(rows["by_demos"], env_ids),
+        "bco_alpha": alpha_figure(results),
+    }
+    files.update({f"figures/{name}.png": fig for name, fig in drawn.items() if fig is not None})
+    return files

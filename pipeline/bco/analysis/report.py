@@ -289,24 +289,49 @@ def plot_rows(results: dict[str, DomainResults]) -> dict[str, list[dict[str, Any
         swept = {(row["method"], row["demos"]) for row in r.sweep}
         for row in r.sweep:
             name = row["method"] if row.get("alpha") is None else f"bco_alpha{row['alpha']:g}"
-            by_demos.append({"domain": r.domain, "method": name, "demos": row["demos"],
-                             "normalized_score": row["mean"], "stderr": row["stderr"],
-                             "seeds": row["seeds"]})  # fmt: skip
+            by_demos.append(
+                {
+                    "domain": r.domain,
+                    "method": name,
+                    "demos": row["demos"],
+                    "normalized_score": row["mean"],
+                    "stderr": row["stderr"],
+                    "seeds": row["seeds"],
+                }
+            )
         for name, m in r.methods.items():
             demos = m.demo_episodes
             if demos is not None and (name, demos) not in swept:
-                by_demos.append({"domain": r.domain, "method": name, "demos": demos,
-                                 "normalized_score": m.normalized_score,
-                                 "stderr": m.stderr_score, "seeds": 1})  # fmt: skip
+                by_demos.append(
+                    {
+                        "domain": r.domain,
+                        "method": name,
+                        "demos": demos,
+                        "normalized_score": m.normalized_score,
+                        "stderr": m.stderr_score,
+                        "seeds": 1,
+                    }
+                )
             for p in m.curve:
-                by_interactions.append({"domain": r.domain, "method": name, "demos": demos,
-                                        "post_demo_interactions": p["post_demo_interactions"],
-                                        "normalized_score": p["normalized_score"]})  # fmt: skip
+                by_interactions.append(
+                    {
+                        "domain": r.domain,
+                        "method": name,
+                        "demos": demos,
+                        "post_demo_interactions": p["post_demo_interactions"],
+                        "normalized_score": p["normalized_score"],
+                    }
+                )
         for run in r.bco_alpha:
-            by_interactions.append({"domain": r.domain, "method": f"bco_alpha{run['alpha']:g}",
-                                    "demos": int(run["demo_episodes"]),
-                                    "post_demo_interactions": run["post_demo_interactions"],
-                                    "normalized_score": run["normalized_score"]})  # fmt: skip
+            by_interactions.append(
+                {
+                    "domain": r.domain,
+                    "method": f"bco_alpha{run['alpha']:g}",
+                    "demos": int(run["demo_episodes"]),
+                    "post_demo_interactions": run["post_demo_interactions"],
+                    "normalized_score": run["normalized_score"],
+                }
+            )
     return {"by_demos": by_demos, "by_interactions": by_interactions}
 
 
@@ -324,8 +349,10 @@ def table1_markdown(tree: dict[str, DomainMetrics]) -> str:
         alphas = sorted({float(r["alpha"]) for r in runs})
         pre = runs[0]["pre_demo_interactions"]
         paper = PAPER_TABLE1.get(domain, {})
-        out.append(f"**{runs[0]['env_id']}** (pre-demo interactions: ours {pre}, paper "
-                   f"{PAPER_PRE_DEMO.get(domain, 'n/a')})\n")  # fmt: skip
+        out.append(
+            f"**{runs[0]['env_id']}** (pre-demo interactions: ours {pre}, paper "
+            f"{PAPER_PRE_DEMO.get(domain, 'n/a')})\n"
+        )
         header = "| demos | BCO(0) |" + "".join(f" alpha={a:g} |" for a in alphas)
         out += [header, "|---|---|" + "---|" * len(alphas)]
         by_cell = {(int(r["demo_episodes"]), float(r["alpha"])): r for r in runs}
@@ -365,8 +392,10 @@ def total_interactions(run: dict[str, Any]) -> int:
     lack the field)."""
     if "total_interactions" in run:
         return int(run["total_interactions"])
-    return sum(int(run[k]) for k in ("pre_demo_interactions", "post_demo_interactions",
-                                     "evaluation_interactions"))  # fmt: skip
+    return sum(
+        int(run[k])
+        for k in ("pre_demo_interactions", "post_demo_interactions", "evaluation_interactions")
+    )
 
 
 README_START = "<!-- bco report: start -->"

@@ -75,11 +75,19 @@ class AdversarialRun:
             raise BcoError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         features = None if s.reward_features == "all" else parse_indices(s.reward_features, obs_dim)
         return cls(
-            method=method, timesteps=s.timesteps, eval_every=s.eval_every,
-            eval_episodes=s.eval_episodes, seed=s.seed, disc_hidden=hidden_sizes(s.disc_hidden),
-            disc_lr=s.disc_lr, disc_epochs=s.disc_epochs, disc_batch_size=DISC_BATCH_SIZE,
-            fem_decay=s.fem_decay, reward_sign=s.reward_sign, reward_features=features,
-        )  # fmt: skip
+            method=method,
+            timesteps=s.timesteps,
+            eval_every=s.eval_every,
+            eval_episodes=s.eval_episodes,
+            seed=s.seed,
+            disc_hidden=hidden_sizes(s.disc_hidden),
+            disc_lr=s.disc_lr,
+            disc_epochs=s.disc_epochs,
+            disc_batch_size=DISC_BATCH_SIZE,
+            fem_decay=s.fem_decay,
+            reward_sign=s.reward_sign,
+            reward_features=features,
+        )
 
 
 DISC_BATCH_SIZE = 256
@@ -137,8 +145,9 @@ def _recording_wrapper(record: list[RewardBatch], dones: list[np.ndarray]) -> An
                 if ended:
                     next_obs[i] = infos[i]["terminal_observation"]
                 infos[i]["env_reward"] = float(env_reward[i])
-            record.append(RewardBatch(np.array(self._last, dtype=np.float64), self._actions,
-                                      next_obs))  # fmt: skip
+            record.append(
+                RewardBatch(np.array(self._last, dtype=np.float64), self._actions, next_obs)
+            )
             dones.append(np.array(done, dtype=bool))
             self._last = obs
             return obs, np.zeros(len(done), dtype=np.float32), done, infos
@@ -171,8 +180,7 @@ class _Relabel:
             rewards = self._normalized(rewards, dones)
         # The buffer holds only SB3's bootstrap of truncated episodes (gamma * V(terminal)).
         buffer.rewards += rewards
-        buffer.compute_returns_and_advantage(last_values=locals_["values"],
-                                             dones=locals_["dones"])  # fmt: skip
+        buffer.compute_returns_and_advantage(last_values=locals_["values"], dones=locals_["dones"])
 
     def _normalized(self, rewards: np.ndarray, dones: np.ndarray) -> np.ndarray:
         v = self.vecnorm
@@ -233,9 +241,12 @@ class _LearningCurve:
     def add(self, steps: int, stats: dict[str, float]) -> None:
         s = self.settings
         eps = run_episodes(
-            self.info, self.policy(), s.eval_episodes, seeds.adversarial_evaluation_seed(s.seed),
+            self.info,
+            self.policy(),
+            s.eval_episodes,
+            seeds.adversarial_evaluation_seed(s.seed),
             deterministic=True,
-        )  # fmt: skip
+        )
         returns = np.array([e.total_return for e in eps])
         self.evaluation_interactions += int(sum(e.length for e in eps))
         point = {
@@ -310,8 +321,9 @@ def train_adversarial(
         curve.add(steps, {})
     model = curve.policy()
     model.info = {"baseline": settings.method}
-    return model, AdversarialResult(_metrics(settings, demos, expert, hyperparams, curve, steps),
-                                    curve.points)  # fmt: skip
+    return model, AdversarialResult(
+        _metrics(settings, demos, expert, hyperparams, curve, steps), curve.points
+    )
 
 
 def _metrics(

@@ -35,9 +35,15 @@ def behavioral_cloning_baseline(
     """BC on the true actions; its metrics carry its interaction counts (none)."""
     states, actions = true_action_pairs(demos, true)
     model, metrics = behavioral_clone(
-        demos.env, states, actions, arch=arch, config=config, seed=seed,
-        data_sha256=data_sha256, progress=progress,
-    )  # fmt: skip
+        demos.env,
+        states,
+        actions,
+        arch=arch,
+        config=config,
+        seed=seed,
+        data_sha256=data_sha256,
+        progress=progress,
+    )
     model.info["baseline"] = "bc"
     metrics.update(
         baseline="bc",

@@ -100,12 +100,15 @@ class FisherProduct:
         if self._update is not grad_kl:  # a new update: its policy's activations
             self._prepare(params)
             self._update = grad_kl
-        v = [p.view(shape) for p, shape in zip(torch.split(vector, self.sizes), self.shapes,
-                                                strict=True)]  # fmt: skip
+        v = [
+            p.view(shape)
+            for p, shape in zip(torch.split(vector, self.sizes), self.shapes, strict=True)
+        ]
         with torch.no_grad():
             tangent = None  # J v, layer by layer
-            for (linear, _), x, slope, (w, b) in zip(self.layers, self.inputs, self.slopes,
-                                                     self.at, strict=True):  # fmt: skip
+            for (linear, _), x, slope, (w, b) in zip(
+                self.layers, self.inputs, self.slopes, self.at, strict=True
+            ):
                 dz = x @ v[w].T + v[b]
                 if tangent is not None:
                     dz = dz + tangent @ linear.weight.T

@@ -49,7 +49,8 @@ def _usage_line(exc: Exception) -> str:
     """`error: <what is wrong> (see 'bco <command> --help')`."""
     ctx = getattr(exc, "ctx", None)
     command = ctx.command_path if ctx is not None else "bco"
-    return f"error: {_one_line(exc.format_message())} (see '{command} --help')"  # type: ignore[attr-defined]
+    message = _one_line(exc.format_message()).replace("Value error, ", "")
+    return f"error: {message} (see '{command} --help')"  # type: ignore[attr-defined]
 
 
 def main(argv: list[str] | None = None) -> None:

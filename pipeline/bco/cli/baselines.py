@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from bco import config, io, layout
+from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import (
     DemoEpisodesOpt,
@@ -18,6 +18,7 @@ from bco.cli.common import (
 )
 from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
+from bco.io import config
 from bco.models import Architecture, TrainConfig
 from bco.settings import AdversarialSettings, PolicySettings
 
@@ -35,12 +36,10 @@ def bc(
     demos: DemosOpt = DEFAULT_DEMOS,
     true_actions: WithheldOpt = None,
     episodes: DemoEpisodesOpt = 0,
-    out: Annotated[
-        Path | None, typer.Option(help="Policy [default: <folder>/bc/policy.safetensors]")
-    ] = None,
-    metrics_out: Annotated[
-        Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/bc.json]")
-    ] = None,
+    out: Path | None = typer.Option(None, help="Policy [default: <folder>/bc/policy.safetensors]"),
+    metrics_out: Path | None = typer.Option(
+        None, help="Training metrics [default: <folder>/metrics/bc.json]"
+    ),
     *,
     policy: PolicySettings,
 ) -> None:
@@ -62,9 +61,14 @@ def bc(
     )
     with progress_bar("BC (true actions)", cfg.max_epochs) as advance:
         model, metrics = behavioral_cloning_baseline(
-            d, a, arch=arch, config=cfg, seed=seed, data_sha256=io.file_sha256(true_actions),
+            d,
+            a,
+            arch=arch,
+            config=cfg,
+            seed=seed,
+            data_sha256=io.file_sha256(true_actions),
             progress=lambda *_: advance(1),
-        )  # fmt: skip
+        )
     write_model_and_metrics(outputs, model, metrics)
     info(f"BC policy {arch.describe()} on {metrics['samples']} true-action transitions")
     wrote(*outputs.paths)
@@ -87,12 +91,12 @@ def imitate(
     episodes: DemoEpisodesOpt = 0,
     generator: GeneratorOpt = None,
     expert_summary: ExpertSummaryOpt = None,
-    out: Annotated[
-        Path | None, typer.Option(help="Policy [default: <folder>/<method>/policy.safetensors]")
-    ] = None,
-    metrics_out: Annotated[
-        Path | None, typer.Option(help="Metrics [default: <folder>/metrics/<method>.json]")
-    ] = None,
+    out: Path | None = typer.Option(
+        None, help="Policy [default: <folder>/<method>/policy.safetensors]"
+    ),
+    metrics_out: Path | None = typer.Option(
+        None, help="Metrics [default: <folder>/metrics/<method>.json]"
+    ),
     *,
     adversarial: AdversarialSettings,
 ) -> None:
@@ -116,9 +120,10 @@ def imitate(
     reference = reference_for(d.env, expert_summary)
     metrics_out = metrics_out or layout.metrics_file(demos.parent, method)
     outputs = io.Outputs(
-        out or layout.method_policy(demos.parent, method), metrics_out,
+        out or layout.method_policy(demos.parent, method),
+        metrics_out,
         layout.curve_file(metrics_out),
-    )  # fmt: skip
+    )
     with progress_bar(f"{method} {d.env.env_id}", adversarial.timesteps) as advance:
         done = [0]
 

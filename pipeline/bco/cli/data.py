@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -16,33 +15,26 @@ from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
+from bco.io.interop import ExportFormat
 from bco.models import ROLE_EXPERT
 from bco.settings import DemosSettings
-
-EXPORT_FORMATS = ("mcap", "imitation", "minari")
 
 
 @demos_app.callback(invoke_without_command=True)
 @settings_options("demos")
 def demos(
     ctx: typer.Context,
-    expert: Annotated[
-        Path | None,
-        typer.Option(help="Expert policy [default: data/experts/<domain>/policy.safetensors]"),
-    ] = None,
-    env: Annotated[
-        str, typer.Option(help="Environment, to find the default expert.")
-    ] = DEFAULT_ENV_ID,
+    expert: Path | None = typer.Option(
+        None, help="Expert policy [default: data/experts/<domain>/policy.safetensors]"
+    ),
+    env: str = typer.Option(DEFAULT_ENV_ID, help="Environment, to find the default expert."),
     workers: WorkersOpt = 0,
-    out: Annotated[
-        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
-    ] = None,
-    actions_out: Annotated[
-        Path | None,
-        typer.Option(
-            help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"
-        ),
-    ] = None,
+    out: Path | None = typer.Option(
+        None, help="State-only demos [default: data/<domain>/demos.parquet]"
+    ),
+    actions_out: Path | None = typer.Option(
+        None, help="Withheld true actions [default: beside --out, demo_actions.withheld.parquet]"
+    ),
     *,
     demos: DemosSettings,
 ) -> None:
@@ -78,27 +70,21 @@ def demos_import(
     mcap_file: Annotated[Path, typer.Argument(help="MCAP file with JSON-encoded messages.")],
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
-    topic: Annotated[str, typer.Option(help="Topic whose messages hold the states.")] = "/state",
-    fields: Annotated[
-        str,
-        typer.Option(
-            help="Comma-separated message fields that form the state, in order "
-            "(numbers or lists; dotted paths for nested fields)."
-        ),
-    ] = "state",
-    episode_field: Annotated[
-        str, typer.Option(help="Field numbering the episodes; '' to split by --split-gap.")
-    ] = "episode",
-    split_gap: Annotated[
-        float,
-        typer.Option(
-            help="Without an episode field: a new episode after this many seconds.",
-            min=0.0,
-        ),
-    ] = 0.0,
-    out: Annotated[
-        Path | None, typer.Option(help="State-only demos [default: data/<domain>/demos.parquet]")
-    ] = None,
+    topic: str = typer.Option("/state", help="Topic whose messages hold the states."),
+    fields: str = typer.Option(
+        "state",
+        help="Comma-separated message fields that form the state, in order "
+        "(numbers or lists; dotted paths for nested fields).",
+    ),
+    episode_field: str = typer.Option(
+        "episode", help="Field numbering the episodes; '' to split by --split-gap."
+    ),
+    split_gap: float = typer.Option(
+        0.0, help="Without an episode field: a new episode after this many seconds.", min=0.0
+    ),
+    out: Path | None = typer.Option(
+        None, help="State-only demos [default: data/<domain>/demos.parquet]"
+    ),
 ) -> None:
     """Import state-only demonstrations from MCAP into the demos parquet (no actions needed).
 
@@ -126,46 +112,23 @@ def export(
         Path,
         typer.Argument(help="Exploration transitions, demos, or inferred-actions (audit) parquet."),
     ],
-    to: Annotated[str, typer.Option("--to", help="mcap, imitation or minari.")] = "mcap",
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            help="Output: the .mcap or .parquet file, or Minari's datasets folder "
-            "[default: beside the source; minari: ~/.minari/datasets]"
-        ),
-    ] = None,
-    dataset_id: Annotated[
-        str | None, typer.Option(help="Minari dataset id [default: bco/<domain>-<file>-v0]")
-    ] = None,
+    to: ExportFormat = typer.Option("mcap", "--to", help="The format."),
+    out: Path | None = typer.Option(
+        None,
+        help="Output: the .mcap or .parquet file, or Minari's datasets folder "
+        "[default: beside the source; minari: ~/.minari/datasets]",
+    ),
+    dataset_id: str | None = typer.Option(
+        None, help="Minari dataset id [default: bco/<domain>-<file>-v0]"
+    ),
 ) -> None:
     """Export for other tools: MCAP (Foxglove), `imitation` trajectories, a Minari dataset.
 
     MCAP takes any of the three files (demos: states only); imitation and Minari need actions,
     so they take exploration transitions or an audit file (demo states + inferred actions).
     """
-    if to not in EXPORT_FORMATS:
-        raise BcoError(f"--to must be mcap, imitation or minari, not {to!r}")
-    if to == "mcap":
-        from bco.io.mcap import stream_of, write_mcap
+    from bco.io.interop import export as run
 
-        stream = stream_of(source)
-        out = io.check_output(out or source.with_suffix(".mcap"))
-        write_mcap(out, stream, str(source))
-        info(f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)")
-        wrote(out)
-        return
-    from bco.io.interop import trajectories_of, write_imitation, write_minari
-
-    env, trajectories = trajectories_of(source)
-    if to == "imitation":
-        out = io.check_output(out or source.with_name(source.stem + ".imitation.parquet"))
-        write_imitation(out, trajectories)
-    else:
-        slug = layout.domain_slug(env.env_id)
-        name = dataset_id or f"bco/{slug}-{source.stem.replace('_', '-')}-v0"
-        root = out or Path(
-            os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")
-        )
-        out = write_minari(root, name, env, trajectories)
-    info(f"{len(trajectories)} trajectories of {env.env_id} as {to}")
-    wrote(out)
+    written, summary = run(source, to, out, dataset_id)
+    info(summary)
+    wrote(written)

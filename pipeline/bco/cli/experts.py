@@ -7,11 +7,12 @@ from typing import Annotated, Any
 
 import typer
 
-from bco import config, io, layout
+from bco import io, layout
 from bco.cli.app import expert_app
 from bco.cli.common import wrote
 from bco.cli.options import settings_options
 from bco.cli.ui import info
+from bco.io import config
 from bco.settings import ExpertSettings, Flags
 
 OVERRIDES = (Flags("expert", ExpertSettings, ("seed", "eval_episodes"), in_pipeline=False),)
@@ -21,10 +22,8 @@ OVERRIDES = (Flags("expert", ExpertSettings, ("seed", "eval_episodes"), in_pipel
 @settings_options("expert train", OVERRIDES, overrides=True)
 def expert_train(
     domain: Annotated[str, typer.Argument(help="Domain name in params.yaml (cartpole, ...).")],
-    params: Annotated[Path, typer.Option(help="Params file holding the domain.")] = layout.PARAMS,
-    out: Annotated[
-        Path | None, typer.Option(help="Folder [default: data/experts/<domain>]")
-    ] = None,
+    params: Path = typer.Option(layout.PARAMS, help="Params file holding the domain."),
+    out: Path | None = typer.Option(None, help="Folder [default: data/experts/<domain>]"),
     *,
     expert: dict[str, Any],
 ) -> None:
@@ -41,9 +40,12 @@ def expert_train(
     outputs = io.Outputs(out / layout.EXPERT_POLICY, out / layout.EXPERT_SUMMARY)
     checkpoint = io.check_output(out / layout.EXPERT_CHECKPOINT)
     model, summary = train_expert(
-        config.env_spec(dom), dict(settings.hyperparams), settings, log=info,
+        dom.env_spec(),
+        dict(settings.hyperparams),
+        settings,
+        log=info,
         on_checkpoint=lambda m: io.write_model(checkpoint, m),
-    )  # fmt: skip
+    )
     with outputs.staged() as (policy_tmp, summary_tmp):
         io.write_model(policy_tmp, model)
         io.write_json(summary_tmp, summary)

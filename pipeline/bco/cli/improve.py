@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import typer
 
@@ -22,31 +22,25 @@ from bco.types import IterationRecord
 @app.command()
 @settings_options("improve")
 def improve(
-    exploration: Annotated[
-        Path, typer.Option(help="BCO(0)'s pre-demonstration transitions, I_pre.")
-    ] = layout.DATA / "cartpole" / layout.EXPLORATION,
-    inverse_model_file: Annotated[
-        Path | None,
-        typer.Option(
-            "--inverse-model", help="BCO(0)'s inverse model [default: beside --exploration]"
-        ),
-    ] = None,
-    demos: Annotated[
-        Path | None, typer.Option(help="State-only demos [default: beside --exploration]")
-    ] = None,
+    exploration: Path = typer.Option(
+        layout.DATA / "cartpole" / layout.EXPLORATION,
+        help="BCO(0)'s pre-demonstration transitions, I_pre.",
+    ),
+    inverse_model_file: Path | None = typer.Option(
+        None, "--inverse-model", help="BCO(0)'s inverse model [default: beside --exploration]"
+    ),
+    demos: Path | None = typer.Option(
+        None, help="State-only demos [default: beside --exploration]"
+    ),
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
     workers: WorkersOpt = 0,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"),
-    ] = None,
-    metrics_out: Annotated[
-        Path | None,
-        typer.Option(
-            help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
-        ),
-    ] = None,
+    out: Path | None = typer.Option(
+        None, help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"
+    ),
+    metrics_out: Path | None = typer.Option(
+        None, help="Metrics JSON [default: <domain>/metrics/bco_alpha/a<alpha>-d<demos>.json]"
+    ),
     *,
     bco_alpha: BcoAlphaSettings,
     evaluate: EvaluateSettings,
@@ -80,9 +74,15 @@ def improve(
     )
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", bco_alpha.max_iterations + 1) as advance:
         result = run(
-            t, idm, d, reference=reference, settings=settings, model_hash=io.model_sha256,
-            workers=workers, on_iteration=lambda row: _report(row, advance),
-        )  # fmt: skip
+            t,
+            idm,
+            d,
+            reference=reference,
+            settings=settings,
+            model_hash=io.model_sha256,
+            workers=workers,
+            on_iteration=lambda row: _report(row, advance),
+        )
     summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
     written = _write_run(outputs, result, {**summary.to_dict(), **_labels(policy)})
     info(

@@ -25,20 +25,18 @@ StudyOpt = Annotated[
 def check_params(
     params: Annotated[Path, typer.Argument(help="Params file to check.")] = layout.PARAMS,
     study: StudyOpt = None,
-    stamp: Annotated[
-        Path | None,
-        typer.Option(
-            help="Write a fixed stamp file once the check passes (the stages depend on it, so "
-            "`dvc repro` stops before any work on a bad params file)."
-        ),
-    ] = None,
+    stamp: Path | None = typer.Option(
+        None,
+        help="Write a fixed stamp file once the check passes (the stages depend on it, so "
+        "`dvc repro` stops before any work on a bad params file).",
+    ),
 ) -> None:
     """Check params.yaml (and paper/params.yaml): unknown or misspelled keys, wrong types and
     out-of-range values are refused, naming the key path.
 
     Example: bco check-params params.yaml --study paper/params.yaml
     """
-    from bco import config
+    from bco.io import config
 
     outputs = io.Outputs(*([] if stamp is None else [stamp]))
     checked = config.check_params(params)
@@ -55,13 +53,12 @@ def check_params(
 
 @app.command("generate-dvc")
 def generate_dvc(
-    root: Annotated[
-        Path, typer.Option(help="Repository root: reads params.yaml and paper/params.yaml there.")
-    ] = Path("."),
-    check: Annotated[
-        bool,
-        typer.Option(help="Write nothing; fail if a dvc.yaml differs from the generated one."),
-    ] = False,
+    root: Path = typer.Option(
+        Path("."), help="Repository root: reads params.yaml and paper/params.yaml there."
+    ),
+    check: bool = typer.Option(
+        False, help="Write nothing; fail if a dvc.yaml differs from the generated one."
+    ),
 ) -> None:
     """Write dvc.yaml (the tool) and paper/dvc.yaml (the paper's study) from the params files.
 
@@ -70,11 +67,12 @@ def generate_dvc(
 
     Example: bco generate-dvc --check
     """
-    from bco import config
+    from bco.io import config
 
     params_file, study_file = root / pipelines.ROOT_PARAMS, root / pipelines.STUDY_PARAMS
     config.check_study(study_file, config.check_params(params_file))
-    texts = pipelines.generated(config.load_params(params_file), config.load_study(study_file))
+    params, study = config.load_params(params_file), config.load_study(study_file)
+    texts = pipelines.generated(params, study, config.read_template())
     if check:
         stale = [
             name

@@ -4,7 +4,6 @@ evaluate. Each reads its inputs, calls its stage core, writes its outputs and pr
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
@@ -43,10 +42,9 @@ def explore(
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
     workers: WorkersOpt = 0,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Output parquet [default: data/<domain>/exploration.parquet]"),
-    ] = None,
+    out: Path | None = typer.Option(
+        None, help="Output parquet [default: data/<domain>/exploration.parquet]"
+    ),
     *,
     explore: ExploreSettings,
 ) -> None:
@@ -69,16 +67,15 @@ def explore(
 @app.command("fit-inverse-model")
 @settings_options("fit-inverse-model")
 def fit_inverse_model(
-    transitions: Annotated[Path, typer.Option(help="Exploration transitions (parquet).")] = CARTPOLE
-    / layout.EXPLORATION,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Model [default: beside --transitions, inverse_model.safetensors]"),
-    ] = None,
-    metrics_out: Annotated[
-        Path | None,
-        typer.Option(help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"),
-    ] = None,
+    transitions: Path = typer.Option(
+        CARTPOLE / layout.EXPLORATION, help="Exploration transitions (parquet)."
+    ),
+    out: Path | None = typer.Option(
+        None, help="Model [default: beside --transitions, inverse_model.safetensors]"
+    ),
+    metrics_out: Path | None = typer.Option(
+        None, help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"
+    ),
     *,
     inverse_model: InverseModelSettings,
 ) -> None:
@@ -95,9 +92,14 @@ def fit_inverse_model(
     )
     with progress_bar("fit inverse model", cfg.max_epochs) as advance:
         model, metrics = fit(
-            data, indices, arch=arch, config=cfg, seed=seed,
-            data_sha256=io.file_sha256(transitions), progress=lambda *_: advance(1),
-        )  # fmt: skip
+            data,
+            indices,
+            arch=arch,
+            config=cfg,
+            seed=seed,
+            data_sha256=io.file_sha256(transitions),
+            progress=lambda *_: advance(1),
+        )
     write_model_and_metrics(outputs, model, metrics)
     acc = metrics.get("val_accuracy")
     extra = f", validation accuracy {acc:.3f}" if acc is not None else ""
@@ -107,24 +109,20 @@ def fit_inverse_model(
 
 @app.command("infer-demo-actions")
 def infer_demo_actions(
-    demos: Annotated[Path, typer.Option(help="State-only demos (parquet).")] = CARTPOLE
-    / layout.DEMOS,
-    model: Annotated[
-        Path | None,
-        typer.Option(help="Inverse model [default: beside --demos, inverse_model.safetensors]"),
-    ] = None,
-    iteration: Annotated[
-        int, typer.Option(help="BCO iteration recorded in the audit file.", min=0, max=MANY)
-    ] = 0,
+    demos: Path = typer.Option(CARTPOLE / layout.DEMOS, help="State-only demos (parquet)."),
+    model: Path | None = typer.Option(
+        None, help="Inverse model [default: beside --demos, inverse_model.safetensors]"
+    ),
+    iteration: int = typer.Option(
+        0, help="BCO iteration recorded in the audit file.", min=0, max=MANY
+    ),
     episodes: DemoEpisodesOpt = 0,
-    agent_features: Annotated[
-        str | None,
-        typer.Option(help="Expected agent-specific indices; refuse a model that uses others."),
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Audit file [default: beside --demos, inferred_actions.parquet]"),
-    ] = None,
+    agent_features: str | None = typer.Option(
+        None, help="Expected agent-specific indices; refuse a model that uses others."
+    ),
+    out: Path | None = typer.Option(
+        None, help="Audit file [default: beside --demos, inferred_actions.parquet]"
+    ),
 ) -> None:
     """Infer the demonstrator's missing actions with the inverse model (writes the audit file).
 
@@ -159,15 +157,15 @@ def infer_demo_actions(
 @app.command("behavioral-clone")
 @settings_options("behavioral-clone")
 def behavioral_clone(
-    inferred: Annotated[
-        Path, typer.Option(help="Inferred demo actions (the audit file).")
-    ] = CARTPOLE / layout.INFERRED,
-    out: Annotated[
-        Path | None, typer.Option(help="Policy [default: beside --inferred, policy.safetensors]")
-    ] = None,
-    metrics_out: Annotated[
-        Path | None, typer.Option(help="Training metrics [default: <folder>/metrics/policy.json]")
-    ] = None,
+    inferred: Path = typer.Option(
+        CARTPOLE / layout.INFERRED, help="Inferred demo actions (the audit file)."
+    ),
+    out: Path | None = typer.Option(
+        None, help="Policy [default: beside --inferred, policy.safetensors]"
+    ),
+    metrics_out: Path | None = typer.Option(
+        None, help="Training metrics [default: <folder>/metrics/policy.json]"
+    ),
     *,
     policy: PolicySettings,
 ) -> None:
@@ -185,10 +183,16 @@ def behavioral_clone(
     )
     with progress_bar("behavioral cloning", cfg.max_epochs) as advance:
         model, metrics = clone(
-            x.env, x.obs, x.actions, arch=arch, config=cfg, seed=seed,
-            data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1),
+            x.env,
+            x.obs,
+            x.actions,
+            arch=arch,
+            config=cfg,
+            seed=seed,
+            data_sha256=io.file_sha256(inferred),
+            progress=lambda *_: advance(1),
             weights=weights,
-        )  # fmt: skip
+        )
     # How the inferred labels counted, for the audit: with `drop`, how many were left out.
     metrics = {**metrics, "weighting": weighting}
     if weights is not None and weighting == "drop":
@@ -201,20 +205,19 @@ def behavioral_clone(
 @app.command()
 @settings_options("evaluate")
 def evaluate(
-    policy: Annotated[Path, typer.Option(help="Policy to evaluate (safetensors).")] = CARTPOLE
-    / layout.POLICY,
+    policy: Path = typer.Option(CARTPOLE / layout.POLICY, help="Policy to evaluate (safetensors)."),
     expert_summary: ExpertSummaryOpt = None,
-    stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the mode.")] = False,
+    stochastic: bool = typer.Option(False, help="Sample actions instead of the mode."),
     workers: WorkersOpt = 0,
-    out: Annotated[
-        Path | None, typer.Option(help="Per-episode returns [default: beside, returns.parquet]")
-    ] = None,
-    metrics_out: Annotated[
-        Path | None, typer.Option(help="Metrics JSON [default: <folder>/metrics/evaluate.json]")
-    ] = None,
-    mcap_out: Annotated[
-        Path | None, typer.Option(help="Also log the episodes as MCAP (state, action, reward).")
-    ] = None,
+    out: Path | None = typer.Option(
+        None, help="Per-episode returns [default: beside, returns.parquet]"
+    ),
+    metrics_out: Path | None = typer.Option(
+        None, help="Metrics JSON [default: <folder>/metrics/evaluate.json]"
+    ),
+    mcap_out: Path | None = typer.Option(
+        None, help="Also log the episodes as MCAP (state, action, reward)."
+    ),
     *,
     evaluate: EvaluateSettings,
 ) -> None:
@@ -232,9 +235,13 @@ def evaluate(
     )
     with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
         table, result = run(
-            model, evaluate, reference, deterministic=not stochastic, workers=workers,
+            model,
+            evaluate,
+            reference,
+            deterministic=not stochastic,
+            workers=workers,
             progress=advance,
-        )  # fmt: skip
+        )
     metrics = {**result.to_dict(), "policy_sha256": io.file_sha256(policy)}
     with outputs.staged() as tmps:
         io.write_returns(tmps[0], table)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -13,9 +13,8 @@ from bco import io, layout, pipelines
 from bco.cli.app import app
 from bco.cli.common import wrote
 from bco.cli.ui import info, sweep_progress
-from bco.config import SWEPT_METHODS
 from bco.errors import BcoError
-from bco.settings import MANY
+from bco.settings import MANY, SWEPT_METHODS
 
 if TYPE_CHECKING:
     from bco.io.sweeps import CellStore
@@ -31,43 +30,40 @@ def _names(text: str | None) -> list[str] | None:
 
 @app.command()
 def sweep(
-    params: Annotated[Path, typer.Option(help="The tool's params file.")] = layout.PARAMS,
-    study: Annotated[
-        Path, typer.Option(help="The study's params file; its `sweep:` block is the grid.")
-    ] = Path(pipelines.STUDY_PARAMS),
-    data: Annotated[
-        Path, typer.Option(help="Data folder: <domain>/demos.parquet, experts/<domain>/.")
-    ] = layout.DATA,
-    out: Annotated[
-        Path, typer.Option(help="Sweep folder: cells/ (finished cells) and <domain>.json.")
-    ] = layout.DATA / "sweeps",
-    domains: Annotated[str | None, typer.Option(help="Only these domains, e.g. cartpole.")] = None,
-    methods: Annotated[
-        str | None, typer.Option(help=f"Only these methods ({','.join(SWEPT_METHODS)}).")
-    ] = None,
-    seeds: Annotated[
-        int | None, typer.Option(help="Seeds 0..N-1 instead of the grid's.", min=1, max=MANY)
-    ] = None,
-    address: Annotated[
-        str | None, typer.Option(help="A running Ray cluster (ray://host:10001 or host:6379).")
-    ] = None,
-    num_cpus: Annotated[
-        int | None, typer.Option(help="CPUs of the local Ray instance (default: every CPU).", min=1)
-    ] = None,
-    retries: Annotated[
-        int, typer.Option(help="Reruns of a cell whose worker died.", min=0, max=100)
-    ] = 3,
-    scratch: Annotated[
-        Path, typer.Option(help="Each cell's scratch folder goes under this (on its node).")
-    ] = SCRATCH,
-    dry_run: Annotated[bool, typer.Option(help="Print the plan, run nothing.")] = False,
-    prune: Annotated[
-        bool,
-        typer.Option(
-            help="After a complete sweep, delete the stored cells the grid no longer has (other "
-            "code, settings or inputs); with --dry-run, count them. Whole grid only."
-        ),
-    ] = False,
+    params: Path = typer.Option(layout.PARAMS, help="The tool's params file."),
+    study: Path = typer.Option(
+        Path(pipelines.STUDY_PARAMS),
+        help="The study's params file; its `sweep:` block is the grid.",
+    ),
+    data: Path = typer.Option(
+        layout.DATA, help="Data folder: <domain>/demos.parquet, experts/<domain>/."
+    ),
+    out: Path = typer.Option(
+        layout.DATA / "sweeps", help="Sweep folder: cells/ (finished cells) and <domain>.json."
+    ),
+    domains: str | None = typer.Option(None, help="Only these domains, e.g. cartpole."),
+    methods: str | None = typer.Option(
+        None, help=f"Only these methods ({','.join(SWEPT_METHODS)})."
+    ),
+    seeds: int | None = typer.Option(
+        None, help="Seeds 0..N-1 instead of the grid's.", min=1, max=MANY
+    ),
+    address: str | None = typer.Option(
+        None, help="A running Ray cluster (ray://host:10001 or host:6379)."
+    ),
+    num_cpus: int | None = typer.Option(
+        None, help="CPUs of the local Ray instance (default: every CPU).", min=1
+    ),
+    retries: int = typer.Option(3, help="Reruns of a cell whose worker died.", min=0, max=100),
+    scratch: Path = typer.Option(
+        SCRATCH, help="Each cell's scratch folder goes under this (on its node)."
+    ),
+    dry_run: bool = typer.Option(False, help="Print the plan, run nothing."),
+    prune: bool = typer.Option(
+        False,
+        help="After a complete sweep, delete the stored cells the grid no longer has (other "
+        "code, settings or inputs); with --dry-run, count them. Whole grid only.",
+    ),
 ) -> None:
     """Run the study's seed sweeps: every cell of the grid in paper/params.yaml `sweep:`
     (domain x method x demo count x alpha x seed) as a Ray task.
@@ -102,8 +98,8 @@ def sweep(
     rows = dict(finished)
     try:
         if todo:
-            _run(todo, inputs, store, rows, address=address, num_cpus=num_cpus,
-                 retries=retries, scratch=scratch)  # fmt: skip
+            ray = {"address": address, "num_cpus": num_cpus, "retries": retries}
+            _run(todo, inputs, store, rows, **ray, scratch=scratch)
     finally:
         wrote(*_write_sweeps(out, plans, rows))
     for path in stale:  # reached only when every cell finished
@@ -121,7 +117,7 @@ def _plan(
     seeds: int | None,
 ) -> tuple[list[CellPlan], dict[str, DomainInputs], str]:
     """The cells to sweep, each domain's inputs, and the code version keying the cells."""
-    from bco import config
+    from bco.io import config
     from bco.io import sweeps as store_io
     from bco.sweeps import grid
     from bco.sweeps.cells import DomainInputs
@@ -131,8 +127,8 @@ def _plan(
     if studied.sweep is None:
         raise BcoError(f"{study}: no `sweep:` block, so no grid to run")
     for name in methods or []:
-        if name not in config.SWEPT_METHODS:
-            known = ",".join(config.SWEPT_METHODS)
+        if name not in SWEPT_METHODS:
+            known = ",".join(SWEPT_METHODS)
             raise BcoError(f"--methods: unknown method {name!r}; choose from {known}")
     swept = [d for d in studied.sweep.domains if not domains or d in domains]
     inputs, digests = {}, {}
@@ -141,10 +137,15 @@ def _plan(
         inputs[d], digests[d] = DomainInputs(demos, actions, reference), grid.digest(hashes)
     code = store_io.code_version()
     plans = grid.expand(
-        checked, studied, inputs=digests, code=code,
-        adversarial_code=store_io.code_version(adversarial=True), domains=domains,
-        methods=methods, seeds=seeds,
-    )  # fmt: skip
+        checked,
+        studied,
+        inputs=digests,
+        code=code,
+        adversarial_code=store_io.code_version(adversarial=True),
+        domains=domains,
+        methods=methods,
+        seeds=seeds,
+    )
     return plans, inputs, code
 
 
@@ -189,9 +190,14 @@ def _run(
     started = time.perf_counter()
     with sweep_progress(len(todo)) as update:
         outcome = driver.run_sweep(
-            todo, inputs, save=save, scratch=scratch, model_hash=io.model_sha256, retries=retries,
+            todo,
+            inputs,
+            save=save,
+            scratch=scratch,
+            model_hash=io.model_sha256,
+            retries=retries,
             progress=lambda p: update(p.done, p.failed, p.running),
-        )  # fmt: skip
+        )
     hours = (time.perf_counter() - started) / 3600
     info(
         f"{len(outcome.rows)} cells finished, {len(outcome.failures)} failed in "

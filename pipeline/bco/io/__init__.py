@@ -18,6 +18,7 @@ from bco.io.files import (
     reading_inputs,
     require_file,
     write_json,
+    write_output,
     write_png,
     write_text,
 )
@@ -65,6 +66,7 @@ __all__ = [
     "write_iterations",
     "write_json",
     "write_model",
+    "write_output",
     "write_png",
     "write_returns",
     "write_text",

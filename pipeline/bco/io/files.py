@@ -269,6 +269,18 @@ def nearest(folder: Path, name: str, levels: int = 4) -> Path | None:
     return None
 
 
+def write_output(path: Path | str, value: Any, name: Path | str) -> None:
+    """`value` written to `path` as the suffix of `name` (the file it becomes) says: a figure
+    (.png), JSON (.json) or text."""
+    suffix = Path(name).suffix
+    if suffix == ".png":
+        write_png(path, value)
+    elif suffix == ".json":
+        write_json(path, value)
+    else:
+        write_text(path, value)
+
+
 def write_png(path: Path | str, fig: Any) -> None:
     """Save a matplotlib figure as PNG, atomically, and release it."""
     import matplotlib.pyplot as plt

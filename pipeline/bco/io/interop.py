@@ -12,15 +12,17 @@ import shutil
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from bco import layout
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.io import tables
-from bco.io.files import Outputs, atomic_path
+from bco.io.files import Outputs, atomic_path, check_output
 
 
 @dataclass
@@ -158,3 +160,30 @@ def _create(scratch: Path, dataset_id: str, env: EnvInfo, buffers: list) -> None
             os.environ.pop("MINARI_DATASETS_PATH", None)
         else:
             os.environ["MINARI_DATASETS_PATH"] = previous
+
+
+ExportFormat = Literal["mcap", "imitation", "minari"]
+
+
+def export(source: Path, to: str, out: Path | None, dataset_id: str | None) -> tuple[Path, str]:
+    """`source` (exploration, demos or an audit file) as MCAP, `imitation` trajectories or a
+    Minari dataset; the path written and a one-line summary."""
+    if to == "mcap":
+        from bco.io.mcap import stream_of, write_mcap
+
+        stream = stream_of(source)
+        out = check_output(out or source.with_suffix(".mcap"))
+        write_mcap(out, stream, str(source))
+        return out, f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)"
+    env, trajectories = trajectories_of(source)
+    if to == "imitation":
+        out = check_output(out or source.with_name(source.stem + ".imitation.parquet"))
+        write_imitation(out, trajectories)
+    else:
+        slug = layout.domain_slug(env.env_id)
+        name = dataset_id or f"bco/{slug}-{source.stem.replace('_', '-')}-v0"
+        default = Path.home() / ".minari" / "datasets"
+        out = write_minari(
+            out or Path(os.environ.get("MINARI_DATASETS_PATH", default)), name, env, trajectories
+        )
+    return out, f"{len(trajectories)} trajectories of {env.env_id} as {to}"

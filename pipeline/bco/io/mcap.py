@@ -122,9 +122,12 @@ def write_mcap(path: Path | str, stream: Stream, source: str) -> None:
                 messages[REWARD_TOPIC] = {**head, "reward": float(stream.rewards[i])}
             for topic, msg in messages.items():
                 writer.add_message(
-                    channel_id=channels[topic], log_time=int(t), publish_time=int(t),
-                    data=json.dumps(msg).encode(), sequence=i,
-                )  # fmt: skip
+                    channel_id=channels[topic],
+                    log_time=int(t),
+                    publish_time=int(t),
+                    data=json.dumps(msg).encode(),
+                    sequence=i,
+                )
         writer.finish()
 
 

@@ -61,10 +61,20 @@ def behavioral_clone(
     from bco.training import fit_model  # torch: imported only by the commands that train
 
     model, metrics = fit_model(
-        states, actions, role=ROLE_POLICY, env=env, input_kind=INPUT_STATE,
-        input_indices=tuple(range(env.obs_dim)), arch=arch, config=config, seed=seed,
-        data_sha256=data_sha256, progress=progress, init=init, weights=weights,
-    )  # fmt: skip
+        states,
+        actions,
+        role=ROLE_POLICY,
+        env=env,
+        input_kind=INPUT_STATE,
+        input_indices=tuple(range(env.obs_dim)),
+        arch=arch,
+        config=config,
+        seed=seed,
+        data_sha256=data_sha256,
+        progress=progress,
+        init=init,
+        weights=weights,
+    )
     if weights is not None:
         metrics["weighted_samples"] = float(np.sum(weights > 0))
     return model, {**metrics, "samples": len(states)}

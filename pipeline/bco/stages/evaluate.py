@@ -22,9 +22,14 @@ def evaluate(
     """Mean return and standard error over `episodes` episodes started from seeds seed + i."""
     episodes, seed = settings.episodes, settings.seed
     eps = run_episodes(
-        policy.env, policy, episodes, seed, deterministic=deterministic,
-        workers=workers, progress=progress,
-    )  # fmt: skip
+        policy.env,
+        policy,
+        episodes,
+        seed,
+        deterministic=deterministic,
+        workers=workers,
+        progress=progress,
+    )
     returns = np.array([e.total_return for e in eps])
     lengths = np.array([e.length for e in eps])
     mean = float(returns.mean())

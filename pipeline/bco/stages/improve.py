@@ -78,9 +78,11 @@ class ImproveSettings:
         loop = self.loop
         refit = {"max_epochs": loop.refit_max_epochs, "patience": loop.refit_patience}
         idm = TrainConfig.of(
-            self.inverse_model, **refit, val_fraction=self.policy.val_fraction,
+            self.inverse_model,
+            **refit,
+            val_fraction=self.policy.val_fraction,
             epoch_samples=loop.refit_samples or None,
-        )  # fmt: skip
+        )
         return idm, TrainConfig.of(self.policy, **refit)
 
 
@@ -159,15 +161,25 @@ def improve(
             loop.post += len(fresh)
             loop.data = loop.data.extend(fresh)
             loop.idm, idm_metrics = fit_inverse_model(
-                loop.data, loop.idm.input_indices, arch=loop.idm.architecture, config=idm_refit,
-                seed=seeds.refit_seed(settings.loop.seed, iteration), init=loop.idm,
-            )  # fmt: skip
+                loop.data,
+                loop.idm.input_indices,
+                arch=loop.idm.architecture,
+                config=idm_refit,
+                seed=seeds.refit_seed(settings.loop.seed, iteration),
+                init=loop.idm,
+            )
             idm_loss = float(idm_metrics["val_loss"])
         record = _iterate(
-            loop, demos, iteration=iteration, idm_loss=idm_loss, reference=reference,
-            settings=settings, policy_refit=policy_refit,
-            model_hash=model_hash, workers=workers,
-        )  # fmt: skip
+            loop,
+            demos,
+            iteration=iteration,
+            idm_loss=idm_loss,
+            reference=reference,
+            settings=settings,
+            policy_refit=policy_refit,
+            model_hash=model_hash,
+            workers=workers,
+        )
         if iteration == 0:
             bco0_policy = loop.policy
         if on_iteration is not None:
@@ -178,11 +190,17 @@ def improve(
             break
     assert loop.policy is not None and loop.best_policy is not None and bco0_policy is not None
     return ImproveResult(
-        rows=loop.rows, inferred=loop.audits, bco0_policy=bco0_policy,
-        best_policy=loop.best_policy, final_policy=loop.policy, final_inverse_model=loop.idm,
-        best_iteration=loop.best_iteration, stop_reason=stop_reason,
-        pre_demo_interactions=pre_demo, interactions_per_iteration=m,
-    )  # fmt: skip
+        rows=loop.rows,
+        inferred=loop.audits,
+        bco0_policy=bco0_policy,
+        best_policy=loop.best_policy,
+        final_policy=loop.policy,
+        final_inverse_model=loop.idm,
+        best_iteration=loop.best_iteration,
+        stop_reason=stop_reason,
+        pre_demo_interactions=pre_demo,
+        interactions_per_iteration=m,
+    )
 
 
 def _iterate(
@@ -205,11 +223,15 @@ def _iterate(
     loop.audits.append(inferred)
     policy = settings.policy
     loop.policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, arch=Architecture.of(policy),
+        demos.env,
+        inferred.obs,
+        inferred.actions,
+        arch=Architecture.of(policy),
         config=TrainConfig.of(policy) if loop.policy is None else policy_refit,
-        seed=seeds.refit_seed(settings.loop.seed, iteration), init=loop.policy,
+        seed=seeds.refit_seed(settings.loop.seed, iteration),
+        init=loop.policy,
         weights=sample_weights(inferred, policy.weighting, policy.drop_fraction),
-    )  # fmt: skip
+    )
     # Not validated: a run's judging seeds lie beyond the user's seed range by design
     # (seeds.RUN_SEED_STRIDE), so two runs' seeds never share an episode.
     judging = EvaluateSettings.model_construct(

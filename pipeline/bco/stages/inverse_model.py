@@ -36,8 +36,17 @@ def fit_inverse_model(
     from bco.training import fit_model  # torch: imported only by the commands that train
 
     model, metrics = fit_model(
-        x, transitions.actions, role=ROLE_INVERSE_MODEL, env=transitions.env,
-        input_kind=INPUT_TRANSITION, input_indices=tuple(idx), arch=arch, config=config,
-        seed=seed, data_sha256=data_sha256, progress=progress, init=init,
-    )  # fmt: skip
+        x,
+        transitions.actions,
+        role=ROLE_INVERSE_MODEL,
+        env=transitions.env,
+        input_kind=INPUT_TRANSITION,
+        input_indices=tuple(idx),
+        arch=arch,
+        config=config,
+        seed=seed,
+        data_sha256=data_sha256,
+        progress=progress,
+        init=init,
+    )
     return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}

@@ -117,10 +117,14 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
     score = score_inferred_actions(inferred, inputs.true_actions)
     p = PolicySettings(**s["policy"])
     policy, _ = behavioral_clone(
-        demos.env, inferred.obs, inferred.actions, arch=Architecture.of(p),
-        config=TrainConfig.of(p), seed=p.seed,
+        demos.env,
+        inferred.obs,
+        inferred.actions,
+        arch=Architecture.of(p),
+        config=TrainConfig.of(p),
+        seed=p.seed,
         weights=sample_weights(inferred, p.weighting, p.drop_fraction),
-    )  # fmt: skip
+    )
     quality = {k: score[k] for k in INFERENCE_KEYS if k in score}
     return {
         **_evaluated(policy, s, inputs.reference),
@@ -156,9 +160,14 @@ def _bco_alpha(
         inverse_model=InverseModelSettings(**s["inverse_model"]),
     )
     result = improve(
-        pre.transitions, pre.inverse_model, demos, reference=inputs.reference,
-        settings=settings, model_hash=model_hash, workers=1,
-    )  # fmt: skip
+        pre.transitions,
+        pre.inverse_model,
+        demos,
+        reference=inputs.reference,
+        settings=settings,
+        model_hash=model_hash,
+        workers=1,
+    )
     m = summarize(result, demos, settings=settings, reference=inputs.reference, workers=1)
     return {
         "normalized_score": m.normalized_score,
@@ -182,9 +191,12 @@ def _adversarial(
 
     run = AdversarialRun.of(method, AdversarialSettings(**s["adversarial"]), demos.env.obs_dim)
     policy, result = train_adversarial(
-        run, demos, inputs.true_actions if NEEDS_ACTIONS[method] else None,
-        hyperparams=s["generator"], reference=inputs.reference,
-    )  # fmt: skip
+        run,
+        demos,
+        inputs.true_actions if NEEDS_ACTIONS[method] else None,
+        hyperparams=s["generator"],
+        reference=inputs.reference,
+    )
     return {
         **_evaluated(policy, s, inputs.reference),
         "pre_demo_interactions": 0,

@@ -57,9 +57,11 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> dict[str
         # a web server nobody here reads; workers' output would interleave with the progress bar.
         try:
             ray.init(
-                address=address or "local", num_cpus=None if address else num_cpus,
-                include_dashboard=False, log_to_driver=False,
-            )  # fmt: skip
+                address=address or "local",
+                num_cpus=None if address else num_cpus,
+                include_dashboard=False,
+                log_to_driver=False,
+            )
         except (ConnectionError, ValueError, RuntimeError) as exc:
             where = f"--address {address}" if address else "local Ray"
             raise BcoError(f"{where}: Ray did not start ({' '.join(str(exc).split())})") from None

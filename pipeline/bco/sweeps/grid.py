@@ -10,10 +10,9 @@ import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from bco.config import Params, StudyParams
 from bco.errors import BcoError
 from bco.methods import EVALUATED
-from bco.settings import SweptMethod, choices
+from bco.settings import Params, StudyParams, SweptMethod, choices
 
 BCO0, BC, BCO_ALPHA, *_ADVERSARIAL = choices(SweptMethod)
 ADVERSARIAL = tuple(_ADVERSARIAL)

@@ -1,7 +1,7 @@
 """params.yaml and paper/params.yaml: loading, the `defaults:` block every domain inherits, the
-declared schemas (`bco check-params`), and access for the commands that read params directly:
-`expert train` (a domain's expert block), `imitate --generator` (a FILE:KEY block of TRPO
-settings) and `report` (demo counts).
+check against their schemas (bco.settings; `bco check-params`), and access for the commands that
+read params directly: `expert train` (a domain's expert block), `imitate --generator` (a
+FILE:KEY block of TRPO settings), `sweep` and `report` (demo counts).
 Pipeline stages otherwise get their values as command-line flags from the generated dvc.yaml
 files (bco.pipelines), so DVC sees every value in the command."""
 
@@ -12,24 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    ValidationError,
-    field_validator,
-)
+from pydantic import ValidationError
 
-from bco.envs import EnvSpec
 from bco.errors import BcoError, first_problem
-from bco.settings import (
-    AdversarialSettings,
-    Alpha,
-    Count,
-    DomainSettings,
-    SweptMethod,
-    choices,
-)
+from bco.settings import DomainSettings, Params, StudyParams, SweepParams
 
 
 def load_params(path: Path | str, hint: str = "--params") -> dict[str, Any]:
@@ -79,11 +65,6 @@ def settings_for(path: Path | str, name: str) -> DomainSettings:
         raise BcoError(f"{path}: domains.{name}.{first_problem(exc)}") from None
 
 
-def env_spec(domain: DomainSettings) -> EnvSpec:
-    """How to build a domain's environment."""
-    return EnvSpec(domain.env_id, dict(domain.env_kwargs))
-
-
 def demos_used(params: dict[str, Any]) -> dict[str, int]:
     """Each domain's demo count (`demos.used`), where the params give one."""
     out: dict[str, int] = {}
@@ -110,61 +91,6 @@ def resolve_block(ref: str, option: str = "--generator") -> dict[str, Any]:
     if not isinstance(node, dict):
         raise BcoError(f"{path}: {key} is not a mapping of TRPO settings")
     return dict(node)
-
-
-# The params schema: the settings models of bco.settings, by section. An unknown or misspelled
-# key, a wrong type or an out-of-range value is refused naming its key path (`bco check-params`,
-# the first stage of the pipeline), instead of being silently ignored by `dvc repro`.
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-class AlphaParams(_Strict):
-    alphas: list[Alpha]  # Table 1's alphas (paper/dvc.yaml); empty: no Table 1 runs at all
-
-
-class Params(_Strict):
-    defaults: dict[str, Any] = Field(default_factory=dict)
-    """What every domain inherits; a domain's own block overrides it key by key."""
-    domains: dict[str, DomainSettings] = Field(min_length=1)
-    bco_alpha: AlphaParams
-
-    @field_validator("defaults")
-    @classmethod
-    def _known_sections(cls, value: dict[str, Any]) -> dict[str, Any]:
-        unknown = sorted(set(value) - set(DomainSettings.model_fields))
-        if unknown:
-            raise ValueError(f"not sections of a domain: {unknown}")
-        return value
-
-
-class StudyDomains(_Strict):
-    defaults: dict[str, Any] = Field(default_factory=dict)
-    domains: dict[str, AdversarialSettings] = Field(min_length=1)
-
-
-SWEPT_METHODS = choices(SweptMethod)
-
-
-class SweepParams(_Strict):
-    """`bco sweep`'s grid: per domain, each method's demo counts, every one run at seeds
-    0..seeds-1 (bco_alpha at every alpha of params.yaml's bco_alpha.alphas)."""
-
-    seeds: Count
-    domains: dict[str, dict[SweptMethod, list[Count]]] = Field(min_length=1)
-    domain_seeds: dict[str, Count] = Field(default_factory=dict)
-    """Seed counts of domains that run fewer than `seeds` (where each cell takes minutes)."""
-    domain_alphas: dict[str, list[Alpha]] = Field(default_factory=dict)
-    """BCO(alpha)'s alphas on domains that run fewer than params.yaml's bco_alpha.alphas."""
-
-
-class StudyParams(_Strict):
-    """paper/params.yaml: the settings of the paper's study that the tool's pipeline lacks."""
-
-    adversarial: StudyDomains
-    sweep: SweepParams | None = None
 
 
 def check_params(path: Path | str) -> Params:
@@ -261,3 +187,10 @@ def _has(block: Any, path: tuple[Any, ...]) -> bool:
             return False
         block = block[part]
     return True
+
+
+def read_template() -> dict[str, Any]:
+    """The stages of the generated pipelines (bco/pipelines.yaml, shipped with the package)."""
+    from bco.pipelines import TEMPLATE
+
+    return yaml.safe_load(TEMPLATE.read_text())
