@@ -433,7 +433,7 @@ stages:
 
   # BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts.
   # The paper's Table 1 grid (every alpha x demo count) is the study's (paper/dvc.yaml).
-  improve:
+  bco-alpha:
     foreach:
       cartpole:
         bco_alpha:
@@ -553,7 +553,7 @@ stages:
           batch_size: ${domains.ant.inverse_model.batch_size}
     do:
       cmd: >-
-        bco improve --alpha ${item.bco_alpha.alpha} --demo-episodes ${item.demos.used} --exploration
+        bco bco-alpha --alpha ${item.bco_alpha.alpha} --demo-episodes ${item.demos.used} --exploration
         data/${key}/exploration.parquet --inverse-model data/${key}/inverse_model.safetensors --demos
         data/${key}/demos.parquet --expert-summary data/experts/${key}/expert.json --max-iterations
         ${item.bco_alpha.max_iterations} --patience ${item.bco_alpha.patience} --eval-episodes ${item.bco_alpha.eval_episodes}
@@ -564,19 +564,19 @@ stages:
         --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs}
         --refit-patience ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples}
         --seed ${item.bco_alpha.seed} --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}
-        --out data/${key}/improve --metrics-out data/${key}/metrics/improve.json
+        --out data/${key}/bco_alpha/tool --metrics-out data/${key}/metrics/bco_alpha.json
       deps:
       - data/${key}/exploration.parquet
       - data/${key}/inverse_model.safetensors
       - data/${key}/demos.parquet
       - data/experts/${key}/expert.json
       outs:
-      - data/${key}/improve
+      - data/${key}/bco_alpha/tool
       metrics:
-      - data/${key}/metrics/improve.json:
+      - data/${key}/metrics/bco_alpha.json:
           cache: false
       plots:
-      - data/${key}/metrics/improve.iterations.json:
+      - data/${key}/metrics/bco_alpha.iterations.json:
           cache: false
           x: post_demo_interactions
           y: normalized_score

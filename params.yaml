@@ -39,7 +39,7 @@ defaults:
   evaluate:
     episodes: 100              # the paper used 5000
     seed: 1000000
-  bco_alpha:                   # `bco improve`: the tool's run (dvc.yaml) and Table 1's grid
+  bco_alpha:                   # `bco bco-alpha`: the tool's run (dvc.yaml) and Table 1's grid
     alpha: 0.004               # the tool's run, with demos.used demos
     demo_counts: [10]          # Table 1 (paper/dvc.yaml): every alpha below x these demo counts
     max_iterations: 30

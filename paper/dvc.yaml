@@ -344,14 +344,14 @@ stages:
       - ../data/${key}/metrics/fem_evaluate.json:
           cache: false
 
-  # Table 1's BCO(alpha) for cartpole: one run per alpha x demo count, named improve-cartpole@<alpha>-<demos>.
+  # Table 1's BCO(alpha) for cartpole: one run per alpha x demo count, named bco-alpha-cartpole@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-cartpole:
+  bco-alpha-cartpole:
     matrix:
       alpha: ${bco_alpha.alphas}
       demos: ${defaults.bco_alpha.demo_counts}
     cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/cartpole/exploration.parquet
+      bco bco-alpha --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/cartpole/exploration.parquet
       --inverse-model ../data/cartpole/inverse_model.safetensors --demos ../data/cartpole/demos.parquet
       --expert-summary ../data/experts/cartpole/expert.json --max-iterations ${defaults.bco_alpha.max_iterations}
       --patience ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes}
@@ -380,14 +380,14 @@ stages:
         x: post_demo_interactions
         y: normalized_score
 
-  # Table 1's BCO(alpha) for mountaincar: one run per alpha x demo count, named improve-mountaincar@<alpha>-<demos>.
+  # Table 1's BCO(alpha) for mountaincar: one run per alpha x demo count, named bco-alpha-mountaincar@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-mountaincar:
+  bco-alpha-mountaincar:
     matrix:
       alpha: ${bco_alpha.alphas}
       demos: ${domains.mountaincar.bco_alpha.demo_counts}
     cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/mountaincar/exploration.parquet
+      bco bco-alpha --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/mountaincar/exploration.parquet
       --inverse-model ../data/mountaincar/inverse_model.safetensors --demos ../data/mountaincar/demos.parquet
       --expert-summary ../data/experts/mountaincar/expert.json --max-iterations ${domains.mountaincar.bco_alpha.max_iterations}
       --patience ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes}
@@ -416,14 +416,14 @@ stages:
         x: post_demo_interactions
         y: normalized_score
 
-  # Table 1's BCO(alpha) for reacher: one run per alpha x demo count, named improve-reacher@<alpha>-<demos>.
+  # Table 1's BCO(alpha) for reacher: one run per alpha x demo count, named bco-alpha-reacher@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-reacher:
+  bco-alpha-reacher:
     matrix:
       alpha: ${bco_alpha.alphas}
       demos: ${domains.reacher.bco_alpha.demo_counts}
     cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/reacher/exploration.parquet
+      bco bco-alpha --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/reacher/exploration.parquet
       --inverse-model ../data/reacher/inverse_model.safetensors --demos ../data/reacher/demos.parquet
       --expert-summary ../data/experts/reacher/expert.json --max-iterations ${defaults.bco_alpha.max_iterations}
       --patience ${domains.reacher.bco_alpha.patience} --eval-episodes ${domains.reacher.bco_alpha.eval_episodes}
@@ -452,14 +452,14 @@ stages:
         x: post_demo_interactions
         y: normalized_score
 
-  # Table 1's BCO(alpha) for ant: one run per alpha x demo count, named improve-ant@<alpha>-<demos>.
+  # Table 1's BCO(alpha) for ant: one run per alpha x demo count, named bco-alpha-ant@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
-  improve-ant:
+  bco-alpha-ant:
     matrix:
       alpha: ${bco_alpha.alphas}
       demos: ${defaults.bco_alpha.demo_counts}
     cmd: >-
-      bco improve --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/ant/exploration.parquet
+      bco bco-alpha --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/ant/exploration.parquet
       --inverse-model ../data/ant/inverse_model.safetensors --demos ../data/ant/demos.parquet --expert-summary
       ../data/experts/ant/expert.json --max-iterations ${domains.ant.bco_alpha.max_iterations} --patience
       ${domains.ant.bco_alpha.patience} --eval-episodes ${domains.ant.bco_alpha.eval_episodes} --judge

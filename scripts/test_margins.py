@@ -162,7 +162,7 @@ def weighted_labels(seed: int) -> dict[str, float]:
 
 
 def mountaincar_short_exploration(seed: int) -> dict[str, float]:
-    """tests/test_improve.py: claims.bco_alpha_inference_gain."""
+    """tests/test_bco_alpha.py: claims.bco_alpha_inference_gain."""
     return claims.bco_alpha_inference_gain(seed)
 
 

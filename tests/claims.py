@@ -152,9 +152,9 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
         InverseModelSettings,
         PolicySettings,
     )
+    from bco.stages.bco_alpha import BcoAlphaRun, run_bco_alpha
     from bco.stages.demos import record_demos
     from bco.stages.explore import ExploreSettings, explore
-    from bco.stages.improve import ImproveSettings, improve
     from bco.stages.inverse_model import fit_inverse_model
 
     from .conftest import REPO
@@ -170,7 +170,7 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
         exploration, (0, 1), arch=arch, config=TrainConfig.of(policy), seed=seed
     )
     reference = io.read_reference(REPO / "data/experts/mountaincar/expert.json")
-    settings = ImproveSettings(
+    settings = BcoAlphaRun(
         loop=BcoAlphaSettings(
             alpha=1.0, max_iterations=4, patience=100, eval_episodes=1, seed=seed
         ),
@@ -178,7 +178,7 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
         policy=policy,
         inverse_model=InverseModelSettings(lr=1e-2, batch_size=64),
     )
-    result = improve(
+    result = run_bco_alpha(
         exploration,
         idm,
         demos,

@@ -34,11 +34,11 @@ FAST_POLICY = PolicySettings(hidden="linear", lr=1e-2, batch_size=64, max_epochs
 """FAST_TRAIN and LINEAR as a policy section."""
 
 
-def improve_settings(policy: PolicySettings = FAST_POLICY, **loop: object):
+def bco_alpha_run(policy: PolicySettings = FAST_POLICY, **loop: object):
     """BCO(alpha) settings for the tests: a short loop, FAST_POLICY, refits at lr 1e-2."""
-    from bco.stages.improve import ImproveSettings
+    from bco.stages.bco_alpha import BcoAlphaRun
 
-    return ImproveSettings(
+    return BcoAlphaRun(
         loop=BcoAlphaSettings(**{"max_iterations": 50, "patience": 10, **loop}),
         final=EvaluateSettings(),
         policy=policy,

@@ -205,7 +205,7 @@ EVAL = ("evaluate", "--policy", P, "--expert-summary", EX, "--episodes", "2", *O
 INFER = ("infer-demo-actions", "--demos", D, "--model", IDM, *OUT)
 CLONE = ("behavioral-clone", "--inferred", INF, "--max-epochs", "2", *OUT,
          "--metrics-out", "{o}/m.json")  # fmt: skip
-IMPROVE = ("improve", "--exploration", X, "--inverse-model", IDM, "--demos", D,
+IMPROVE = ("bco-alpha", "--exploration", X, "--inverse-model", IDM, "--demos", D,
            "--expert-summary", EX, "--max-iterations", "1", "--eval-episodes", "1",
            "--final-episodes", "1", "--out", "{o}/run", "--metrics-out", "{o}/m.json")  # fmt: skip
 BOTH = ("out.file", "m.json")
@@ -520,7 +520,7 @@ CASES = [
         BOTH,
     ),
     Case(
-        "improve-summary-other-env",
+        "bco-alpha-summary-other-env",
         (*IMPROVE[:8], "{f}/reacher_expert.json", *IMPROVE[9:]),
         "an expert summary of Reacher-v5",
         ("m.json", "run"),

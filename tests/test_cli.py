@@ -18,7 +18,7 @@ COMMANDS = [
     "score-inference",
     "behavioral-clone",
     "evaluate",
-    "improve",
+    "bco-alpha",
     "bc",
     "report",
     "compare",
@@ -65,7 +65,7 @@ def test_help_documents_every_option(cli, command, monkeypatch):
 
 
 def test_option_help_is_the_settings_docstring():
-    [param] = [p for p in _command("improve").params if "--eval-episodes" in p.opts]
+    [param] = [p for p in _command("bco-alpha").params if "--eval-episodes" in p.opts]
     assert param.help == "Episodes judging each iteration."
 
 

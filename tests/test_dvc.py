@@ -113,11 +113,11 @@ def test_repro_and_selective_rerun(tmp_path):
     # A plain `dvc repro` is the tool: BCO(0), BC and one BCO(alpha) run, no adversarial stage
     # and not Table 1's grid.
     first = _ran(_dvc(tmp_path, "repro"))
-    assert first == {f"{s}@cartpole" for s in (*BCO0_AND_BC_STAGES, "improve")} | {"check-params"}
+    assert first == {f"{s}@cartpole" for s in (*BCO0_AND_BC_STAGES, "bco-alpha")} | {"check-params"}
     # `dvc repro -P` adds the paper's study: the adversarial baselines, Table 1, the report.
     study = {f"paper/dvc.yaml:{kind}{m}@cartpole" for m in ("gail", "gaifo", "fem")
              for kind in ("", "evaluate-")}  # fmt: skip
-    table1 = {"paper/dvc.yaml:improve-cartpole@0.01-1", "paper/dvc.yaml:report"}
+    table1 = {"paper/dvc.yaml:bco-alpha-cartpole@0.01-1", "paper/dvc.yaml:report"}
     assert _ran(_dvc(tmp_path, "repro", "-P")) == study | table1
     assert (tmp_path / "reports" / "figures" / "interactions.png").is_file()
     metrics = yaml.safe_load((tmp_path / "data/cartpole/metrics/evaluate.json").read_text())
@@ -131,7 +131,7 @@ def test_repro_and_selective_rerun(tmp_path):
     ):
         assert key in metrics
     assert _ran(_dvc(tmp_path, "repro", "-P")) == set()  # nothing changed, nothing reruns
-    for metrics in ("improve.json", "bco_alpha/a0.01-d1.json"):
+    for metrics in ("bco_alpha.json", "bco_alpha/a0.01-d1.json"):
         improve = yaml.safe_load((tmp_path / "data/cartpole/metrics" / metrics).read_text())
         for key in ("normalized_score", "post_demo_interactions", "total_interactions"):
             assert key in improve
@@ -139,15 +139,15 @@ def test_repro_and_selective_rerun(tmp_path):
     # A new Table 1 alpha runs its own BCO(alpha) stage and nothing of BCO(0) or the tool's run.
     params["bco_alpha"]["alphas"] = [0.01, 0.02]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    assert "improve-cartpole@0.02-1" in _dvc(tmp_path, "status", "paper/dvc.yaml")
+    assert "bco-alpha-cartpole@0.02-1" in _dvc(tmp_path, "status", "paper/dvc.yaml")
     assert _ran(_dvc(tmp_path, "repro", "-P")) == {
-        "check-params", "paper/dvc.yaml:improve-cartpole@0.02-1", "paper/dvc.yaml:report"
+        "check-params", "paper/dvc.yaml:bco-alpha-cartpole@0.02-1", "paper/dvc.yaml:report"
     }  # fmt: skip
     # The tool's alpha reruns the tool's run alone.
     params["domains"]["cartpole"]["bco_alpha"]["alpha"] = 0.02
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     assert _ran(_dvc(tmp_path, "repro", "-P")) == {
-        "check-params", "improve@cartpole", "paper/dvc.yaml:report"
+        "check-params", "bco-alpha@cartpole", "paper/dvc.yaml:report"
     }  # fmt: skip
 
     params["domains"]["cartpole"]["inverse_model"]["lr"] = 0.02
@@ -158,8 +158,8 @@ def test_repro_and_selective_rerun(tmp_path):
     assert "bc@cartpole" not in second  # BC does not use the inverse model
     assert not {f"paper/dvc.yaml:{m}@cartpole" for m in ("gail", "gaifo", "fem")} & second
     assert {"infer-demo-actions@cartpole", "behavioral-clone@cartpole"} <= second
-    table1 = {f"paper/dvc.yaml:improve-cartpole@{a}-1" for a in (0.01, 0.02)}
-    assert {"improve@cartpole", *table1} <= second  # a new BCO(0) inverse model
+    table1 = {f"paper/dvc.yaml:bco-alpha-cartpole@{a}-1" for a in (0.01, 0.02)}
+    assert {"bco-alpha@cartpole", *table1} <= second  # a new BCO(0) inverse model
 
     params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -171,9 +171,9 @@ def test_repro_and_selective_rerun(tmp_path):
         "paper/dvc.yaml:evaluate-gail@cartpole",
         "paper/dvc.yaml:evaluate-gaifo@cartpole",
         "paper/dvc.yaml:evaluate-fem@cartpole",
-        "improve@cartpole",
-        "paper/dvc.yaml:improve-cartpole@0.01-1",
-        "paper/dvc.yaml:improve-cartpole@0.02-1",
+        "bco-alpha@cartpole",
+        "paper/dvc.yaml:bco-alpha-cartpole@0.01-1",
+        "paper/dvc.yaml:bco-alpha-cartpole@0.02-1",
         "paper/dvc.yaml:report",
     }
 

@@ -148,7 +148,7 @@ def test_outputs_honour_the_umask(cli, cartpole_run, tmp_path, umask, file_mode,
         )
         assert r.code == 0, r.err
         r = cli(
-            "improve",
+            "bco-alpha",
             "--exploration",
             str(cartpole_run.exploration),
             "--demos",

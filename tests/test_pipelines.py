@@ -71,8 +71,8 @@ def test_values_come_from_the_domain_or_its_defaults(tmp_path):
     clone = cmds["behavioral-clone@cartpole"]
     assert "--lr 0.03 " in clone and "--weighting confidence --drop-fraction 0.1" in clone
     assert "--weighting" not in cmds["bc@cartpole"]  # BC clones the true actions
-    assert "--judge fresh " in cmds["improve@cartpole"]
-    assert "--judge fresh " in cmds["paper/dvc.yaml:improve-cartpole@0.01-1"]
+    assert "--judge fresh " in cmds["bco-alpha@cartpole"]
+    assert "--judge fresh " in cmds["paper/dvc.yaml:bco-alpha-cartpole@0.01-1"]
     # The study's adversarial stages live in paper/dvc.yaml with their own flags only.
     gail, fem = cmds["paper/dvc.yaml:gail@cartpole"], cmds["paper/dvc.yaml:fem@cartpole"]
     assert "--disc-lr 0.001" in gail and "--fem-decay" not in gail

@@ -145,7 +145,7 @@ def test_adversarial_modules_key_the_adversarial_cells_only(tmp_path, monkeypatc
     assert after[0] == before[0] and after[1] != before[1]
     # What cells.py imports for BCO(0), BC and BCO(alpha) cells (its imports are lazy)
     used = ["bco.sweeps.cells", "bco.stages.explore", "bco.stages.inverse_model",
-            "bco.stages.clone", "bco.stages.infer", "bco.stages.improve", "bco.baselines.bc",
+            "bco.stages.clone", "bco.stages.infer", "bco.stages.bco_alpha", "bco.baselines.bc",
             "bco.training", "bco.analysis.audit"]  # fmt: skip
     forbidden = [f"bco.{m[:-3].replace('/', '.')}" for m in sweep_io.ADVERSARIAL_ONLY]
     code = f"import sys, {', '.join(used)}; print([m for m in {forbidden!r} if m in sys.modules])"

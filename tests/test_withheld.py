@@ -95,7 +95,7 @@ def test_pipeline_wires_withheld_actions_only_into_audits():
     for pipeline in ("dvc.yaml", "paper/dvc.yaml"):  # the tool, and the paper's study
         stages.update(yaml.safe_load((REPO / pipeline).read_text())["stages"])
     bodies = {name: stage.get("do", stage) for name, stage in stages.items()}  # foreach or matrix
-    assert any(name.startswith("improve-") for name in bodies)
+    assert any(name.startswith("bco-alpha-") for name in bodies)
     readers = {
         name
         for name, body in bodies.items()

@@ -162,11 +162,19 @@ def _foreach(name: str, spec: dict[str, Any], domains: list[str], refs: dict[str
     return {"foreach": items, "do": _body(spec, spec["cmd"])}
 
 
-def _improve(
-    t: dict[str, Any], data: str, domain: str, demos: str, run: str, **fixed: str
+def _bco_alpha(
+    t: dict[str, Any],
+    data: str,
+    domain: str,
+    demos: str,
+    run: str,
+    metrics: str = "",
+    **fixed: str,
 ) -> dict[str, Any]:
-    """`bco improve` (BCO(alpha)) with a domain's settings and its input files."""
-    spec = _fill(t["bco_alpha"], data=data, domain=domain, demos=demos, run=run)
+    """`bco bco-alpha` (BCO(alpha)) with a domain's settings and its input files; the run
+    folder is `run`, its metrics `metrics` (default: named as the run)."""
+    words = {"data": data, "domain": domain, "demos": demos, "run": run}
+    spec = _fill(t["bco_alpha"], **words, metrics=metrics or run)
     return {**spec, "cmd": _command(t, spec["cmd"], **fixed)}
 
 
@@ -175,7 +183,7 @@ def _tool_stage(t: dict[str, Any], spec: dict[str, Any]) -> dict[str, Any]:
     if "evaluation" in spec:
         return _evaluation(t, "data", **spec["evaluation"])
     if "bco_alpha" in spec:
-        return {**_improve(t, "data", "${key}", **spec["bco_alpha"]), **spec}
+        return {**_bco_alpha(t, "data", "${key}", **spec["bco_alpha"]), **spec}
     return {**spec, "cmd": _command(t, spec["cmd"])}
 
 
@@ -262,8 +270,8 @@ def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
 
 def _table1(t: dict[str, Any], domain: str, refs: _Refs) -> dict[str, Any]:
     """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
-    stage, run = f"improve-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
-    spec = _improve(t, "../data", domain, "${item.demos}", run, ref="dom", alpha="${item.alpha}")
+    stage, run = f"bco-alpha-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
+    spec = _bco_alpha(t, "../data", domain, "${item.demos}", run, ref="dom", alpha="${item.alpha}")
     cmd = _DOMAIN.sub(lambda m: str(refs(domain, m.group(1), stage)), spec["cmd"])
     metrics = f"../data/{domain}/metrics/{run}"
     matrix = {"alpha": "${bco_alpha.alphas}", "demos": refs(domain, "bco_alpha.demo_counts", stage)}
@@ -311,8 +319,8 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict
             f"The {methods.label(method)} policy, by the tool's evaluation protocol."
         )
     for domain in params["domains"]:
-        stages[f"improve-{domain}"] = _table1(template, domain, refs[""])
-        comments[f"improve-{domain}"] = _fill(template["table1"]["comment"], domain=domain)
+        stages[f"bco-alpha-{domain}"] = _table1(template, domain, refs[""])
+        comments[f"bco-alpha-{domain}"] = _fill(template["table1"]["comment"], domain=domain)
     stages["report"] = _report(template, params, refs[""])
     comments["report"] = template["report"]["comment"]
     document = {

@@ -96,17 +96,17 @@ tool:
   evaluate-bc:
     comment: The BC baseline, by the same protocol.
     evaluation: {folder: bc/, metrics: bc_evaluate}
-  improve:
+  bco-alpha:
     comment: |-
       BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts.
       The paper's Table 1 grid (every alpha x demo count) is the study's (paper/dvc.yaml).
-    bco_alpha: {demos: "${item.demos.used}", run: improve}
+    bco_alpha: {demos: "${item.demos.used}", run: bco_alpha/tool, metrics: bco_alpha}
     outs:
-    - data/${key}/improve
+    - data/${key}/bco_alpha/tool
     metrics:
-    - data/${key}/metrics/improve.json
+    - data/${key}/metrics/bco_alpha.json
     plots:
-    - data/${key}/metrics/improve.iterations.json
+    - data/${key}/metrics/bco_alpha.iterations.json
 
 evaluation:
   cmd: bco evaluate --policy {data}/${key}/{folder}policy.safetensors <settings>
@@ -121,12 +121,12 @@ evaluation:
   - "{data}/${key}/metrics/{metrics}.json"
 
 bco_alpha:
-  cmd: bco improve <settings> --demo-episodes {demos}
+  cmd: bco bco-alpha <settings> --demo-episodes {demos}
     --exploration {data}/{domain}/exploration.parquet
     --inverse-model {data}/{domain}/inverse_model.safetensors --demos {data}/{domain}/demos.parquet
     --expert-summary {data}/experts/{domain}/expert.json <settings> <settings> <settings>
     <settings> <settings> <settings>
-    --out {data}/{domain}/{run} --metrics-out {data}/{domain}/metrics/{run}.json
+    --out {data}/{domain}/{run} --metrics-out {data}/{domain}/metrics/{metrics}.json
   deps:
   - "{data}/{domain}/exploration.parquet"
   - "{data}/{domain}/inverse_model.safetensors"
@@ -166,7 +166,7 @@ study:
 
 table1:
   comment: |-
-    Table 1's BCO(alpha) for {domain}: one run per alpha x demo count, named improve-{domain}@<alpha>-<demos>.
+    Table 1's BCO(alpha) for {domain}: one run per alpha x demo count, named bco-alpha-{domain}@<alpha>-<demos>.
     It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
 
 report:

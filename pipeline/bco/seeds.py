@@ -19,7 +19,7 @@ SHARD_STRIDE = 100_003
 EVALUATION_SEED = 1_000_000
 """First reset seed of the `evaluate` stage's episodes (and BCO(alpha)'s final evaluation)."""
 
-IMPROVE_EVALUATION_SEED = 2_000_000
+BCO_ALPHA_EVALUATION_SEED = 2_000_000
 """First reset seed of the episodes that judge BCO(alpha)'s iterations."""
 
 IMPROVE_ITERATION_STRIDE = 10_000
@@ -62,13 +62,13 @@ def shard_episode_seed(shard_seed: int, k: int) -> int:
     return shard_seed * SHARD_STRIDE + k
 
 
-def improve_evaluation_seed(seed: int, iteration: int) -> int:
+def bco_alpha_evaluation_seed(seed: int, iteration: int) -> int:
     """First reset seed of the episodes judging iteration `iteration` of the BCO(alpha) run
     with training seed `seed` (seed 0: the offsets above alone)."""
-    return IMPROVE_EVALUATION_SEED + IMPROVE_ITERATION_STRIDE * iteration + RUN_SEED_STRIDE * seed
+    return BCO_ALPHA_EVALUATION_SEED + IMPROVE_ITERATION_STRIDE * iteration + RUN_SEED_STRIDE * seed
 
 
-def improve_rollout_seed(seed: int) -> int:
+def bco_alpha_rollout_seed(seed: int) -> int:
     """Reset seed of the first post-demonstration episode of the BCO(alpha) run with `seed`."""
     return IMPROVE_ROLLOUT_SEED + RUN_SEED_STRIDE * seed
 

@@ -412,7 +412,7 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
     "behavioral-clone": (Flags("policy", PolicySettings),),
     "evaluate": (Flags("evaluate", EvaluateSettings),),
     "bc": (Flags("policy", PolicySettings, skip=("weighting", "drop_fraction")),),
-    "improve": (
+    "bco-alpha": (
         Flags("bco_alpha", BcoAlphaSettings, ("alpha",)),
         Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_LOOP),
         Flags("evaluate", EvaluateSettings, renames=_FINAL, label="Final evaluation: "),
@@ -435,4 +435,4 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
     ),
     "imitate": (Flags("adversarial", AdversarialSettings),),
 }
-"""Each stage command's settings options; the first group of `improve` is its --alpha."""
+"""Each stage command's settings options; the first group of `bco-alpha` is its --alpha."""

@@ -38,7 +38,7 @@ PAPER_ORDER = ["cartpole", "mountaincar", "reacher", "ant"]
 # The paper's claim checked against our curves: GAIL and FEM need at least this many times
 # BCO(0)'s interactions to reach BCO(0)'s performance.
 PAPER_INTERACTION_RATIO = 40
-TOOL_BCO_ALPHA = "improve.json"  # the pipeline's BCO(alpha) run, improve@<domain>
+TOOL_BCO_ALPHA = "bco_alpha.json"  # the pipeline's BCO(alpha) run, bco-alpha@<domain>
 
 
 @dataclass

@@ -18,9 +18,9 @@ from bco import io
 from bco.cli import (  # noqa: F401
     analysis,
     baselines,
+    bco_alpha,
     data,
     experts,
-    improve,
     params,
     stages,
     sweep,

@@ -151,15 +151,15 @@ def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]
 def _bco_alpha(
     s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo, model_hash: ModelHash
 ) -> dict[str, Any]:
-    from bco.stages.improve import ImproveSettings, improve, summarize
+    from bco.stages.bco_alpha import BcoAlphaRun, run_bco_alpha, summarize
 
-    settings = ImproveSettings(
+    settings = BcoAlphaRun(
         loop=BcoAlphaSettings(**{**s["bco_alpha"], "alpha": s["alpha"]}),
         final=EvaluateSettings(**s["evaluate"]),
         policy=PolicySettings(**s["policy"]),
         inverse_model=InverseModelSettings(**s["inverse_model"]),
     )
-    result = improve(
+    result = run_bco_alpha(
         pre.transitions,
         pre.inverse_model,
         demos,

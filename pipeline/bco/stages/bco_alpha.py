@@ -1,4 +1,4 @@
-"""Stage `improve`: BCO(alpha), the post-demonstration improvement loop (Algorithm 1, line 4 on).
+"""Stage `bco-alpha`: BCO(alpha), the post-demonstration improvement loop (Algorithm 1, line 4 on).
 
 Starting from BCO(0)'s pre-demonstration data and inverse model, each iteration runs the current
 policy for M = alpha * |I_pre| interactions, appends them to the inverse model's data, continues
@@ -49,7 +49,7 @@ ModelHash = Callable[[Model], str]
 
 
 @dataclass(frozen=True)
-class ImproveSettings:
+class BcoAlphaRun:
     """One BCO(alpha) run's sections: the loop's, the final evaluation's, the policy's cloning
     (iteration 0 trains it from scratch, as `behavioral-clone` does, so iteration 0 is the
     pipeline's BCO(0)) and the inverse model's refits (its learning rate and batch size).
@@ -63,11 +63,11 @@ class ImproveSettings:
     def judging_seed(self, iteration: int) -> int:
         """First reset seed of the episodes judging `iteration`, in this run's seed's range."""
         shared = self.loop.judge == "shared"
-        return seeds.improve_evaluation_seed(self.loop.seed, 0 if shared else iteration)
+        return seeds.bco_alpha_evaluation_seed(self.loop.seed, 0 if shared else iteration)
 
     def rollout_seed(self) -> int:
         """Reset seed of the first post-demonstration episode (and its action stream)."""
-        return seeds.improve_rollout_seed(self.loop.seed)
+        return seeds.bco_alpha_rollout_seed(self.loop.seed)
 
     def interactions_per_iteration(self, pre_demo: int) -> int:
         """M = alpha * |I_pre|, at least one interaction."""
@@ -87,7 +87,7 @@ class ImproveSettings:
 
 
 @dataclass
-class ImproveResult:
+class BcoAlphaResult:
     """Everything one BCO(alpha) run produced, iteration by iteration."""
 
     rows: list[IterationRecord]
@@ -127,17 +127,17 @@ class _Loop:
     since_best: int = 0
 
 
-def improve(
+def run_bco_alpha(
     exploration: Transitions,
     inverse_model: Model,
     demos: Demos,
     *,
     reference: ExpertReference,
-    settings: ImproveSettings,
+    settings: BcoAlphaRun,
     model_hash: ModelHash,
     workers: int = 1,
     on_iteration: Callable[[IterationRecord], None] | None = None,
-) -> ImproveResult:
+) -> BcoAlphaResult:
     """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score."""
     info = demos.env
     if exploration.env != info:
@@ -189,7 +189,7 @@ def improve(
             stop_reason = stop
             break
     assert loop.policy is not None and loop.best_policy is not None and bco0_policy is not None
-    return ImproveResult(
+    return BcoAlphaResult(
         rows=loop.rows,
         inferred=loop.audits,
         bco0_policy=bco0_policy,
@@ -210,7 +210,7 @@ def _iterate(
     iteration: int,
     idm_loss: float,
     reference: ExpertReference,
-    settings: ImproveSettings,
+    settings: BcoAlphaRun,
     policy_refit: TrainConfig,
     model_hash: ModelHash,
     workers: int,
@@ -255,9 +255,7 @@ def _iterate(
     return record
 
 
-def _stop_reason(
-    loop: _Loop, record: IterationRecord, settings: ImproveSettings, m: int
-) -> str | None:
+def _stop_reason(loop: _Loop, record: IterationRecord, settings: BcoAlphaRun, m: int) -> str | None:
     """Track the best policy; the rule that ends the loop after this iteration, if any."""
     score = record.normalized_score
     if score > loop.best_score:
@@ -294,7 +292,7 @@ def changed_share(before: InferredActions, after: InferredActions) -> float:
 
 
 @dataclass(frozen=True)
-class ImproveSummary:
+class BcoAlphaSummary:
     """The metrics file of a BCO(alpha) run: interactions, stopping, and the final scores."""
 
     env_id: str
@@ -329,13 +327,13 @@ class ImproveSummary:
 
 
 def summarize(
-    result: ImproveResult,
+    result: BcoAlphaResult,
     demos: Demos,
     *,
-    settings: ImproveSettings,
+    settings: BcoAlphaRun,
     reference: ExpertReference,
     workers: int = 1,
-) -> ImproveSummary:
+) -> BcoAlphaSummary:
     """The run's metrics: its iterations, and the final evaluation of its best policy and of
     BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on)."""
     final = settings.final
@@ -343,7 +341,7 @@ def summarize(
     # Same policy, same episodes: where BCO(0) stayed the best, its evaluation is this one.
     same = result.best_policy is result.bco0_policy
     bco0 = best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
-    return ImproveSummary(
+    return BcoAlphaSummary(
         env_id=demos.env.env_id,
         alpha=settings.loop.alpha,
         demo_episodes=demos.n_episodes,

@@ -12,17 +12,17 @@ from pydantic import ValidationError
 from bco import io
 from bco.envs import EnvSpec
 from bco.rollout import ContinuingRollout
-from bco.stages.improve import (
+from bco.stages.bco_alpha import (
     STOP_ITERATIONS,
     STOP_TARGET,
     changed_share,
-    improve,
+    run_bco_alpha,
 )
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import InferredActions
 
 from . import claims
-from .conftest import FAST_POLICY, FAST_TRAIN, LINEAR, improve_settings
+from .conftest import FAST_POLICY, FAST_TRAIN, LINEAR, bco_alpha_run
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +35,8 @@ def cartpole_bco0(cartpole_run):
 
 def test_every_post_demo_interaction_is_counted(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = improve_settings(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2)
-    result = improve(
+    settings = bco_alpha_run(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2)
+    result = run_bco_alpha(
         exploration, idm, demos, reference=reference, settings=settings,
         model_hash=io.model_sha256,
     )  # fmt: skip
@@ -53,7 +53,7 @@ def test_every_post_demo_interaction_is_counted(cartpole_bco0):
 
 
 def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bco0, monkeypatch):
-    from bco.stages import improve as module
+    from bco.stages import bco_alpha as module
 
     exploration, idm, demos, reference = cartpole_bco0
     real, seen = module.evaluate, {}
@@ -64,17 +64,17 @@ def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bc
 
     monkeypatch.setattr(module, "evaluate", recording)
     for judge in ("shared", "fresh"):
-        settings = improve_settings(
+        settings = bco_alpha_run(
             alpha=0.01, max_iterations=3, patience=100, eval_episodes=2, judge=judge
         )
-        improve(
+        run_bco_alpha(
             exploration, idm, demos, reference=reference, settings=settings,
             model_hash=io.model_sha256,
         )  # fmt: skip
     assert len(seen["shared"]) == 4 and len(set(seen["shared"])) == 1
     assert len(set(seen["fresh"])) == 4 and seen["fresh"][0] == seen["shared"][0]
     with pytest.raises(ValidationError, match="'shared' or 'fresh'"):
-        improve_settings(judge="best")
+        bco_alpha_run(judge="best")
 
 
 def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
@@ -84,7 +84,7 @@ def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
     post-demonstration resets and judging episodes (so a sweep's seeds are independent), and
     seed 0 keeps the offsets the pipeline's run has always used."""
     from bco import seeds
-    from bco.stages import improve as module
+    from bco.stages import bco_alpha as module
 
     exploration, idm, demos, reference = cartpole_bco0
     real_evaluate, judged, interacted = module.evaluate, {}, {}
@@ -102,21 +102,21 @@ def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(
     monkeypatch.setattr(module, "evaluate", judging)
     monkeypatch.setattr(module, "ContinuingRollout", Recording)
     for seed in (0, 1):
-        settings = improve_settings(alpha=0.01, max_iterations=1, eval_episodes=2, seed=seed)
-        improve(
+        settings = bco_alpha_run(alpha=0.01, max_iterations=1, eval_episodes=2, seed=seed)
+        run_bco_alpha(
             exploration, idm, demos, reference=reference, settings=settings,
             model_hash=io.model_sha256,
         )  # fmt: skip
     assert interacted[0][0] == seeds.IMPROVE_ROLLOUT_SEED
-    assert judged[0][0] == seeds.IMPROVE_EVALUATION_SEED
+    assert judged[0][0] == seeds.BCO_ALPHA_EVALUATION_SEED
     assert interacted[1][0] != interacted[0][0] and judged[1][0] != judged[0][0]
     assert not np.array_equal(interacted[0][1][0], interacted[1][1][0])  # other start states
 
 
 def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = improve_settings(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)
-    result = improve(
+    settings = bco_alpha_run(alpha=0.01, max_iterations=1, eval_episodes=2, refit_samples=200)
+    result = run_bco_alpha(
         exploration, idm, demos, reference=reference, settings=settings,
         model_hash=io.model_sha256,
     )  # fmt: skip
@@ -136,8 +136,8 @@ def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
     policies = {}
     for weighting in ("none", "confidence"):
         policy = FAST_POLICY.model_copy(update={"weighting": weighting})
-        settings = improve_settings(policy, alpha=0.01, max_iterations=1, eval_episodes=2)
-        result = improve(
+        settings = bco_alpha_run(policy, alpha=0.01, max_iterations=1, eval_episodes=2)
+        result = run_bco_alpha(
             exploration, idm, demos, reference=reference, settings=settings,
             model_hash=io.model_sha256,
         )  # fmt: skip
@@ -153,8 +153,8 @@ def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
 
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
-    settings = improve_settings(alpha=0.01, target_score=0.9, eval_episodes=3)
-    result = improve(
+    settings = bco_alpha_run(alpha=0.01, target_score=0.9, eval_episodes=3)
+    result = run_bco_alpha(
         exploration, idm, demos, reference=reference, settings=settings,
         model_hash=io.model_sha256,
     )  # fmt: skip
@@ -210,7 +210,7 @@ def test_cli_writes_the_run_folder(cli, cartpole_run, tmp_path):
     io.write_model(tmp_path / "idm.safetensors", idm)
     out, metrics = tmp_path / "run", tmp_path / "metrics.json"
     args = [
-        "improve", "--alpha", "0.01", "--exploration", str(cartpole_run.exploration),
+        "bco-alpha", "--alpha", "0.01", "--exploration", str(cartpole_run.exploration),
         "--inverse-model", str(tmp_path / "idm.safetensors"), "--demos", str(cartpole_run.demos),
         "--expert-summary", str(cartpole_run.expert_summary), "--max-iterations", "2",
         "--eval-episodes", "2", "--final-episodes", "3", "--max-epochs", "30",

@@ -1,4 +1,4 @@
-"""`bco improve`: BCO(alpha) from BCO(0)'s artifacts, writing the run folder and its metrics."""
+"""`bco bco-alpha`: BCO(alpha) from BCO(0)'s artifacts, writing the run folder and its metrics."""
 
 from __future__ import annotations
 
@@ -15,13 +15,13 @@ from bco.cli.options import settings_options
 from bco.cli.ui import info, progress_bar
 from bco.models import ROLE_INVERSE_MODEL
 from bco.settings import BcoAlphaSettings, EvaluateSettings, InverseModelSettings, PolicySettings
-from bco.stages.improve import ImproveResult, ImproveSettings
+from bco.stages.bco_alpha import BcoAlphaResult, BcoAlphaRun
 from bco.types import IterationRecord
 
 
-@app.command()
-@settings_options("improve")
-def improve(
+@app.command("bco-alpha")
+@settings_options("bco-alpha")
+def bco_alpha_command(
     exploration: Path = typer.Option(
         layout.DATA / "cartpole" / layout.EXPLORATION,
         help="BCO(0)'s pre-demonstration transitions, I_pre.",
@@ -52,10 +52,9 @@ def improve(
     Writes iterations.parquet, the audit file of every iteration under inferred/, policy_best,
     policy_final and the last inverse model into the run folder; a metrics JSON; and the
     iteration table again as <metrics>.iterations.json for `dvc plots`.
-    Example: bco improve --alpha 0.004 --exploration data/mountaincar/exploration.parquet
+    Example: bco bco-alpha --alpha 0.004 --exploration data/mountaincar/exploration.parquet
     """
-    from bco.stages.improve import improve as run
-    from bco.stages.improve import summarize
+    from bco.stages.bco_alpha import run_bco_alpha, summarize
 
     folder = exploration.parent
     t = io.read_transitions(exploration)
@@ -64,7 +63,7 @@ def improve(
     d = io.read_demos(demos or folder / layout.DEMOS)
     d = d.first_episodes(demo_episodes) if demo_episodes else d
     reference = reference_for(d.env, expert_summary)
-    settings = ImproveSettings(bco_alpha, evaluate, policy, inverse_model)
+    settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
     outputs = io.Outputs(
@@ -73,7 +72,7 @@ def improve(
         folders=(out or layout.bco_alpha_run(folder, alpha, d.n_episodes),),
     )
     with progress_bar(f"BCO({alpha:g}) {d.env.env_id}", bco_alpha.max_iterations + 1) as advance:
-        result = run(
+        result = run_bco_alpha(
             t,
             idm,
             d,
@@ -111,7 +110,7 @@ def _labels(policy: PolicySettings) -> dict[str, Any]:
     return labels
 
 
-def _write_run(outputs: io.Outputs, result: ImproveResult, metrics: dict[str, Any]) -> list[Path]:
+def _write_run(outputs: io.Outputs, result: BcoAlphaResult, metrics: dict[str, Any]) -> list[Path]:
     """The metrics, the iteration table for DVC plots and the run folder (iterations, every
     iteration's audit file, the models): all of them, or none."""
     env = result.final_policy.env
