@@ -146,9 +146,11 @@ def compare(
         False, help="Exit with status 1 when a score lies outside its seeds' range."
     ),
 ) -> None:
-    """A run's scores (e.g. after `dvc repro` on your machine) against the committed seed
-    sweeps: per domain and method, whether the run lies within the range of the sweep's seeds.
-    Results differ across CPUs in the last float digits, so a rerun is judged by the spread."""
+    """A run's scores against the committed seed sweeps, per domain and method: whether each
+    lies within the range of the sweep's seeds.
+
+    Run it after `dvc repro` on your machine. Results differ across CPUs in the last float
+    digits, so a rerun is judged by the spread of the seeds, not by equality."""
     import dataclasses
 
     from rich.console import Console
