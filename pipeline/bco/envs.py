@@ -7,6 +7,7 @@ so a new environment needs no new code here.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -194,6 +195,29 @@ def parse_indices(text: str | None, obs_dim: int) -> tuple[int, ...]:
     if len(set(indices)) != len(indices):
         raise BcoError(f"feature indices {text!r} repeat an index")
     return tuple(indices)
+
+
+def colored_actions(
+    action_space: ActionSpace, rng: np.random.Generator, n: int, exponent: float
+) -> np.ndarray:
+    """n random actions in a row whose every marginal is uniform, as `random_actions`', and
+    whose sequence is colored noise, power spectrum 1/f^exponent (Eberhard et al., "Pink Noise
+    Is All You Need", 2023: 1 is pink, 2 red). Each action dimension's Gaussian colored noise
+    (the `colorednoise` package) goes through the normal CDF, then onto the action range, or
+    onto the discrete actions by equal quantiles."""
+    import colorednoise
+
+    dims = 1 if action_space.is_discrete else len(action_space.low)
+    noise = colorednoise.powerlaw_psd_gaussian(exponent, (dims, n), random_state=rng)
+    uniform = _normal_cdf(noise).T  # (n, dims), each column uniform on [0, 1)
+    if action_space.is_discrete:
+        return np.minimum((uniform[:, 0] * action_space.n).astype(np.int64), action_space.n - 1)
+    low = np.asarray(action_space.low, dtype=np.float32)
+    high = np.asarray(action_space.high, dtype=np.float32)
+    return (low + uniform * (high - low)).astype(np.float32)
+
+
+_normal_cdf = np.vectorize(lambda x: 0.5 * math.erfc(-x / math.sqrt(2.0)), otypes=[np.float64])
 
 
 def random_actions(action_space: ActionSpace, rng: np.random.Generator, n: int) -> np.ndarray:

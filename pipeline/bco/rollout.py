@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from bco import seeds
-from bco.envs import EnvInfo, EnvSpec, random_actions
+from bco.envs import EnvInfo, EnvSpec, colored_actions, random_actions
 from bco.models import Model
 from bco.types import Episode, ProgressFn, Transitions
 
@@ -44,10 +44,15 @@ def _envs_for(spec: EnvSpec, n: int) -> list[gym.Env]:
 class _RandomActions:
     """Uniform random actions of one episode, from that episode's own generator."""
 
-    def __init__(self, info: EnvInfo, rng: np.random.Generator, repeat: int = 1) -> None:
+    def __init__(
+        self, info: EnvInfo, rng: np.random.Generator, repeat: int = 1, exponent: float = 0.0
+    ) -> None:
         self.space = info.action_space
         self.rng = rng
         self.repeat = repeat
+        self.exponent = exponent
+        # Colored noise is drawn for a whole episode at once, so its slow components span it.
+        self.length = info.max_episode_steps or RANDOM_BLOCK
         self.block: np.ndarray | list = []
         self.pos = 0
         self.held = 0
@@ -55,7 +60,10 @@ class _RandomActions:
     def next(self):
         if self.held == 0:
             if self.pos == len(self.block):
-                block = random_actions(self.space, self.rng, RANDOM_BLOCK)
+                if self.exponent > 0:
+                    block = colored_actions(self.space, self.rng, self.length, self.exponent)
+                else:
+                    block = random_actions(self.space, self.rng, RANDOM_BLOCK)
                 self.block = block.tolist() if self.space.is_discrete else block
                 self.pos = 0
             self.pos += 1
@@ -71,16 +79,18 @@ def _play(
     episode_seeds: list[int],
     max_steps: int | None,
     action_repeat: int = 1,
+    noise_exponent: float = 0.0,
 ) -> list[Episode]:
     """One episode per seed, from reset(seed), cut after max_steps if given (then truncated);
-    without a model, uniformly random actions, each held for `action_repeat` steps.
+    without a model, uniformly random actions (colored noise of `noise_exponent` where it is
+    above 0), each held for `action_repeat` steps.
 
     The episodes run in lock-step on one environment each, so a policy's forward pass is one
     batched numpy call per step for all of them rather than one call per episode and step.
     """
     envs = _envs_for(info.spec, len(episode_seeds))
     rngs = [seeds.episode_rng(seed) for seed in episode_seeds]
-    randoms = [_RandomActions(info, rng, action_repeat) for rng in rngs] if model is None else []
+    randoms = [_RandomActions(info, rng, action_repeat, noise_exponent) for rng in rngs]
     discrete = info.action_space.is_discrete
     states: list[list[np.ndarray]] = []
     for env, seed in zip(envs, episode_seeds, strict=True):
@@ -129,15 +139,15 @@ def _play(
 # --------------------------------------------------------------------------- tasks
 
 
-def _random_steps_task(args: tuple[EnvInfo, int, int, int]) -> list[Episode]:
-    info, shard_seed, steps, repeat = args
+def _random_steps_task(args: tuple[EnvInfo, int, int, int, float]) -> list[Episode]:
+    info, shard_seed, steps, repeat, exponent = args
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
         # Sequential: each episode may use only the steps that the previous ones left.
         episode_seed = seeds.shard_episode_seed(shard_seed, k)
-        [ep] = _play(info, None, False, [episode_seed], remaining, action_repeat=repeat)
+        [ep] = _play(info, None, False, [episode_seed], remaining, repeat, exponent)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -188,16 +198,21 @@ def random_steps(
     *,
     label: str,
     action_repeat: int = 1,
+    noise_exponent: float = 0.0,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> Transitions:
-    """Exactly `steps` interactions of a uniformly random policy, each action held for
-    `action_repeat` steps, as transitions."""
+    """Exactly `steps` interactions of a random policy with uniform marginals (independent
+    draws, or colored noise of `noise_exponent` > 0), each action held for `action_repeat`
+    steps, as transitions."""
     shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
     if steps % SHARD_STEPS:
         shard_sizes.append(steps % SHARD_STEPS)
     shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
-    tasks = [(info, s, n, action_repeat) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
+    tasks = [
+        (info, s, n, action_repeat, noise_exponent)
+        for s, n in zip(shard_seeds, shard_sizes, strict=True)
+    ]
     shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
     episodes = [ep for shard in shards for ep in shard]
     return episodes_to_transitions(info, episodes, label)

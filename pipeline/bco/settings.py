@@ -124,8 +124,11 @@ class ExploreSettings(Section):
     seed: Seed = 0
     """Random seed; same seed and inputs, same bytes."""
     action_repeat: Annotated[int, Field(ge=1, le=1000)] = 1
-    """Hold each uniformly random action for this many steps (1: a new one every step, the
-    paper's); longer holds carry the agent farther from its start states."""
+    """Hold each random action for this many steps (1: a new one every step, the paper's);
+    longer holds carry the agent farther from its start states."""
+    noise_exponent: Annotated[float, Field(ge=0, le=3, allow_inf_nan=False)] = 0.0
+    """Temporal correlation of the random actions: colored noise with power spectrum 1/f^beta,
+    uniform marginals (0: independent draws, the paper's; 1: pink; 2: red)."""
 
 
 class TrainSettings(Section):

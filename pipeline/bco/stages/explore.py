@@ -17,8 +17,8 @@ def explore(
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> Transitions:
-    """`steps` transitions (s, a, s', r) of uniform random actions, each held for
-    `action_repeat` steps, reproducible from `seed`."""
+    """`steps` transitions (s, a, s', r) of random actions with uniform marginals (colored noise
+    where `noise_exponent` > 0), each held for `action_repeat` steps, reproducible from `seed`."""
     info = spec.describe()
     t = random_steps(
         info,
@@ -26,10 +26,14 @@ def explore(
         settings.seed,
         label=RANDOM_POLICY,
         action_repeat=settings.action_repeat,
+        noise_exponent=settings.noise_exponent,
         workers=workers,
         progress=progress,
     )
     t.meta = {"seed": settings.seed, "steps": settings.steps, "policy": RANDOM_POLICY}
-    if settings.action_repeat != 1:  # the paper's exploration keeps the file it always had
+    # The paper's exploration (independent draws, no repeat) keeps the file it always had.
+    if settings.action_repeat != 1:
         t.meta["action_repeat"] = settings.action_repeat
+    if settings.noise_exponent != 0:
+        t.meta["noise_exponent"] = settings.noise_exponent
     return t
