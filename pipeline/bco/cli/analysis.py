@@ -15,6 +15,7 @@ from bco.cli.common import (
 from bco.cli.ui import info
 from bco.errors import BcoError
 from bco.io import config
+from bco.models import ROLE_INVERSE_MODEL
 from bco.settings import MANY
 
 
@@ -29,14 +30,33 @@ def score_inference(
     out: Path | None = typer.Option(
         None, help="Metrics JSON [default: <folder>/metrics/inference.json]"
     ),
+    exploration: Path | None = typer.Option(
+        None, help="Also measure how the exploration covers the demo transitions (its parquet)."
+    ),
+    model: Path | None = typer.Option(
+        None, help="The inverse model, with --exploration [default: beside --inferred]"
+    ),
 ) -> None:
-    """Audit: compare inferred actions with the withheld true ones (never used for learning)."""
+    """Audit: compare inferred actions with the withheld true ones (never used for learning).
+
+    With --exploration, also the share of demo transitions the exploration covers, in the
+    inverse model's input space (coverage) and the median demo transition's distance to the
+    nearest explored one (demo_distance, in the exploration's own spacing)."""
     from bco.analysis.audit import score_inferred_actions
 
     true_actions = true_actions or inferred.parent / layout.WITHHELD_ACTIONS
     x, truth = io.read_inferred(inferred), io.read_demo_actions(true_actions)
     outputs = io.Outputs(out or layout.metrics_file(inferred.parent, "inference"))
     metrics = score_inferred_actions(x, truth)
+    if exploration is not None:
+        from bco.analysis.coverage import exploration_coverage
+
+        idm = io.read_model(
+            model or inferred.parent / layout.INVERSE_MODEL, role=ROLE_INVERSE_MODEL
+        )
+        covered = exploration_coverage(idm, io.read_transitions(exploration), x.obs, x.next_obs)
+        metrics.update({f"exploration_{k}": v for k, v in covered.items()})
+        info(f"exploration covers {covered['coverage']:.1%} of the demo transitions")
     with outputs.staged() as (tmp,):
         io.write_json(tmp, metrics)
     if "accuracy" in metrics:

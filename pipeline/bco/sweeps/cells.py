@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from bco.analysis.audit import score_inferred_actions
+from bco.analysis.coverage import exploration_coverage
 from bco.envs import EnvSpec, parse_indices
 from bco.models import Architecture, Model, TrainConfig
 from bco.settings import (
@@ -126,6 +127,9 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
         weights=sample_weights(inferred, p.weighting, p.drop_fraction),
     )
     quality = {k: score[k] for k in INFERENCE_KEYS if k in score}
+    quality.update(
+        exploration_coverage(pre.inverse_model, pre.transitions, inferred.obs, inferred.next_obs)
+    )
     return {
         **_evaluated(policy, s, inputs.reference),
         "pre_demo_interactions": len(pre.transitions),

@@ -1,0 +1,64 @@
+"""How well the exploration covers the demonstrator's transitions, in the inverse model's own
+input space (agent features of (s, s' - s), normalised as the model normalises them). A demo
+transition far from every explored one is where the inverse model extrapolates, and where its
+inferred actions go wrong: the coverage says so before any cloning."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bco.models import Model
+from bco.types import Transitions
+
+EXPLORED_SAMPLE = 20_000
+"""Explored transitions compared with (a fixed random subset beyond this)."""
+DEMO_SAMPLE = 5_000
+"""Demo transitions measured (a fixed random subset beyond this)."""
+RADIUS = 2.0
+"""A demo transition is covered within this many times the exploration's median spacing."""
+
+
+def exploration_coverage(
+    model: Model, exploration: Transitions, obs: np.ndarray, next_obs: np.ndarray, *, seed: int = 0
+) -> dict[str, float]:
+    """The share of demo transitions whose nearest explored transition lies within RADIUS times
+    the exploration's median nearest-neighbour spacing (`coverage`), and the median demo
+    transition's distance to its nearest explored one in units of that spacing
+    (`demo_distance`: about 1 where the demos lie inside the explored cloud). `obs`, `next_obs`
+    are the demo transitions (an audit file's)."""
+    rng = np.random.default_rng(seed)
+    demo = _subset(_inputs(model, obs, next_obs), DEMO_SAMPLE, rng)
+    explored = _subset(_inputs(model, exploration.obs, exploration.next_obs), EXPLORED_SAMPLE, rng)
+    probe = _subset(explored, min(2_000, len(explored) - 1), rng)
+    spacing = float(np.median(_nearest(probe, explored, exclude_self=True)))
+    spacing = max(spacing, 1e-12)
+    distance = _nearest(demo, explored, exclude_self=False) / spacing
+    return {
+        "coverage": float(np.mean(distance <= RADIUS)),
+        "demo_distance": float(np.median(distance)),
+    }
+
+
+def _inputs(model: Model, obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
+    features = model.features(obs, next_obs).astype(np.float64)
+    return (features - model.input_mean) / model.input_std
+
+
+def _subset(x: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    return x if len(x) <= n else x[np.sort(rng.choice(len(x), n, replace=False))]
+
+
+def _nearest(queries: np.ndarray, points: np.ndarray, *, exclude_self: bool) -> np.ndarray:
+    """Each query's Euclidean distance to its nearest point (brute force in chunks: numpy has
+    no spatial index, and these sizes take seconds); with `exclude_self`, zero distances (the
+    query itself among the points) are skipped."""
+    squared = np.einsum("ij,ij->i", points, points)
+    out = np.empty(len(queries))
+    for start in range(0, len(queries), 512):
+        q = queries[start : start + 512]
+        d2 = np.einsum("ij,ij->i", q, q)[:, None] + squared[None, :] - 2.0 * q @ points.T
+        d2 = np.maximum(d2, 0.0)
+        if exclude_self:
+            d2[d2 <= 1e-18] = np.inf
+        out[start : start + len(q)] = np.sqrt(d2.min(axis=1))
+    return out
