@@ -283,6 +283,9 @@ CASES = [
     Case("hidden-huge", (*FIT, "--hidden", str(10**11)), "layer sizes of 1..16384",
          BOTH),
     Case("env-kwargs-list", ("explore", "--env-kwargs", "[1]", *OUT), "JSON object"),
+    Case("audit-contradictory-flags",
+         ("audit", INF, "--true-actions", INF, "--without-true-actions", "--out", "{o}/a.json"),
+         "contradict", ("a.json", "a.png")),
     Case("export-format", ("export", D, "--to", "csv"), "'csv' is not one of 'mcap'"),
     Case("imitate-method", ("imitate", "bcq", "--demos", D), "unknown method 'bcq'"),
     Case(

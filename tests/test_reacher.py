@@ -111,6 +111,7 @@ def test_one_inverse_model_serves_demos_of_other_targets(cli, reacher, tmp_path)
         r = cli("infer-demo-actions", "--demos", str(tmp_path / f"demos{seed}.parquet"),
                 "--model", str(idm), "--agent-features", "0-3,6-7", "--out", str(out))  # fmt: skip
         assert r.code == 0, r.err
+        assert "mean predicted std" in r.err and "confidence" not in r.err  # continuous actions
         inferred = io.read_inferred(out).actions
         tracking = claims.torque_tracking(inferred, true.actions)  # bound: as in the test above
         assert tracking["min_corr"] > 0.4, (seed, tracking)

@@ -96,6 +96,8 @@ def audit(
     from bco.analysis.plots import audit_figure
 
     x = io.read_inferred(inferred)
+    if true_actions is not None and without_true_actions:
+        raise BcoError("--true-actions and --without-true-actions contradict: give one of them")
     if true_actions is None and not without_true_actions:
         true_actions = io.nearest(inferred.parent, layout.WITHHELD_ACTIONS)
     truth = io.read_demo_actions(true_actions) if true_actions else None

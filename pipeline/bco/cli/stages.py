@@ -150,7 +150,11 @@ def infer_demo_actions(
     )
     with outputs.staged() as (tmp,):
         io.write_inferred(tmp, result)
-    info(f"{len(result.actions)} actions inferred, mean confidence {result.confidence.mean():.3f}")
+    if result.probs is None and result.std is not None:  # continuous: how unsure, not a 0/1
+        spread = f"mean predicted std {result.uncertainty().mean():.3f} of the action range"
+    else:
+        spread = f"mean confidence {result.confidence.mean():.3f}"
+    info(f"{len(result.actions)} actions inferred, {spread}")
     wrote(*outputs.paths)
 
 
