@@ -185,6 +185,14 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_weighting.yaml").write_text(params.replace("weighting: none", "weighting: most", 1))
     (f / "p_alpha.yaml").write_text(params.replace("alphas: [0.002", "alphas: [-0.002", 1))
     (f / "p_not_yaml.yaml").write_text("domains: [unclosed\n")
+    (f / "p_defaults_scalar.yaml").write_text(params.replace("defaults:\n", "defaults: 5\nx:\n", 1))
+    (f / "p_domain_scalar.yaml").write_text(
+        params.replace("  cartpole:\n    env_id:", "  cartpole: 5\n  other:\n    env_id:", 1)
+    )
+    (f / "p_twice.yaml").write_text(
+        params.replace("    seed: 100\n", "    seed: 100\n    seed: 7\n", 1)
+    )
+    (f / "p_boolean.yaml").write_text(params.replace("episodes: 100 ", "episodes: true ", 1))
     (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
     study = (REPO / "paper" / "params.yaml").read_text()
     (f / "p_sign.yaml").write_text(study.replace("reward_sign: negative", "reward_sign: up", 1))
@@ -615,6 +623,14 @@ CASES = [
     ),
     Case("params-alpha", ("check-params", "{f}/p_alpha.yaml"), "bco_alpha.alphas.0"),
     Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
+    Case("params-defaults-scalar", ("check-params", "{f}/p_defaults_scalar.yaml"),
+         "defaults: expected a mapping of sections"),
+    Case("params-domain-scalar", ("check-params", "{f}/p_domain_scalar.yaml"),
+         "domains.cartpole: expected a mapping of sections"),
+    Case("params-key-twice", ("check-params", "{f}/p_twice.yaml"),
+         "'seed' is written twice in one mapping"),
+    Case("params-boolean", ("check-params", "{f}/p_boolean.yaml"),
+         "defaults.evaluate.episodes: expected a value of the setting's type, not true/false"),
     Case("params-no-domains", ("check-params", "{f}/p_no_domains.yaml"), "'domains' mapping"),
     Case(
         "params-reward-sign",

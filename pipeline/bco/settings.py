@@ -102,6 +102,14 @@ class Section(BaseModel):
         extra="forbid", frozen=True, use_attribute_docstrings=True, validate_default=True
     )
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_booleans(cls, value: Any) -> Any:
+        # YAML's true/false would pass as 1/0 for a number, silently.
+        if isinstance(value, bool):
+            raise ValueError("expected a value of the setting's type, not true/false")
+        return value
+
 
 class DemosSettings(Section):
     """The expert's demonstrations."""

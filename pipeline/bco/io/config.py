@@ -18,20 +18,54 @@ from bco.errors import BcoError, first_problem
 from bco.settings import DomainSettings, Params, StudyParams, SweepParams
 
 
+class _Twice(yaml.YAMLError):
+    """A key written twice in one mapping (PyYAML keeps the last, silently)."""
+
+
+class _UniqueKeys(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key written twice in one mapping."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                line = key_node.start_mark.line + 1
+                raise _Twice(f"{key!r} is written twice in one mapping (line {line})")
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        return yaml.load(path.read_text(), Loader=_UniqueKeys)  # a SafeLoader subclass
+    except UnicodeDecodeError:
+        raise BcoError(f"{path}: not a text file; expected a YAML params file") from None
+    except _Twice as exc:
+        raise BcoError(f"{path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise BcoError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
+
+
+def _mappings(path: Path, node: dict[str, Any], where: str = "") -> None:
+    """`defaults` and every domain are mappings (a scalar there is a mistake, not a value)."""
+    if not isinstance(node.get("defaults", {}) or {}, dict):
+        raise BcoError(f"{path}: {where}defaults: expected a mapping of sections")
+    for name, block in node["domains"].items():
+        if block is not None and not isinstance(block, dict):
+            raise BcoError(f"{path}: {where}domains.{name}: expected a mapping of sections")
+
+
 def load_params(path: Path | str, hint: str = "--params") -> dict[str, Any]:
     """The params file as a mapping with a 'domains' mapping; `hint` names the option that
     chooses another file."""
     path = Path(path)
     if not path.is_file():
         raise BcoError(f"{path}: params file not found (run from the repository root, or {hint})")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except UnicodeDecodeError:
-        raise BcoError(f"{path}: not a text file; expected a YAML params file") from None
-    except yaml.YAMLError as exc:
-        raise BcoError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
+    data = _read_yaml(path)
     if not isinstance(data, dict) or not isinstance(data.get("domains"), dict):
         raise BcoError(f"{path}: expected a 'domains' mapping")
+    _mappings(path, data)
     return data
 
 
@@ -109,13 +143,11 @@ def load_study(path: Path | str) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise BcoError(f"{path}: study params file not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (UnicodeDecodeError, yaml.YAMLError):
-        raise BcoError(f"{path}: not a valid YAML params file") from None
+    data = _read_yaml(path)
     node = data.get("adversarial") if isinstance(data, dict) else None
     if not isinstance(node, dict) or not isinstance(node.get("domains"), dict):
         raise BcoError(f"{path}: expected an 'adversarial' mapping with a 'domains' mapping")
+    _mappings(path, node, "adversarial.")
     return data
 
 
