@@ -623,6 +623,7 @@ CASES = [
     ),
     Case("params-alpha", ("check-params", "{f}/p_alpha.yaml"), "bco_alpha.alphas.0"),
     Case("params-not-yaml", ("check-params", "{f}/p_not_yaml.yaml"), "not valid YAML"),
+    Case("report-params-unknown-key", ("report", "--params", "{f}/p_unknown.yaml"), "unknown key"),
     Case("params-defaults-scalar", ("check-params", "{f}/p_defaults_scalar.yaml"),
          "defaults: expected a mapping of sections"),
     Case("params-domain-scalar", ("check-params", "{f}/p_domain_scalar.yaml"),

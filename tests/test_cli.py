@@ -10,6 +10,8 @@ import typer
 from bco import io
 from bco.cli import app
 
+from .conftest import REPO
+
 COMMANDS = [
     "explore",
     "demos",
@@ -106,3 +108,12 @@ def test_ctrl_c_exits_130_with_one_line(cli, monkeypatch, tmp_path):
     r = cli("explore", "--steps", "10", "--out", str(tmp_path / "e.parquet"))
     assert r.code == 130 and r.err.strip() == "aborted"
     assert not (tmp_path / "e.parquet").exists()
+
+
+def test_evaluate_outside_the_repository_names_its_default_summary(cli, tmp_path, monkeypatch):
+    """The default --expert-summary is relative to the current folder; the refusal says so."""
+    policy = REPO / "data" / "experts" / "cartpole" / "policy.safetensors"
+    monkeypatch.chdir(tmp_path)
+    r = cli("evaluate", "--policy", str(policy), "--episodes", "2")
+    assert r.code == 2 and "relative to the current folder" in r.err
+    assert "pass --expert-summary" in r.err and not list(tmp_path.iterdir())

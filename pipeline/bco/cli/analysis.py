@@ -132,7 +132,7 @@ def report(
     from bco.analysis import report as rep
     from bco.io.results import read_metrics_tree
 
-    demos_used = config.demos_used(config.load_params(params)) if params.is_file() else {}
+    demos_used = _demos_used(params)
     tree = read_metrics_tree(data)
     results = rep.collect(tree, demos_used)
     table1 = rep.table1_markdown(tree)
@@ -184,7 +184,7 @@ def compare(
     sweeps = sweeps if sweeps is not None else data / "sweeps"
     if not sweeps.is_dir():
         raise BcoError(f"{sweeps}: no sweeps folder (the committed one is data/sweeps)")
-    demos_used = config.demos_used(config.load_params(params)) if params.is_file() else {}
+    demos_used = _demos_used(params)
     rows = compare_with_sweeps(rep.collect(read_metrics_tree(data, sweeps), demos_used))
     if not rows:
         raise BcoError(f"{data}: no run metrics that {sweeps} has seeds for (run `dvc repro`)")
@@ -199,3 +199,9 @@ def compare(
         wrote(*outputs.paths)
     if strict and outside:
         raise typer.Exit(1)
+
+
+def _demos_used(params: Path) -> dict[str, int]:
+    """Each domain's demo count from the params file, whose written keys are checked first (an
+    unknown key there would otherwise pass unnoticed); none without the file."""
+    return config.demos_used(config.check_written_keys(params)) if params.is_file() else {}

@@ -42,7 +42,13 @@ def write_model_and_metrics(outputs: io.Outputs, model: Model, metrics: dict[str
 def reference_for(env: EnvInfo, path: Path | None) -> ExpertReference:
     """The expert summary for `env` (default: the domain's committed one), refusing one that was
     measured on another environment."""
-    path = path or layout.expert_summary(env.env_id)
+    if path is None:
+        path = layout.expert_summary(env.env_id)
+        if not path.is_file():
+            raise BcoError(
+                f"{path}: no expert summary at the default path, which is relative to the "
+                f"current folder (run from the repository root, or pass --expert-summary)"
+            )
     reference = io.read_reference(path)
     if reference.env_id is not None and reference.env_id != env.env_id:
         raise BcoError(

@@ -226,3 +226,25 @@ def read_template() -> dict[str, Any]:
     from bco.pipelines import TEMPLATE
 
     return yaml.safe_load(TEMPLATE.read_text())
+
+
+def check_written_keys(path: Path | str) -> dict[str, Any]:
+    """The params file, every key it writes checked against the schema (unknown keys, types,
+    ranges) without requiring the keys it leaves out: for the commands that read a few values
+    of it (`report`, `compare`)."""
+    data = load_params(path)
+    blocks = {"defaults": data.get("defaults") or {}}
+    blocks.update({f"domains.{n}": b or {} for n, b in data["domains"].items()})
+    for where, block in blocks.items():  # as written: a problem is named where it is
+        for section, values in block.items():
+            field = DomainSettings.model_fields.get(section)
+            if field is None:
+                raise BcoError(f"{path}: {where}.{section}: unknown key (misspelled?)")
+            model = field.annotation
+            if section == "expert" or not isinstance(values, dict) or not isinstance(model, type):
+                continue
+            try:
+                model.model_validate(values)
+            except ValidationError as exc:
+                raise BcoError(f"{path}: {where}.{section}.{first_problem(exc)}") from None
+    return data
