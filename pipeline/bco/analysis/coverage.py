@@ -1,7 +1,11 @@
 """How well the exploration covers the demonstrator's transitions, in the inverse model's own
 input space (agent features of (s, s' - s), normalised as the model normalises them). A demo
 transition far from every explored one is where the inverse model extrapolates, and where its
-inferred actions go wrong: the coverage says so before any cloning."""
+inferred actions go wrong: the coverage says so before any cloning.
+
+The radius is relative to the exploration's own spacing, so an exploration holding many
+near-duplicate transitions (an Ant lying still on its back) has a spacing near 0 and reports
+no coverage at all: a known limitation, seen on Ant with pink noise."""
 
 from __future__ import annotations
 
