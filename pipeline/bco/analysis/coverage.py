@@ -5,7 +5,7 @@ inferred actions go wrong: the coverage says so before any cloning.
 
 The radius is relative to the exploration's own spacing, so an exploration holding many
 near-duplicate transitions (an Ant lying still on its back) has a spacing near 0 and reports
-no coverage at all: a known limitation, seen on Ant with pink noise."""
+no coverage at all: a known limitation, seen on Ant with pink noise (2 of 5 seeds)."""
 
 from __future__ import annotations
 
