@@ -18,7 +18,7 @@ stage when one changes. Only a new or removed key or domain needs a regeneration
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -63,14 +63,14 @@ class _Refs:
         """Whether the defaults or any domain write the key."""
         parts = path.removeprefix(self.prefix).split(".")
         blocks = [self.node.get("defaults"), *self.node["domains"].values()]
-        return any(_has(block, parts) for block in blocks)
+        return any(has_key(block, parts) for block in blocks)
 
     def __call__(self, domain: str, path: str, stage: str) -> Any:
         path = path.removeprefix(self.prefix)  # a tree's domains hold its section's keys
         parts = path.split(".")
-        if _has(self.node["domains"][domain], parts):
+        if has_key(self.node["domains"][domain], parts):
             return f"${{{self.prefix}domains.{domain}.{path}}}"
-        if _has(self.node.get("defaults"), parts):
+        if has_key(self.node.get("defaults"), parts):
             return f"${{{self.prefix}defaults.{path}}}"
         if self.written(path) and (default := setting_default(self.prefix + path)) is not None:
             return default  # another domain sets it: this one runs at the model's default
@@ -80,7 +80,8 @@ class _Refs:
         )
 
 
-def _has(block: Any, parts: list[str]) -> bool:
+def has_key(block: Any, parts: Sequence[Any]) -> bool:
+    """Whether nested mappings hold the key path `parts` (the params files' lookups)."""
     for part in parts:
         if not isinstance(block, dict) or part not in block:
             return False

@@ -15,6 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from bco.errors import BcoError, first_problem
+from bco.pipelines import TEMPLATE, has_key
 from bco.settings import DomainSettings, Params, StudyParams, SweepParams
 
 
@@ -206,25 +207,15 @@ def _origin(
         if len(loc) < len(prefix) + 3 or loc[len(prefix)] != "domains":
             return loc
         name, rest = loc[len(prefix) + 1], loc[len(prefix) + 2 :]
-        if not _has(node["domains"].get(name), rest) and _has(node.get("defaults"), rest):
+        if not has_key(node["domains"].get(name), rest) and has_key(node.get("defaults"), rest):
             return (*prefix, "defaults", *rest)
         return loc
 
     return where
 
 
-def _has(block: Any, path: tuple[Any, ...]) -> bool:
-    for part in path:
-        if not isinstance(block, dict) or part not in block:
-            return False
-        block = block[part]
-    return True
-
-
 def read_template() -> dict[str, Any]:
     """The stages of the generated pipelines (bco/pipelines.yaml, shipped with the package)."""
-    from bco.pipelines import TEMPLATE
-
     return yaml.safe_load(TEMPLATE.read_text())
 
 
