@@ -162,7 +162,31 @@ def _bad_models(f: Path) -> None:
         {**h, "input_indices": [0, 1, 2, 9]}))  # fmt: skip
 
 
+def _mcap(path: Path, states: list, episodes: list[int] | None = None) -> None:
+    from mcap.writer import Writer
+
+    with path.open("wb") as out:
+        writer = Writer(out)
+        writer.start()
+        schema = writer.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        channel = writer.register_channel("/state", message_encoding="json", schema_id=schema)
+        for i, state in enumerate(states):
+            msg = {"episode": 0 if episodes is None else episodes[i], "state": state}
+            writer.add_message(channel, log_time=i, publish_time=i, data=json.dumps(msg).encode())
+        writer.finish()
+
+
+def _bad_mcaps(f: Path) -> None:
+    _mcap(f / "ragged.mcap", [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] * 3)
+    _mcap(f / "nested.mcap", [[[0.0, 0.0], [0.0, 0.0]]] * 4)
+    _mcap(f / "one_frame.mcap", [[0.0, 0.0, 0.0, 0.0]] * 4, episodes=[0, 1, 2, 3])
+    _mcap(f / "good.mcap", [[0.0, 0.0, 0.0, 0.0]] * 6)
+    whole = (f / "good.mcap").read_bytes()
+    (f / "truncated.mcap").write_bytes(whole[: len(whole) // 2])
+
+
 def _bad_other_files(f: Path) -> None:
+    _bad_mcaps(f)
     (f / "text.safetensors").write_text("not a model")
     shutil.copy(EXPERTS / "reacher" / "expert.json", f / "reacher_expert.json")
     (f / "expert_not_json.json").write_text("{")
@@ -194,6 +218,12 @@ def _bad_other_files(f: Path) -> None:
     )
     (f / "p_boolean.yaml").write_text(params.replace("episodes: 100 ", "episodes: true ", 1))
     (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
+    (f / "p_sde.yaml").write_text(params.replace("n_critic_updates: 20", "use_sde: true", 1))
+    (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
+    (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
+    (f / "p_dt.yaml").write_text(
+        params.replace("env_id: Reacher-v5", "env_id: Reacher-v5\n    env_kwargs: {frame_skip: 0}")
+    )
     study = (REPO / "paper" / "params.yaml").read_text()
     (f / "p_sign.yaml").write_text(study.replace("reward_sign: negative", "reward_sign: up", 1))
     (f / "p_study_default.yaml").write_text(study.replace("disc_lr: 0.0003", "disc_lr: 0", 1))
@@ -347,6 +377,34 @@ CASES = [
     ),
     Case("corrupt-mcap", ("demos", "import", "{f}/a_file", "--env", "CartPole-v1", *OUT),
          "not a readable MCAP file", ("out.file",)),
+    Case("mcap-truncated", ("demos", "import", "{f}/truncated.mcap", "--env", "CartPole-v1",
+         *OUT), "truncated.mcap: not a readable MCAP file", ("out.file",)),
+    Case("mcap-ragged", ("demos", "import", "{f}/ragged.mcap", "--env", "CartPole-v1", *OUT),
+         "message 2 gives a 3-dim state, the first gave 4", ("out.file",)),
+    Case("mcap-nested", ("demos", "import", "{f}/nested.mcap", "--env", "CartPole-v1", *OUT),
+         "not a number or a flat list of numbers", ("out.file",)),
+    Case("mcap-one-frame", ("demos", "import", "{f}/one_frame.mcap", "--env", "CartPole-v1",
+         *OUT), "every one of the 4 episodes has a single state", ("out.file",)),
+    Case("env-time-step-zero", ("explore", "--env", "Reacher-v5", "--env-kwargs",
+         '{{"frame_skip": 0}}', *OUT), "Reacher-v5 with kwargs {'frame_skip': 0} cannot be built",
+         ("out.file",)),
+    Case("env-time-step-negative", ("explore", "--env", "Reacher-v5", "--env-kwargs",
+         '{{"frame_skip": -2}}', *OUT), "has a time step of -0.02 s", ("out.file",)),
+    Case("env-module-missing", ("explore", "--env", "nomodule.x:Point-v0", *OUT),
+         "cannot import 'nomodule.x'", ("out.file",)),
+    Case("out-under-proc", ("explore", "--steps", "10", "--out", "/proc/bco-x.parquet"),
+         "cannot create the output file in /proc"),
+    Case("sweep-port-range", ("sweep", "--address", "127.0.0.1:99999"),
+         "port 99999 is outside 1..65535"),
+    Case("params-use-sde", ("check-params", "{f}/p_sde.yaml"), "use_sde: true cannot be exported"),
+    Case("expert-use-sde", ("expert", "train", "cartpole", "--params", "{f}/p_sde.yaml", "--out",
+         "{o}/e"), "use_sde: true cannot be exported", ("e",)),
+    Case("params-policy-class", ("check-params", "{f}/p_cnn.yaml"),
+         "policy 'CnnPolicy' cannot be exported"),
+    Case("params-env-unbuildable", ("check-params", "{f}/p_no_env.yaml"),
+         "domains.cartpole: unknown environment 'NoSuch-v0'"),
+    Case("params-env-time-step", ("check-params", "{f}/p_dt.yaml"),
+         "domains.reacher: Reacher-v5 with kwargs {'frame_skip': 0} cannot be built"),
     Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--fields", " , ", *OUT),
          "--fields names no message field", ("out.file",)),
     Case(

@@ -112,9 +112,11 @@ def test_kill_9_mid_write_leaves_a_temporary_that_the_next_run_removes(tmp_path)
     assert killed.returncode == -signal.SIGKILL
     left = _listing(tmp_path)
     assert not out.exists() and left and all(n.startswith(".t.parquet.bco-") for n in left)
+    # The next command that writes into the folder removes them, whatever its own target.
+    args[-1] = str(tmp_path / "other.parquet")
     done = subprocess.run([sys.executable, "-m", "bco", *args], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert _listing(tmp_path) == ["t.parquet"]  # the leftovers of the killed run are gone
+    assert _listing(tmp_path) == ["other.parquet"]  # the leftovers of the killed run are gone
 
 
 def test_a_live_writers_temporary_is_left_alone(tmp_path):
@@ -123,8 +125,10 @@ def test_a_live_writers_temporary_is_left_alone(tmp_path):
     live.write_text("{}")
     dead = tmp_path / ".x.json.bco-999999999-abc.tmp"  # beyond any pid this machine gives
     dead.write_text("{}")
+    users = tmp_path / ".x.json.bco-notes.tmp"  # not of the tool's naming: never touched
+    users.write_text("mine")
     io.write_json(target, {"a": 1})
-    assert live.exists() and not dead.exists() and target.exists()
+    assert live.exists() and not dead.exists() and target.exists() and users.exists()
 
 
 MODES = [(0o022, 0o644, 0o755), (0o077, 0o600, 0o700)]

@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import json
 
+import jsonschema
 import numpy as np
 from mcap.reader import make_reader
 
 from bco import io
+from bco.stages.infer import infer_demo_actions
+from bco.stages.inverse_model import fit_inverse_model
+
+from .conftest import FAST_TRAIN, LINEAR
 
 
 def _summary(path):
@@ -48,15 +53,19 @@ def test_episodes_split_by_time_gaps_without_an_episode_field(cli, cartpole_run,
     mcap = tmp_path / "exploration.mcap"
     assert cli("export", str(cartpole_run.exploration), "--out", str(mcap)).code == 0
     counts, _, _ = _summary(mcap)
-    n = len(io.read_transitions(cartpole_run.exploration))
-    assert counts == {"/state": n, "/action": n, "/reward": n}
+    original = io.read_transitions(cartpole_run.exploration)
+    n, episodes = len(original), original.n_episodes
+    # Every transition's state, and each episode's final state (which has no action).
+    assert counts == {"/state": n + episodes, "/action": n, "/reward": n}
     r = cli("demos", "import", str(mcap), "--env", "CartPole-v1", "--episode-field", "",
             "--split-gap", "0.03", "--out", str(tmp_path / "d.parquet"))  # fmt: skip
     assert r.code == 0, r.err
-    original = io.read_transitions(cartpole_run.exploration)
     imported = io.read_demos(tmp_path / "d.parquet")
-    assert imported.n_episodes == len(np.unique(original.episode_index))
-    np.testing.assert_array_equal(imported.obs, original.obs)
+    assert imported.n_episodes == episodes
+    for e in range(episodes):
+        rows = original.episode_index == e
+        states = np.concatenate([original.obs[rows], original.next_obs[rows][-1:]])
+        np.testing.assert_array_equal(imported.obs[imported.episode_index == e], states)
 
 
 def test_evaluation_episodes_as_mcap(cli, cartpole_run, tmp_path):
@@ -75,7 +84,8 @@ def test_evaluation_episodes_as_mcap(cli, cartpole_run, tmp_path):
     assert set(schemas.values()) == {"jsonschema"}
     dt_ns = 0.02 * 1e9  # CartPole's tau
     times = [t for t, _ in messages["/state"][:5]]
-    assert times == [round(i * dt_ns) for i in range(5)]
+    start = times[0]
+    assert times == [start + round(i * dt_ns) for i in range(5)]
     assert messages["/reward"][0][1] == {"episode": 0, "frame": 0, "reward": 1.0}
 
 
@@ -96,3 +106,65 @@ def test_bad_imports_are_one_line_errors(cli, cartpole_run, tmp_path):
     r = cli("demos", "import", str(cartpole_run.demos), "--env", "CartPole-v1", "--out", str(out))
     assert r.code == 2 and "not a readable MCAP file" in r.err
     assert not out.exists() and "Traceback" not in r.err
+
+
+def _records(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    return header, summary, metadata
+
+
+def test_messages_validate_against_their_schemas_and_an_empty_one_fails(
+    cli, cartpole_run, tmp_path
+):
+    mcap = tmp_path / "exploration.mcap"
+    assert cli("export", str(cartpole_run.exploration), "--out", str(mcap)).code == 0
+    _, summary, _ = _records(mcap)
+    schemas = {
+        c.topic: json.loads(summary.schemas[c.schema_id].data) for c in summary.channels.values()
+    }
+    _, _, messages = _summary(mcap)
+    for topic, logged in messages.items():
+        validator = jsonschema.Draft202012Validator(schemas[topic])
+        for _, message in logged[:50]:
+            validator.validate(message)
+        assert not validator.is_valid({}), topic
+        assert not validator.is_valid({**logged[0][1], "frame": "x"}), topic
+
+
+def test_a_log_starts_on_a_real_clock_and_names_no_path_of_this_machine(
+    cli, cartpole_run, tmp_path, monkeypatch
+):
+    mcap = tmp_path / "demos.mcap"
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1767225600")  # 2026-01-01, for reproducible bytes
+    assert cli("export", str(cartpole_run.demos), "--out", str(mcap)).code == 0
+    header, summary, metadata = _records(mcap)
+    assert header.profile == "bco"
+    _, _, messages = _summary(mcap)
+    assert messages["/state"][0][0] == 1767225600 * 10**9
+    assert metadata["bco"]["recording_start_ns"] == str(1767225600 * 10**9)
+    texts = [json.dumps(metadata)] + [json.dumps(c.metadata) for c in summary.channels.values()]
+    for text in texts:
+        assert str(tmp_path) not in text and str(cartpole_run.demos.parent) not in text
+    assert metadata["bco"]["source"] == "demos.parquet"
+    assert metadata["bco"]["source_sha256"] == io.file_sha256(cartpole_run.demos)
+    again = tmp_path / "again.mcap"
+    assert cli("export", str(cartpole_run.demos), "--out", str(again)).code == 0
+    assert again.read_bytes() == mcap.read_bytes()
+
+
+def test_an_audit_export_carries_the_inverse_models_confidence(cli, cartpole_run, tmp_path):
+    exploration = io.read_transitions(cartpole_run.exploration)
+    idm, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    audit = infer_demo_actions(io.read_demos(cartpole_run.demos), idm, model_sha256="x")
+    inferred, mcap = tmp_path / "inferred.parquet", tmp_path / "audit.mcap"
+    io.write_inferred(inferred, audit)
+    assert cli("export", str(inferred), "--out", str(mcap)).code == 0
+    _, _, messages = _summary(mcap)
+    actions = [m for _, m in messages["/action"]]
+    assert len(actions) == len(audit.actions)
+    np.testing.assert_allclose([a["confidence"] for a in actions], audit.confidence, rtol=1e-6)
+    np.testing.assert_allclose([a["probs"] for a in actions], audit.probs, rtol=1e-6)

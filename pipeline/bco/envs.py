@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import sys
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -53,15 +55,34 @@ class EnvSpec:
     kwargs: dict[str, Any] = field(default_factory=dict)
 
     def make(self, render_mode: str | None = None) -> gym.Env:
+        """Build the environment. A `module:EnvId` id imports `module` first (it registers
+        EnvId), from the current folder as well as the installed packages, so that a project's
+        own environment package works from the project folder as it is typed."""
+        if ":" in self.env_id:
+            _importable_from_here()
         try:
-            return gym.make(self.env_id, render_mode=render_mode, **self.kwargs)
+            # render_mode only when asked for: an env of one's own need not take the argument
+            rendering = {} if render_mode is None else {"render_mode": render_mode}
+            return gym.make(self.env_id, **rendering, **self.kwargs)
+        except ImportError as exc:
+            module = self.env_id.split(":", 1)[0]
+            raise BcoError(
+                f"environment {self.env_id!r}: cannot import {module!r} ({exc.msg.split('.')[0]}); "
+                f"run from the folder that holds it, or pip install the package"
+            ) from None
         except gym.error.Error as exc:
             raise BcoError(
-                f"unknown environment {self.env_id!r} ({exc}); "
-                "pass a registered gymnasium id such as CartPole-v1 or MountainCar-v0"
+                f"unknown environment {self.env_id!r} ({exc}); pass a registered gymnasium id "
+                "such as CartPole-v1, or module:EnvId for an environment your own module "
+                "registers (myenvs.point:Point-v0)"
             ) from None
         except TypeError as exc:
             raise BcoError(f"bad env kwargs for {self.env_id}: {exc}") from None
+        except Exception as exc:  # the env's own constructor failed: its kwargs are at fault
+            raise BcoError(
+                f"{self.env_id} with kwargs {self.kwargs} cannot be built: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
 
     def describe(self) -> EnvInfo:
         """The environment's spaces and time step, after one reset and one step: kwargs that
@@ -110,13 +131,19 @@ class EnvInfo:
             )
         else:
             raise BcoError(f"{spec.env_id}: only Discrete or flat Box action spaces are supported")
+        dt = _time_step(env)
+        if not (math.isfinite(dt) and dt > 0):
+            raise BcoError(
+                f"{spec.env_id} with kwargs {spec.kwargs} has a time step of {dt} s; "
+                "kwargs such as frame_skip must keep it positive"
+            )
         return cls(
             env_id=spec.env_id,
             env_kwargs=dict(spec.kwargs),
             obs_dim=int(obs_space.shape[0]),
             action_space=action_space,
             max_episode_steps=env.spec.max_episode_steps if env.spec else None,
-            dt=_time_step(env),
+            dt=dt,
         )
 
     @property
@@ -138,6 +165,14 @@ class EnvInfo:
             max_episode_steps=d.get("max_episode_steps"),
             dt=float(d.get("dt", 1.0)),
         )
+
+
+def _importable_from_here() -> None:
+    """Put the current folder on the import path, where `python -m` would have it: a console
+    script such as `bco` (and so every dvc stage) starts without it."""
+    here = os.getcwd()
+    if here not in sys.path and "" not in sys.path:
+        sys.path.insert(0, here)
 
 
 def _time_step(env: gym.Env) -> float:

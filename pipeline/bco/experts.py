@@ -18,8 +18,9 @@ from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLE_EXPERT, Architecture, Model
 from bco.rollout import run_episodes
-from bco.settings import ZOO_KEYS, ExpertSettings
+from bco.settings import ExpertSettings
 from bco.types import LogFn
+from bco.zoo import ZOO_KEYS
 
 # The export check feeds the policy observations sampled from the space, kept within +-this:
 # unbounded spaces would otherwise sample values no policy ever sees.
@@ -161,8 +162,6 @@ def _policy_kwargs(value: Any) -> dict[str, Any]:
     """rl-zoo3 writes policy_kwargs as a Python expression; accept a mapping instead."""
     from torch import nn
 
-    if not isinstance(value, dict):
-        raise BcoError("expert policy_kwargs must be a mapping in params.yaml")
     out = dict(value)
     if "activation_fn" in out:
         out["activation_fn"] = {"relu": nn.ReLU, "tanh": nn.Tanh}[out["activation_fn"]]

@@ -33,8 +33,20 @@ INVERSE_MODEL_FINAL = "inverse_model_final.safetensors"
 
 
 def domain_slug(env_id: str) -> str:
-    """Folder name for an environment's artifacts: 'CartPole-v1' -> 'cartpole'."""
-    return re.sub(r"-v\d+$", "", env_id.split("/")[-1]).lower()
+    """Folder name for an environment's artifacts, safe on every OS: 'CartPole-v1' -> 'cartpole',
+    'ALE/Pong-v5' -> 'pong', 'myenvs.point:Point-v0' -> 'point'."""
+    name = re.sub(r"-v\d+$", "", re.split(r"[/:]", env_id)[-1]).lower()
+    name = re.sub(r"[^a-z0-9_.-]+", "_", name).strip("._") or "env"
+    return f"{name}_env" if name.split(".")[0] in _RESERVED_ON_WINDOWS else name
+
+
+_RESERVED_ON_WINDOWS = {
+    "con",
+    "prn",
+    "aux",
+    "nul",
+    *(f"{d}{i}" for d in ("com", "lpt") for i in range(10)),
+}
 
 
 def domain_folder(env_id: str, data: Path = DATA) -> Path:

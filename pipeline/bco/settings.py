@@ -22,6 +22,7 @@ from pydantic import (
     model_validator,
 )
 
+from bco import zoo
 from bco.envs import EnvSpec
 from bco.errors import BcoError
 from bco.seeds import EVALUATION_SEED
@@ -243,25 +244,7 @@ class ExpertSettings(Section):
     @field_validator("hyperparams")
     @classmethod
     def _trpo_settings(cls, value: dict[str, Any]) -> dict[str, Any]:
-        if "n_timesteps" not in value:
-            raise ValueError("an rl-zoo3 block needs n_timesteps")
-        unknown = sorted(set(value) - _trpo_keys())
-        if unknown:
-            raise ValueError(f"not TRPO settings: {unknown}")
-        return value
-
-
-ZOO_KEYS = {"n_timesteps", "n_envs", "normalize", "policy", "policy_kwargs"}
-"""Keys of an rl-zoo3 block that are not constructor arguments of the algorithm."""
-
-
-def _trpo_keys() -> set[str]:
-    """rl-zoo3's own keys and TRPO's constructor arguments (sb3-contrib, imported lazily)."""
-    import inspect
-
-    from sb3_contrib import TRPO
-
-    return set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"} | ZOO_KEYS
+        return zoo.check_block(value)
 
 
 class AdversarialSettings(Section):

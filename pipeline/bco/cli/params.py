@@ -40,6 +40,11 @@ def check_params(
 
     outputs = io.Outputs(*([] if stamp is None else [stamp]))
     checked = config.check_params(params)
+    for name, domain in checked.domains.items():
+        try:
+            domain.env_spec().describe()  # once per domain: an env that cannot be built stops here
+        except BcoError as exc:
+            raise BcoError(f"{params}: domains.{name}: {exc}") from None
     studied = ""
     if study is not None:
         domains = config.check_study(study, checked).adversarial.domains
@@ -47,7 +52,10 @@ def check_params(
     with outputs.staged() as tmps:
         for tmp in tmps:
             io.write_text(tmp, STAMP)
-    info(f"{params}: {len(checked.domains)} domains, every key known and in range{studied}")
+    info(
+        f"{params}: {len(checked.domains)} domains, every key known and in range, "
+        f"every environment built{studied}"
+    )
     wrote(*outputs.paths)
 
 

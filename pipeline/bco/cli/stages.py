@@ -254,7 +254,7 @@ def evaluate(
             from bco.io.mcap import episodes_stream, write_mcap
 
             stream = episodes_stream(model.env, table.episodes)
-            write_mcap(tmps[2], stream, f"bco evaluate {policy}")
+            write_mcap(tmps[2], stream, policy, "bco evaluate")
     info(
         f"mean return {result.mean_return:.2f} +/- {result.stderr_return:.2f} over "
         f"{episodes} episodes; normalized score {result.normalized_score:.3f}"

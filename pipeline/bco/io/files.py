@@ -7,7 +7,6 @@ write succeeded, so a failed stage leaves no partial artifact behind.
 from __future__ import annotations
 
 import contextlib
-import glob
 import hashlib
 import json
 import os
@@ -20,8 +19,8 @@ from typing import Any
 from bco.errors import BcoError
 
 # Temporary files and folders are named .<target>.bco-<pid>-<random>.tmp beside their target, so
-# that a later write to the same target can tell its own leftovers (a process killed mid-write)
-# from another live writer's: a leftover whose process is gone is removed.
+# that a later write into the same folder can tell leftovers (a process killed mid-write) from a
+# live writer's: a leftover whose process is gone is removed.
 _TMP_MARK = ".bco-"
 _TMP_SUFFIX = ".tmp"
 
@@ -51,12 +50,13 @@ def _alive(pid: int) -> bool:
 
 
 def remove_stale_temporaries(path: Path) -> list[Path]:
-    """Remove leftovers of earlier, killed writes to `path`; returns what was removed."""
+    """Remove leftovers of earlier, killed writes into `path`'s folder (to any target there);
+    returns what was removed."""
     removed = []
     if not path.parent.is_dir():
         return removed
-    for candidate in path.parent.glob(f".{glob.escape(path.name)}{_TMP_MARK}*{_TMP_SUFFIX}"):
-        pid_text = candidate.name[len(path.name) + 1 + len(_TMP_MARK) :].split("-", 1)[0]
+    for candidate in path.parent.glob(f".*{_TMP_MARK}*{_TMP_SUFFIX}"):
+        pid_text = candidate.name[: -len(_TMP_SUFFIX)].rsplit(_TMP_MARK, 1)[1].split("-", 1)[0]
         if not pid_text.isdigit() or _alive(int(pid_text)):
             continue
         if candidate.is_dir() and not candidate.is_symlink():
@@ -86,8 +86,21 @@ def check_output(path: Path | str, *, folder: bool = False) -> Path:
                 raise BcoError(f"{path}: cannot create the output {what}: {parent} is a file")
             if not os.access(parent, os.W_OK | os.X_OK):
                 raise BcoError(f"{path}: cannot create the output {what}: {parent} is not writable")
+            _probe(path, parent, what)
             break
     return path
+
+
+def _probe(path: Path, parent: Path, what: str) -> None:
+    """Create and remove a temporary in `parent`: permissions alone do not tell (root may write
+    everywhere, yet not into /proc or a read-only mount)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=parent)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise BcoError(f"{path}: cannot create the output {what} in {parent} ({reason})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def _make_parent(path: Path) -> None:

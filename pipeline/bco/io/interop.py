@@ -173,7 +173,7 @@ def export(source: Path, to: str, out: Path | None, dataset_id: str | None) -> t
 
         stream = stream_of(source)
         out = check_output(out or source.with_suffix(".mcap"))
-        write_mcap(out, stream, str(source))
+        write_mcap(out, stream, source, "bco export")
         return out, f"{len(stream.states)} states of {stream.env.env_id} (dt {stream.env.dt} s)"
     env, trajectories = trajectories_of(source)
     if to == "imitation":

@@ -1,15 +1,18 @@
 """MCAP in and out: the log format robotics people already record in, and Foxglove opens.
 
 Out: one topic per stream (/state, /action, /reward), JSON messages described by jsonschema
-schemas, log times in nanoseconds from the environment's time step, episodes back to back on one
-clock. In: state-only demonstrations from any JSON-encoded topic, the state built from named
-fields and split into episodes by an episode field or by gaps in time. It writes atomically.
+schemas, log times on a real clock (the recording start plus the environment's time step per
+frame, episodes back to back), and no path of the writer's machine in any metadata. In:
+state-only demonstrations from any JSON-encoded topic, the state built from named fields and
+split into episodes by an episode field or by gaps in time. It writes atomically.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import struct
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,11 +24,15 @@ from bco import __version__
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.io import tables
-from bco.io.files import atomic_path, require_file
+from bco.io.files import atomic_path, file_sha256, require_file
 from bco.io.tables import check_finite
 from bco.types import Demos, Episode
 
 STATE_TOPIC, ACTION_TOPIC, REWARD_TOPIC = "/state", "/action", "/reward"
+PROFILE = "bco"
+# The reproducible-builds convention: a fixed recording start (seconds since the epoch) makes an
+# export byte-for-byte reproducible; without it the recording starts when the file is written.
+START_VARIABLE = "SOURCE_DATE_EPOCH"
 
 
 @dataclass
@@ -39,6 +46,7 @@ class Stream:
     actions: np.ndarray | None = None  # (n,) or (n, act_dim); None for state-only demos
     rewards: np.ndarray | None = None
     acted: np.ndarray | None = None  # rows that have an action and reward (None: all)
+    uncertainty: dict[str, np.ndarray] | None = None  # an audit's per-action confidence or std
 
 
 def stream_of(path: Path | str) -> Stream:
@@ -46,13 +54,24 @@ def stream_of(path: Path | str) -> Stream:
     schema = tables.schema_of(path)
     if schema == tables.EXPLORATION:
         t = tables.read_transitions(path)
-        return Stream(t.env, t.episode_index, t.frame_index, t.obs, t.actions, t.rewards)
+        return _with_final_states(
+            t.env, t.episode_index, t.frame_index, t.obs, t.next_obs, t.actions, t.rewards
+        )
     if schema == tables.DEMOS:
         d = tables.read_demos(path)
         return Stream(d.env, d.episode_index, d.frame_index, d.obs)
     if schema == tables.INFERRED:
         x = tables.read_inferred(path)
-        return Stream(x.env, x.episode_index, x.frame_index, x.obs, x.actions)
+        stream = _with_final_states(
+            x.env, x.episode_index, x.frame_index, x.obs, x.next_obs, x.actions
+        )
+        uncertainty = {"confidence": x.confidence}
+        if x.probs is not None:
+            uncertainty["probs"] = x.probs
+        if x.std is not None:
+            uncertainty["std"] = x.std
+        stream.uncertainty = {k: _on_acted_rows(v, stream.acted) for k, v in uncertainty.items()}
+        return stream
     raise BcoError(f"{path}: a {schema} file has no states to export; use transitions or demos")
 
 
@@ -70,6 +89,40 @@ def episodes_stream(env: EnvInfo, episodes: Sequence[Episode]) -> Stream:
     return Stream(env, ep, frame, states, actions, rewards, acted)
 
 
+def _with_final_states(
+    env: EnvInfo,
+    episode_index: np.ndarray,
+    frame_index: np.ndarray,
+    obs: np.ndarray,
+    next_obs: np.ndarray,
+    actions: np.ndarray,
+    rewards: np.ndarray | None = None,
+) -> Stream:
+    """Transitions (s, a, s') as states: each episode's rows, then its final state s' (one
+    frame later, with no action), as demos and evaluations log them."""
+    last = np.concatenate([episode_index[1:] != episode_index[:-1], [True]])
+    at = np.flatnonzero(last) + 1  # insert after each episode's last row
+    acted = np.insert(np.ones(len(obs), bool), at, False)
+    return Stream(
+        env,
+        np.insert(episode_index, at, episode_index[last]),
+        np.insert(frame_index, at, frame_index[last] + 1),
+        np.insert(obs, at, next_obs[last], axis=0),
+        _on_acted_rows(actions, acted),
+        None if rewards is None else _on_acted_rows(rewards, acted),
+        acted,
+    )
+
+
+def _on_acted_rows(values: np.ndarray, acted: np.ndarray | None) -> np.ndarray:
+    """Per-transition values spread over a stream's rows (zeros where no action was taken)."""
+    if acted is None:
+        return values
+    out = np.zeros((len(acted), *values.shape[1:]), dtype=values.dtype)
+    out[acted] = values
+    return out
+
+
 def _schema(title: str, value: dict[str, Any]) -> bytes:
     return json.dumps(
         {
@@ -80,12 +133,29 @@ def _schema(title: str, value: dict[str, Any]) -> bytes:
                 "frame": {"type": "integer"},
                 **value,
             },
+            "required": ["episode", "frame", *value],
         }
     ).encode()
 
 
-def write_mcap(path: Path | str, stream: Stream, source: str) -> None:
-    """Log a stream as MCAP; log time = (frames of earlier episodes + frame) x dt, in ns."""
+def recording_start() -> int:
+    """The recording start, in nanoseconds since the epoch: $SOURCE_DATE_EPOCH, else now."""
+    fixed = os.environ.get(START_VARIABLE)
+    if fixed is None:
+        return time.time_ns()
+    try:
+        return int(fixed) * 1_000_000_000
+    except ValueError:
+        raise BcoError(f"{START_VARIABLE}={fixed!r}: expected whole seconds since 1970") from None
+
+
+def _source(source: Path) -> dict[str, str]:
+    """The file a log was made from, by name and content hash: never its path on this machine."""
+    return {"source": source.name, "source_sha256": file_sha256(source)}
+
+
+def write_mcap(path: Path | str, stream: Stream, source: Path, writer_name: str) -> None:
+    """Log a stream as MCAP; log time = start + (frames of earlier episodes + frame) x dt."""
     from mcap.writer import Writer
 
     env = stream.env
@@ -93,13 +163,19 @@ def write_mcap(path: Path | str, stream: Stream, source: str) -> None:
     schemas = {STATE_TOPIC: ("bco.State", {"state": vector})}
     if stream.actions is not None:
         kind = {"type": "integer"} if env.action_space.is_discrete else vector
-        schemas[ACTION_TOPIC] = ("bco.Action", {"action": kind})
+        uncertainty = {
+            name: vector if values.ndim > 1 else {"type": "number"}
+            for name, values in (stream.uncertainty or {}).items()
+        }
+        schemas[ACTION_TOPIC] = ("bco.Action", {"action": kind, **uncertainty})
     if stream.rewards is not None:
         schemas[REWARD_TOPIC] = ("bco.Reward", {"reward": {"type": "number"}})
-    times = _log_times(stream.episode_index, stream.frame_index, env.dt)
+    start = recording_start()
+    times = start + _log_times(stream.episode_index, stream.frame_index, env.dt)
+    origin = {**_source(source), "writer": writer_name}
     with atomic_path(path) as tmp, tmp.open("wb") as f:
         writer = Writer(f)
-        writer.start(profile="", library=f"bco {__version__}")
+        writer.start(profile=PROFILE, library=f"bco {__version__}")
         channels = {}
         for topic, (name, props) in schemas.items():
             schema_id = writer.register_schema(
@@ -109,15 +185,21 @@ def write_mcap(path: Path | str, stream: Stream, source: str) -> None:
                 topic=topic,
                 message_encoding="json",
                 schema_id=schema_id,
-                metadata={"env_id": env.env_id, "dt": str(env.dt), "source": source},
+                metadata={"env_id": env.env_id, "dt": str(env.dt), **origin},
             )
-        writer.add_metadata("bco", {"env": json.dumps(env.to_dict()), "source": source})
+        writer.add_metadata(
+            "bco",
+            {"env": json.dumps(env.to_dict()), "recording_start_ns": str(start), **origin},
+        )
         for i, t in enumerate(times):
             head = {"episode": int(stream.episode_index[i]), "frame": int(stream.frame_index[i])}
             messages = {STATE_TOPIC: {**head, "state": stream.states[i].tolist()}}
             acted = stream.acted is None or bool(stream.acted[i])  # not an episode's final state
             if acted and stream.actions is not None:
-                messages[ACTION_TOPIC] = {**head, "action": np.asarray(stream.actions[i]).tolist()}
+                action = {"action": np.asarray(stream.actions[i]).tolist()}
+                for name, values in (stream.uncertainty or {}).items():
+                    action[name] = np.asarray(values[i], dtype=np.float64).tolist()
+                messages[ACTION_TOPIC] = {**head, **action}
             if acted and stream.rewards is not None:
                 messages[REWARD_TOPIC] = {**head, "reward": float(stream.rewards[i])}
             for topic, msg in messages.items():
@@ -156,32 +238,8 @@ def read_demos_mcap(
     nested objects allowed). Episodes come from `episode_field`, or, if that is None, start
     wherever consecutive log times are more than `split_gap` seconds apart.
     """
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-
     path = require_file(path, "MCAP")
-    states, episodes, times = [], [], []
-    try:
-        with path.open("rb") as f:
-            reader = make_reader(f)
-            for _schema_record, channel, message in reader.iter_messages(topics=[topic]):
-                if channel.message_encoding != "json":
-                    raise BcoError(
-                        f"{path}: topic {topic} is {channel.message_encoding}-encoded; "
-                        "only JSON messages can be imported"
-                    )
-                msg = json.loads(message.data)
-                states.append(_state_of(msg, fields, path))
-                if episode_field is not None:
-                    if episode_field not in msg:
-                        raise BcoError(
-                            f"{path}: a {topic} message has no field {episode_field!r}; "
-                            "pass --episode-field or --split-gap"
-                        )
-                    episodes.append(int(msg[episode_field]))
-                times.append(int(message.log_time))
-    except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
-        raise BcoError(f"{path}: not a readable MCAP file ({exc or type(exc).__name__})") from None
+    states, episodes, times = _read_messages(path, topic, fields, episode_field)
     if not states:
         raise BcoError(f"{path}: no messages on topic {topic!r}")
     obs = np.asarray(states, dtype=np.float32)
@@ -206,6 +264,11 @@ def read_demos_mcap(
         rows = np.flatnonzero(ep == e)
         frame[rows] = np.arange(len(rows))
     last = np.concatenate([ep[1:] != ep[:-1], [True]])
+    if not (frame > 0).any():
+        raise BcoError(
+            f"{path}: every one of the {len(ep)} episodes has a single state, so there is no "
+            "transition to imitate; check --episode-field, or a larger --split-gap"
+        )
     return Demos(
         env=env,
         episode_index=ep,
@@ -213,8 +276,50 @@ def read_demos_mcap(
         obs=obs,
         terminated=np.zeros(len(ep), dtype=bool),
         truncated=last,  # where the recording ends, not a terminal state
-        meta={"source": str(path), "topic": topic, "fields": list(fields)},
+        meta={**_source(path), "topic": topic, "fields": list(fields)},
     )
+
+
+def _read_messages(
+    path: Path, topic: str, fields: Sequence[str], episode_field: str | None
+) -> tuple[list[list[float]], list[int], list[int]]:
+    """Each message's state, episode number (if `episode_field`) and log time, in file order."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    states: list[list[float]] = []
+    episodes: list[int] = []
+    times: list[int] = []
+    try:
+        with path.open("rb") as f:
+            reader = make_reader(f)
+            for _schema_record, channel, message in reader.iter_messages(topics=[topic]):
+                if channel.message_encoding != "json":
+                    raise BcoError(
+                        f"{path}: topic {topic} is {channel.message_encoding}-encoded; "
+                        "only JSON messages can be imported"
+                    )
+                msg = json.loads(message.data)
+                if not isinstance(msg, dict):
+                    raise BcoError(f"{path}: a {topic} message is not a JSON object")
+                states.append(_state_of(msg, fields, path))
+                if len(states[-1]) != len(states[0]):
+                    raise BcoError(
+                        f"{path}: {topic} message {len(states)} gives a {len(states[-1])}-dim "
+                        f"state, the first gave {len(states[0])}: every state needs one length"
+                    )
+                if episode_field is not None:
+                    if episode_field not in msg:
+                        raise BcoError(
+                            f"{path}: a {topic} message has no field {episode_field!r}; "
+                            "pass --episode-field or --split-gap"
+                        )
+                    episodes.append(int(msg[episode_field]))
+                times.append(int(message.log_time))
+    except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
+        reason = str(exc) or f"{type(exc).__name__}: truncated or corrupt"
+        raise BcoError(f"{path}: not a readable MCAP file ({reason})") from None
+    return states, episodes, times
 
 
 def _state_of(msg: dict[str, Any], fields: Sequence[str], path: Path) -> list[float]:
@@ -225,10 +330,11 @@ def _state_of(msg: dict[str, Any], fields: Sequence[str], path: Path) -> list[fl
             if not isinstance(value, dict) or part not in value:
                 raise BcoError(f"{path}: a message has no field {name!r} (fields: {sorted(msg)})")
             value = value[part]
-        if isinstance(value, list):
-            out.extend(float(v) for v in value)
-        elif isinstance(value, int | float):
-            out.append(float(value))
-        else:
-            raise BcoError(f"{path}: field {name!r} is not a number or a list of numbers")
+        values = value if isinstance(value, list) else [value]
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+            raise BcoError(
+                f"{path}: field {name!r} is not a number or a flat list of numbers "
+                "(for a nested field, name its parts: --fields arm.joints,arm.target)"
+            )
+        out.extend(float(v) for v in values)
     return out

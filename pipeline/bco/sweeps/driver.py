@@ -80,6 +80,8 @@ def check_address(address: str) -> None:
     host, _, port = address.removeprefix("ray://").rpartition(":")
     if not host or not port.isdigit():
         raise BcoError(f"--address {address}: expected HOST:PORT, ray://HOST:PORT or auto")
+    if not 0 < int(port) < 65536:
+        raise BcoError(f"--address {address}: port {port} is outside 1..65535")
     try:
         socket.create_connection((host, int(port)), timeout=5).close()
     except OSError as exc:
