@@ -3,13 +3,14 @@
 #   make test    run the test suite
 #   make study   also the paper's study (dvc repro -P: GAIL, GAIfO, FEM, the report)
 #   make sweep   the study's seed sweeps on Ray (bco sweep)
+#   make docs    build the docs site into site/ (mkdocs build --strict)
 #   make lock    re-resolve requirements.lock from pyproject.toml (newest versions it allows)
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.bco-installed
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: setup repro study sweep test lint bench lock
+.PHONY: setup repro study sweep test lint docs bench lock
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml requirements.lock requirements-torch.txt scripts/setup.sh
@@ -30,6 +31,9 @@ sweep: $(STAMP)
 
 test: $(STAMP)
 	python -m pytest -n auto
+
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 mkdocs build --strict --quiet
 
 lint: $(STAMP)
 	ruff check pipeline tests scripts

@@ -195,7 +195,6 @@ def _bad_other_files(f: Path) -> None:
     (f / "expert_equal.json").write_text('{"expert_return": 5, "random_return": 5}')
     (f / "a_folder").mkdir()
     (f / "a_file").write_text("x")
-    (f / "readme_no_markers.md").write_text("no markers\n")
     params = (REPO / "params.yaml").read_text()
     (f / "p_unknown.yaml").write_text(
         params.replace("      steps: 1000 ", "      steps: 1000\n      stride: 3 ")
@@ -639,20 +638,6 @@ CASES = [
         (*IMPROVE[:-4], "--out", "{f}/a_file", "--metrics-out", "{o}/m.json"),
         "is a file; give a folder",
         ("m.json",),
-    ),
-    Case(
-        "readme-without-markers",
-        (
-            "report",
-            "--data",
-            str(REPO / "data"),
-            "--readme",
-            "{f}/readme_no_markers.md",
-            "--out-dir",
-            "{o}/rep",
-        ),
-        "add the lines",
-        ("rep",),
     ),
     Case("report-no-metrics", ("report", "--data", "{o}/nothing"), "no metrics found"),
     # ---- params files

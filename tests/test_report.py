@@ -118,21 +118,6 @@ def test_report_writes_tables_figures_and_plot_data(cli, metrics_tree):
     assert len([row for row in by_x if row["method"] == "gail"]) == 4
 
 
-def test_report_fills_the_readme_between_markers(cli, metrics_tree):
-    readme = metrics_tree / "README.md"
-    readme.write_text("intro\n<!-- bco report: start -->\nold\n<!-- bco report: end -->\nrest\n")
-    data = str(metrics_tree / "data")
-    r = cli("report", "--data", data, "--params", str(metrics_tree / "params.yaml"),
-            "--readme", str(readme))  # fmt: skip
-    assert r.code == 0, r.err
-    text = readme.read_text()
-    assert text.startswith("intro\n") and text.endswith("<!-- bco report: end -->\nrest\n")
-    assert "old" not in text and "| MountainCar-v0 | -100.00 | -200.00 | BCO(0) |" in text
-    readme.write_text("no markers\n")
-    r = cli("report", "--data", data, "--readme", str(readme))
-    assert r.code == 2 and "add the lines" in r.err and readme.read_text() == "no markers\n"
-
-
 def test_compare_says_whether_a_run_lies_within_its_seeds(cli, metrics_tree, tmp_path):
     """BCO(0)'s run (0.8) lies within the sweep's seeds at 10 demos (0.8, 0.8, 0.9); moved to
     0.5 it lies below them all, and --strict turns that into exit status 1. GAIL has no sweep

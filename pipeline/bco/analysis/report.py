@@ -8,7 +8,6 @@ from typing import Any
 
 from bco import methods
 from bco.analysis.sweeps import aggregate_sweep
-from bco.errors import BcoError
 from bco.methods import EVALUATED
 from bco.types import DomainMetrics
 
@@ -194,8 +193,8 @@ def results_markdown(results: dict[str, DomainResults]) -> str:
         "data/<domain>/metrics), ± the standard error over its evaluation episodes; its "
         "interaction counts are in the last columns (evaluation: learning-curve points and "
         "BCO(alpha)'s judging episodes, counted apart from the post-demonstration ones). One "
-        "run moves with the CPU's float rounding (README: Results on another machine); the "
-        "aggregates are the results.\n"
+        "run moves with the CPU's float rounding (docs/results.md: Results on another "
+        "machine); the aggregates are the results.\n"
     )
     return "\n".join(out)
 
@@ -396,18 +395,6 @@ def total_interactions(run: dict[str, Any]) -> int:
         int(run[k])
         for k in ("pre_demo_interactions", "post_demo_interactions", "evaluation_interactions")
     )
-
-
-README_START = "<!-- bco report: start -->"
-README_END = "<!-- bco report: end -->"
-
-
-def with_report(body: str, text: str, name: str = "the file") -> str:
-    """A markdown document with `text` put between its report markers (e.g. the README)."""
-    first, last = body.find(README_START), body.find(README_END)
-    if first < 0 or last < first:
-        raise BcoError(f"{name}: add the lines {README_START} and {README_END} where the tables go")
-    return body[: first + len(README_START)] + "\n" + text.strip() + "\n" + body[last:]
 
 
 def report_markdown(results: dict[str, DomainResults], table1: str) -> str:

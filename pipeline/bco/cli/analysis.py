@@ -123,9 +123,6 @@ def report(
     out_dir: Path | None = typer.Option(
         None, help="Write results.md, figures/*.png and plots/*.json here (e.g. reports)."
     ),
-    readme: Path | None = typer.Option(
-        None, help="Also put the tables between the report markers of this markdown file."
-    ),
 ) -> None:
     """Results from the metrics: every method's score and interactions, the paper's claims,
     seed sweeps and Table 1 as markdown; with --out-dir also the figures and DVC plot data."""
@@ -140,10 +137,6 @@ def report(
         raise BcoError(f"{data}: no metrics found (run `dvc repro` first)")
     text = rep.report_markdown(results, table1)
     files: dict[Path, Any] = {}
-    if readme is not None:
-        files[readme] = rep.with_report(
-            io.read_text(readme, "markdown", rewritten=True), text, str(readme)
-        )
     if out_dir is not None:
         from bco.analysis.plots import report_files
 
