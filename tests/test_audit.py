@@ -44,8 +44,9 @@ def test_audit_reports_confidence_episodes_and_accuracy(cli, cartpole_run, tmp_p
     assert "accuracy" in r.out and "least confident" in r.out
 
     r = cli("audit", str(folder / "sub/inferred.parquet"), "--without-true-actions",
-            "--out", str(tmp_path / "b.json"))  # fmt: skip
+            "--out", str(tmp_path / "b.json"), "--no-plot")  # fmt: skip
     assert r.code == 0 and "score" not in json.loads((tmp_path / "b.json").read_text())
+    assert not (tmp_path / "b.png").exists()  # --no-plot: the JSON report only
 
 
 def test_audit_refuses_a_file_that_is_not_an_audit_file(cli, cartpole_run, tmp_path):

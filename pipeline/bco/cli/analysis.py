@@ -84,6 +84,7 @@ def audit(
         None, help="JSON report [default: audits/<path of the file>.json]"
     ),
     plot: Path | None = typer.Option(None, help="PNG figure [default: beside the JSON report]"),
+    no_plot: bool = typer.Option(False, "--no-plot", help="Write the JSON report only."),
 ) -> None:
     """Audit inferred demo actions: confidence, least confident transitions, per-episode summary,
     and accuracy or error against the withheld true actions where they exist.
@@ -101,18 +102,20 @@ def audit(
     if true_actions is None and not without_true_actions:
         true_actions = io.nearest(inferred.parent, layout.WITHHELD_ACTIONS)
     truth = io.read_demo_actions(true_actions) if true_actions else None
+    if plot is not None and no_plot:
+        raise BcoError("--plot and --no-plot contradict: give one of them")
     out = out or layout.audit_report(inferred)
-    outputs = io.Outputs(out, plot or out.with_suffix(".png"))
+    outputs = io.Outputs(out, *([] if no_plot else [plot or out.with_suffix(".png")]))
     report = audit_inferred_actions(x, truth, least)
     report["inferred_file"] = str(inferred)
     report["true_actions_file"] = str(true_actions) if true_actions else None
     console = Console()  # the report is this command's output: stdout, unlike progress messages
     for table in audit_tables(report, f"{inferred} ({x.env.env_id}, iteration {x.bco_iteration})"):
         console.print(table)
-    figure = audit_figure(report)
-    with outputs.staged() as (json_tmp, png_tmp):
-        io.write_json(json_tmp, report)
-        io.write_png(png_tmp, figure)
+    with outputs.staged() as tmps:
+        io.write_json(tmps[0], report)
+        if not no_plot:
+            io.write_png(tmps[1], audit_figure(report))
     wrote(*outputs.paths)
 
 
