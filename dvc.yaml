@@ -90,6 +90,7 @@ stages:
           steps: ${domains.cartpole.explore.steps}
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
+          noise_exponent: ${defaults.explore.noise_exponent}
       mountaincar:
         env:
           env_id: ${domains.mountaincar.env_id}
@@ -97,6 +98,7 @@ stages:
           steps: ${domains.mountaincar.explore.steps}
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
+          noise_exponent: ${domains.mountaincar.explore.noise_exponent}
       reacher:
         env:
           env_id: ${domains.reacher.env_id}
@@ -104,6 +106,7 @@ stages:
           steps: ${domains.reacher.explore.steps}
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
+          noise_exponent: ${defaults.explore.noise_exponent}
       ant:
         env:
           env_id: ${domains.ant.env_id}
@@ -111,10 +114,12 @@ stages:
           steps: ${domains.ant.explore.steps}
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
+          noise_exponent: ${defaults.explore.noise_exponent}
     do:
       cmd: >-
         bco explore --env ${item.env.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
-        --action-repeat ${item.explore.action_repeat} --out data/${key}/exploration.parquet
+        --action-repeat ${item.explore.action_repeat} --noise-exponent ${item.explore.noise_exponent}
+        --out data/${key}/exploration.parquet
       deps:
       - data/params.checked
       outs:

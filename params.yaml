@@ -14,6 +14,7 @@ defaults:
   explore:
     seed: 0
     action_repeat: 1           # each random action held this many steps (1: the paper's)
+    noise_exponent: 0          # colored noise 1/f^beta: 0 uniform white (the paper's), 1 pink
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
@@ -97,6 +98,7 @@ domains:
       max_transitions: 200
     explore:
       steps: 2000              # paper: 2000
+      noise_exponent: 1        # pink noise (reports/exploration): 20 seeds 0.976 against uniform's 0.915
     inverse_model:
       hidden: 8,8              # paper: 2 hidden layers of 8 LeakyReLU units
       lr: 0.01
