@@ -48,7 +48,7 @@ def test_every_post_demo_interaction_is_counted(cartpole_bco0):
     assert result.post_demo_interactions == 3 * m
     assert result.stop_reason == STOP_ITERATIONS
     evaluation = [r.evaluation_interactions for r in result.rows]
-    assert all(b > a for a, b in itertools.pairwise(evaluation))  # counted apart
+    assert evaluation[0] > 0 and all(b >= a for a, b in itertools.pairwise(evaluation))
     assert [a.bco_iteration for a in result.inferred] == [0, 1, 2, 3]
 
 
@@ -71,10 +71,51 @@ def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bc
             exploration, idm, demos, reference=reference, settings=settings,
             model_hash=io.model_sha256,
         )  # fmt: skip
-    assert len(seen["shared"]) == 4 and len(set(seen["shared"])) == 1
+    assert 1 <= len(seen["shared"]) <= 4 and len(set(seen["shared"])) == 1
     assert len(set(seen["fresh"])) == 4 and seen["fresh"][0] == seen["shared"][0]
     with pytest.raises(ValidationError, match="'shared' or 'fresh'"):
         bco_alpha_run(judge="best")
+
+
+def test_a_shared_judge_replays_no_policy_it_has_judged(cartpole_bco0, monkeypatch):
+    """A policy whose weights equal the last judged one's would replay the same episodes: it
+    keeps that score and spends no judging interaction; every other policy is judged."""
+    from bco.stages import bco_alpha as module
+
+    exploration, idm, demos, reference = cartpole_bco0
+    cloned, judged = [], []
+    real_clone, real_evaluate = module.behavioral_clone, module.evaluate
+
+    def clone(*args, **kwargs):
+        cloned.append(real_clone(*args, **kwargs)[0])
+        if len(cloned) == 3:  # iteration 2's policy: changed by hand, so it must be judged
+            policy = cloned[-1]
+            weight, bias = policy.layers[-1]
+            policy.layers[-1] = (weight + 1e-3, bias)
+        return cloned[-1], {}
+
+    def evaluate(policy, *args, **kwargs):
+        judged.append(policy)
+        return real_evaluate(policy, *args, **kwargs)
+
+    monkeypatch.setattr(module, "behavioral_clone", clone)
+    monkeypatch.setattr(module, "evaluate", evaluate)
+    settings = bco_alpha_run(alpha=0.01, max_iterations=4, patience=100, eval_episodes=2)
+    result = run_bco_alpha(
+        exploration, idm, demos, reference=reference, settings=settings,
+        model_hash=io.model_sha256,
+    )  # fmt: skip
+    rows = result.rows
+    for i in range(1, len(rows)):
+        same = module._same_weights(cloned[i - 1], cloned[i])
+        spent = rows[i].evaluation_interactions - rows[i - 1].evaluation_interactions
+        assert (spent == 0) == same, i
+        if same:
+            assert rows[i].normalized_score == rows[i - 1].normalized_score
+    assert any(p is cloned[2] for p in judged)  # the changed policy was played
+    assert len(judged) == 1 + sum(
+        not module._same_weights(a, b) for a, b in itertools.pairwise(cloned)
+    )
 
 
 def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(

@@ -125,6 +125,7 @@ class _Loop:
     best_iteration: int = 0
     best_policy: Model | None = None
     since_best: int = 0
+    judged: Model | None = None  # the policy the last judging episodes were played by
 
 
 def run_bco_alpha(
@@ -232,6 +233,34 @@ def _iterate(
         init=loop.policy,
         weights=sample_weights(inferred, policy.weighting, policy.drop_fraction),
     )
+    mean_return, stderr_return, score = _judge(loop, settings, iteration, reference, workers)
+    record = IterationRecord(
+        iteration=iteration,
+        post_demo_interactions=loop.post,
+        idm_samples=len(loop.data),
+        mean_return=mean_return,
+        stderr_return=stderr_return,
+        normalized_score=score,
+        idm_val_loss=idm_loss,
+        changed_share=changed,
+        evaluation_interactions=loop.evaluation_steps,
+    )
+    loop.rows.append(record)
+    return record
+
+
+def _judge(
+    loop: _Loop, settings: BcoAlphaRun, iteration: int, reference: ExpertReference, workers: int
+) -> tuple[float, float, float]:
+    """The policy's judged mean return, its standard error and normalized score.
+
+    A shared judge plays the same start states every iteration, and the policies act
+    deterministically, so a policy whose weights equal the last judged one's would replay the
+    same episodes: its last score is reused and no interaction is spent on it."""
+    assert loop.policy is not None
+    if settings.loop.judge == "shared" and _same_weights(loop.judged, loop.policy):
+        last = loop.rows[-1]
+        return last.mean_return, last.stderr_return, last.normalized_score
     # Not validated: a run's judging seeds lie beyond the user's seed range by design
     # (seeds.RUN_SEED_STRIDE), so two runs' seeds never share an episode.
     judging = EvaluateSettings.model_construct(
@@ -239,20 +268,20 @@ def _iterate(
     )
     returns, judged = evaluate(loop.policy, judging, reference, workers=workers)
     loop.evaluation_steps += int(returns.lengths.sum())
+    loop.judged = loop.policy
     assert judged.normalized_score is not None
-    record = IterationRecord(
-        iteration=iteration,
-        post_demo_interactions=loop.post,
-        idm_samples=len(loop.data),
-        mean_return=judged.mean_return,
-        stderr_return=judged.stderr_return,
-        normalized_score=float(judged.normalized_score),
-        idm_val_loss=idm_loss,
-        changed_share=changed,
-        evaluation_interactions=loop.evaluation_steps,
-    )
-    loop.rows.append(record)
-    return record
+    return judged.mean_return, judged.stderr_return, float(judged.normalized_score)
+
+
+def _same_weights(a: Model | None, b: Model) -> bool:
+    if a is None or len(a.layers) != len(b.layers) or (a.log_std is None) != (b.log_std is None):
+        return False
+    pairs = [(a.input_mean, b.input_mean), (a.input_std, b.input_std)]
+    for (weight_a, bias_a), (weight_b, bias_b) in zip(a.layers, b.layers, strict=True):
+        pairs += [(weight_a, weight_b), (bias_a, bias_b)]
+    if a.log_std is not None and b.log_std is not None:
+        pairs.append((a.log_std, b.log_std))
+    return all(np.array_equal(x, y) for x, y in pairs)
 
 
 def _stop_reason(loop: _Loop, record: IterationRecord, settings: BcoAlphaRun, m: int) -> str | None:
