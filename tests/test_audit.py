@@ -48,6 +48,14 @@ def test_audit_reports_confidence_episodes_and_accuracy(cli, cartpole_run, tmp_p
     assert r.code == 0 and "score" not in json.loads((tmp_path / "b.json").read_text())
     assert not (tmp_path / "b.png").exists()  # --no-plot: the JSON report only
 
+    # The exploration's coverage of the demo transitions in the inverse model's input space.
+    r = cli("audit", str(folder / "sub/inferred.parquet"), "--exploration",
+            str(cartpole_run.exploration), "--model", str(folder / "idm.safetensors"),
+            "--out", str(tmp_path / "c.json"))  # fmt: skip
+    assert r.code == 0, r.err
+    covered = json.loads((tmp_path / "c.json").read_text())
+    assert 0 <= covered["exploration_coverage"] <= 1 and covered["exploration_demo_distance"] > 0
+
 
 def test_audit_refuses_a_file_that_is_not_an_audit_file(cli, cartpole_run, tmp_path):
     r = cli("audit", str(cartpole_run.demos), "--out", str(tmp_path / "x.json"))

@@ -31,6 +31,25 @@ def test_explored_transitions_are_covered_and_far_ones_are_not(cartpole_run):
     assert far["coverage"] == 0.0 and far["demo_distance"] > 10 * RADIUS
 
 
+def test_coverage_does_not_depend_on_where_the_features_lie(cartpole_run, tmp_path):
+    """Known answer: moving the exploration and the demos together, by 1000 of the model's input
+    standard deviations in every feature, moves no distance between them. (The rounding error of
+    a distance grows with the features' norms: a point's distance to itself must not be taken
+    for the exploration's spacing.)"""
+    exploration, idm = _model(cartpole_run)
+    demos = io.read_demos(cartpole_run.demos)
+    rows, next_rows = demos.transition_rows()
+    obs, next_obs = demos.obs[rows], demos.obs[next_rows]
+    here = exploration_coverage(idm, exploration, obs, next_obs)
+    shift = (1000 * idm.input_std[:4]).astype(np.float32)
+    moved = exploration.__class__(**{**exploration.__dict__, "obs": exploration.obs + shift,
+                                     "next_obs": exploration.next_obs + shift})  # fmt: skip
+    there = exploration_coverage(idm, moved, obs + shift, next_obs + shift)
+    assert 0.5 < here["coverage"] <= 1.0
+    assert abs(there["coverage"] - here["coverage"]) <= 0.01
+    assert abs(there["demo_distance"] - here["demo_distance"]) <= 0.05 * here["demo_distance"]
+
+
 def test_score_inference_reports_the_coverage(cli, cartpole_run, tmp_path):
     _, idm = _model(cartpole_run)
     io.write_model(tmp_path / "idm.safetensors", idm)

@@ -57,13 +57,17 @@ tool:
   score-inference:
     comment: |-
       An audit, not a BCO step: the only stage that reads the withheld true actions,
-      and nothing downstream depends on it.
+      and nothing downstream depends on it. It also measures how the exploration covers
+      the demo transitions, in the inverse model's input space.
     cmd: bco score-inference --inferred data/${key}/inferred_actions.parquet
       --true-actions data/${key}/demo_actions.withheld.parquet
+      --exploration data/${key}/exploration.parquet --model data/${key}/inverse_model.safetensors
       --out data/${key}/metrics/inference.json
     deps:
     - data/${key}/inferred_actions.parquet
     - data/${key}/demo_actions.withheld.parquet
+    - data/${key}/exploration.parquet
+    - data/${key}/inverse_model.safetensors
     metrics:
     - data/${key}/metrics/inference.json
   behavioral-clone:

@@ -3,9 +3,8 @@ input space (agent features of (s, s' - s), normalised as the model normalises t
 transition far from every explored one is where the inverse model extrapolates, and where its
 inferred actions go wrong: the coverage says so before any cloning.
 
-The radius is relative to the exploration's own spacing, so an exploration holding many
-near-duplicate transitions (an Ant lying still on its back) has a spacing near 0 and reports
-no coverage at all: a known limitation, seen on Ant with pink noise (2 of 5 seeds)."""
+The radius is relative to the exploration's own spacing: the median distance of an explored
+transition to its nearest other one."""
 
 from __future__ import annotations
 
@@ -33,10 +32,10 @@ def exploration_coverage(
     rng = np.random.default_rng(seed)
     demo = _subset(_inputs(model, obs, next_obs), DEMO_SAMPLE, rng)
     explored = _subset(_inputs(model, exploration.obs, exploration.next_obs), EXPLORED_SAMPLE, rng)
-    probe = _subset(explored, min(2_000, len(explored) - 1), rng)
-    spacing = float(np.median(_nearest(probe, explored, exclude_self=True)))
+    probe = np.sort(rng.choice(len(explored), min(2_000, len(explored) - 1), replace=False))
+    spacing = float(np.median(_nearest(explored[probe], explored, skip=probe)))
     spacing = max(spacing, 1e-12)
-    distance = _nearest(demo, explored, exclude_self=False) / spacing
+    distance = _nearest(demo, explored) / spacing
     return {
         "coverage": float(np.mean(distance <= RADIUS)),
         "demo_distance": float(np.median(distance)),
@@ -52,17 +51,19 @@ def _subset(x: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return x if len(x) <= n else x[np.sort(rng.choice(len(x), n, replace=False))]
 
 
-def _nearest(queries: np.ndarray, points: np.ndarray, *, exclude_self: bool) -> np.ndarray:
+def _nearest(queries: np.ndarray, points: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
     """Each query's Euclidean distance to its nearest point (brute force in chunks: numpy has
-    no spatial index, and these sizes take seconds); with `exclude_self`, zero distances (the
-    query itself among the points) are skipped."""
+    no spatial index, and these sizes take seconds); `skip[i]` is the index of a point query i
+    must not be matched with (itself). Skipped by index, not by a zero distance: the expansion
+    |q|^2 + |p|^2 - 2 q.p leaves a rounding error that grows with the features' norms, so a
+    point's distance to itself comes out above zero in many dimensions."""
     squared = np.einsum("ij,ij->i", points, points)
     out = np.empty(len(queries))
     for start in range(0, len(queries), 512):
         q = queries[start : start + 512]
         d2 = np.einsum("ij,ij->i", q, q)[:, None] + squared[None, :] - 2.0 * q @ points.T
         d2 = np.maximum(d2, 0.0)
-        if exclude_self:
-            d2[d2 <= 1e-18] = np.inf
+        if skip is not None:
+            d2[np.arange(len(q)), skip[start : start + len(q)]] = np.inf
         out[start : start + len(q)] = np.sqrt(d2.min(axis=1))
     return out

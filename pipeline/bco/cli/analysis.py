@@ -17,6 +17,7 @@ from bco.errors import BcoError
 from bco.io import config
 from bco.models import ROLE_INVERSE_MODEL
 from bco.settings import MANY
+from bco.types import InferredActions
 
 
 @app.command("score-inference")
@@ -49,14 +50,7 @@ def score_inference(
     outputs = io.Outputs(out or layout.metrics_file(inferred.parent, "inference"))
     metrics = score_inferred_actions(x, truth)
     if exploration is not None:
-        from bco.analysis.coverage import exploration_coverage
-
-        idm = io.read_model(
-            model or inferred.parent / layout.INVERSE_MODEL, role=ROLE_INVERSE_MODEL
-        )
-        covered = exploration_coverage(idm, io.read_transitions(exploration), x.obs, x.next_obs)
-        metrics.update({f"exploration_{k}": v for k, v in covered.items()})
-        info(f"exploration covers {covered['coverage']:.1%} of the demo transitions")
+        metrics.update(_coverage(x, exploration, model or inferred.parent / layout.INVERSE_MODEL))
     with outputs.staged() as (tmp,):
         io.write_json(tmp, metrics)
     if "accuracy" in metrics:
@@ -64,6 +58,16 @@ def score_inference(
     else:
         info(f"inferred actions: mean absolute error {metrics['mae']:.4f}")
     wrote(*outputs.paths)
+
+
+def _coverage(x: InferredActions, exploration: Path, model: Path) -> dict[str, float]:
+    """`exploration_coverage` and `exploration_demo_distance` of an audit file's transitions."""
+    from bco.analysis.coverage import exploration_coverage
+
+    idm = io.read_model(model, role=ROLE_INVERSE_MODEL)
+    covered = exploration_coverage(idm, io.read_transitions(exploration), x.obs, x.next_obs)
+    info(f"exploration covers {covered['coverage']:.1%} of the demo transitions")
+    return {f"exploration_{k}": v for k, v in covered.items()}
 
 
 @app.command()
@@ -85,6 +89,12 @@ def audit(
     ),
     plot: Path | None = typer.Option(None, help="PNG figure [default: beside the JSON report]"),
     no_plot: bool = typer.Option(False, "--no-plot", help="Write the JSON report only."),
+    exploration: Path | None = typer.Option(
+        None, help="Also measure how this exploration covers the demo transitions (parquet)."
+    ),
+    model: Path | None = typer.Option(
+        None, help="The inverse model, with --exploration [default: the nearest one]"
+    ),
 ) -> None:
     """Audit inferred demo actions: confidence, least confident transitions, per-episode summary,
     and accuracy or error against the withheld true actions where they exist.
@@ -107,6 +117,11 @@ def audit(
     out = out or layout.audit_report(inferred)
     outputs = io.Outputs(out, *([] if no_plot else [plot or out.with_suffix(".png")]))
     report = audit_inferred_actions(x, truth, least)
+    if exploration is not None:
+        idm = model or io.nearest(inferred.parent, layout.INVERSE_MODEL)
+        if idm is None:
+            raise BcoError(f"no {layout.INVERSE_MODEL} near {inferred}: pass --model")
+        report.update(_coverage(x, exploration, idm))
     report["inferred_file"] = str(inferred)
     report["true_actions_file"] = str(true_actions) if true_actions else None
     console = Console()  # the report is this command's output: stdout, unlike progress messages

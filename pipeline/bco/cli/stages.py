@@ -48,7 +48,8 @@ def explore(
     *,
     explore: ExploreSettings,
 ) -> None:
-    """Run a uniformly random policy for --steps interactions (the pre-demonstration data).
+    """Run a random policy for --steps interactions (the pre-demonstration data): uniform
+    actions drawn each step (the paper's), or held (--action-repeat) or colored (--noise-exponent).
 
     Example: bco explore --steps 5000
     """
