@@ -4,6 +4,7 @@ A page holds a marker line, replaced by the generated text:
 - `<!-- generated: cli -->`: every command's `--help`, as the command itself prints it;
 - `<!-- generated: params -->`: every params.yaml key of a domain, from bco.settings;
 - `<!-- generated: study-params -->`: paper/params.yaml's adversarial keys;
+- `<!-- generated: schemas -->`: the JSON schemas of the files' metadata (bco.io.schemas);
 - `<!-- generated: results -->`: reports/results.md, the report stage's tables.
 So the reference cannot drift from the tool: `mkdocs build --strict` runs in CI.
 """
@@ -115,8 +116,31 @@ def _study_params() -> str:
     return _section_tables({"adversarial.defaults / adversarial.domains.<d>": AdversarialSettings})
 
 
+def _schemas() -> str:
+    """The metadata every bco file carries, as the JSON schemas its readers check it against."""
+    import json
+
+    from bco.io.schemas import ExpertSummary, ModelHeader, TableMeta
+
+    out = []
+    for title, model in (
+        ("The `bco` key of a parquet file's metadata", TableMeta),
+        ("The `bco` entry of a safetensors model's header", ModelHeader),
+        ("An expert summary, `data/experts/<domain>/expert.json`", ExpertSummary),
+    ):
+        schema = json.dumps(model.model_json_schema(by_alias=True), indent=2)
+        out.append(f"### {title}\n\n```json\n{schema}\n```\n")
+    return "\n".join(out)
+
+
 def _results() -> str:
     return (REPO / "reports" / "results.md").read_text()
 
 
-GENERATORS = {"cli": _cli, "params": _params, "study-params": _study_params, "results": _results}
+GENERATORS = {
+    "cli": _cli,
+    "params": _params,
+    "study-params": _study_params,
+    "schemas": _schemas,
+    "results": _results,
+}
