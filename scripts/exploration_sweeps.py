@@ -1,9 +1,11 @@
-"""Seed sweeps of BCO(0) under exploration variants (reports/exploration/<variant>/<domain>.json).
+"""Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
-Each variant is params.yaml with `defaults.explore` changed (action_repeat, noise_exponent); the
-grid is paper/params.yaml's study with its `sweep:` block replaced by `--domains` x BCO(0) at
-`--demos` demos and `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network
-namespace of their own (these machines: loopback only). Example:
+Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
+action_repeat and noise_exponent, inverse_model's ensemble), written to
+<out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its `sweep:` block
+replaced by `--domains` x BCO(0) at `--demos` demos and `--seeds` seeds. The cells run through
+`bco sweep` (Ray) inside a network namespace of their own (these machines: loopback only).
+Example:
     python scripts/exploration_sweeps.py --domains mountaincar --variants uniform,pink
 """
 
@@ -19,12 +21,13 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-VARIANTS = {
-    "uniform": {"action_repeat": 1, "noise_exponent": 0.0},  # the paper's exploration
-    "repeat4": {"action_repeat": 4, "noise_exponent": 0.0},
-    "repeat8": {"action_repeat": 8, "noise_exponent": 0.0},
-    "pink": {"action_repeat": 1, "noise_exponent": 1.0},
-    "red": {"action_repeat": 1, "noise_exponent": 2.0},
+VARIANTS = {  # section -> keys written into the swept domains' own blocks
+    "uniform": {"explore": {"action_repeat": 1, "noise_exponent": 0.0}},  # the paper's
+    "repeat4": {"explore": {"action_repeat": 4, "noise_exponent": 0.0}},
+    "repeat8": {"explore": {"action_repeat": 8, "noise_exponent": 0.0}},
+    "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
+    "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
+    "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
 }
 
 
@@ -37,13 +40,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "exploration")
     args = parser.parse_args(argv)
     domains = args.domains.split(",")
-    params = yaml.safe_load((REPO / "params.yaml").read_text())
     study = yaml.safe_load((REPO / "paper" / "params.yaml").read_text())
     study["sweep"] = {"seeds": args.seeds, "domains": {d: {"bco0": [args.demos]} for d in domains}}
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "study.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
         for name in args.variants.split(","):
-            params["defaults"]["explore"].update(VARIANTS[name])
+            params = yaml.safe_load((REPO / "params.yaml").read_text())
+            for domain in domains:
+                block = params["domains"][domain]
+                for section, values in VARIANTS[name].items():
+                    block[section] = {**block.get(section, {}), **values}
             variant = Path(tmp) / f"params_{name}.yaml"
             variant.write_text(yaml.safe_dump(params, sort_keys=False))
             sweep = Path(tmp) / name

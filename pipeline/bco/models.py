@@ -11,7 +11,7 @@ never import torch.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -19,7 +19,15 @@ import numpy as np
 
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
-from bco.settings import HIDDEN_MAX, Activation, StdHead, TrainSettings, choices, hidden_sizes
+from bco.settings import (
+    ENSEMBLE_MAX,
+    HIDDEN_MAX,
+    Activation,
+    StdHead,
+    TrainSettings,
+    choices,
+    hidden_sizes,
+)
 
 ACTIVATIONS = choices(Activation)
 STD_HEADS = choices(StdHead)
@@ -51,8 +59,12 @@ class Architecture:
     std_head: str = STD_FIXED
     """Continuous actions: 'fixed' (the paper's: one learned std for every input) or 'input'
     (the network also outputs each input's log std: heteroscedastic)."""
+    ensemble: int = 1
+    """Inverse models: how many networks of this shape, trained alike from other seeds."""
 
     def __post_init__(self) -> None:
+        if not 1 <= self.ensemble <= ENSEMBLE_MAX:
+            raise BcoError(f"an ensemble has 1..{ENSEMBLE_MAX} members, got {self.ensemble}")
         if self.std_head not in STD_HEADS:
             raise BcoError(f"unknown std head {self.std_head!r}; choose one of {list(STD_HEADS)}")
         if self.activation not in ACTIVATIONS:
@@ -64,15 +76,22 @@ class Architecture:
 
     def describe(self) -> str:
         head = ", input-dependent std" if self.std_head == STD_INPUT else ""
+        members = f", ensemble of {self.ensemble}" if self.ensemble > 1 else ""
         if not self.hidden:
-            return "linear" + head
-        return "x".join(str(h) for h in self.hidden) + f" {self.activation}{head}"
+            return "linear" + head + members
+        return "x".join(str(h) for h in self.hidden) + f" {self.activation}{head}{members}"
+
+    @property
+    def member(self) -> Architecture:
+        """One member's architecture."""
+        return replace(self, ensemble=1)
 
     @classmethod
     def of(cls, settings: TrainSettings) -> Architecture:
-        """The architecture a training section asks for (std_head: inverse models only)."""
+        """The architecture a training section asks for (std_head, ensemble: inverse models)."""
         hidden = hidden_sizes(settings.hidden)
-        return cls(hidden, settings.activation, getattr(settings, "std_head", STD_FIXED))
+        std_head = getattr(settings, "std_head", STD_FIXED)
+        return cls(hidden, settings.activation, std_head, getattr(settings, "ensemble", 1))
 
 
 @dataclass
@@ -90,6 +109,25 @@ class Model:
     log_std: np.ndarray | None = None  # continuous heads only
     input_clip: float | None = None  # experts trained behind VecNormalize clip their inputs
     info: dict[str, Any] = field(default_factory=dict)  # data hashes, metrics, versions
+    # An ensemble's other members: their (layers, log_std), on the same inputs and normalisation.
+    others: list[tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray | None]] = field(
+        default_factory=list
+    )
+
+    def members(self) -> list[Model]:
+        """Each member as a model of its own (just this model, outside an ensemble)."""
+        if not self.others:
+            return [self]
+        single = replace(self, architecture=self.architecture.member, others=[])
+        return [single] + [replace(single, layers=ls, log_std=sd) for ls, sd in self.others]
+
+    @staticmethod
+    def ensemble_of(members: list[Model]) -> Model:
+        """One model holding `members` (alike but for their weights) as an ensemble."""
+        first = members[0]
+        arch = replace(first.architecture, ensemble=len(members))
+        others = [(m.layers, m.log_std) for m in members[1:]]
+        return replace(first, architecture=arch, others=others)
 
     @property
     def action_space(self) -> ActionSpace:

@@ -73,6 +73,16 @@ def bco_alpha_rollout_seed(seed: int) -> int:
     return IMPROVE_ROLLOUT_SEED + RUN_SEED_STRIDE * seed
 
 
+ENSEMBLE_MEMBER_STRIDE = 1_000_003
+"""Member k of an inverse-model ensemble trains with seed + k times this (a prime): member 0 is
+the single model, and no member shares a seed with another run's sweep seeds."""
+
+
+def ensemble_member_seed(seed: int, member: int) -> int:
+    """Training seed (split, shuffling, init) of an ensemble's member `member`."""
+    return seed + ENSEMBLE_MEMBER_STRIDE * member
+
+
 def refit_seed(seed: int, iteration: int) -> int:
     """Training seed (split, shuffling, init) of BCO(alpha)'s refits in `iteration`."""
     return seed + iteration

@@ -38,6 +38,8 @@ BIG = 10**10
 """Interaction budgets (generator steps, post-demo interactions)."""
 HIDDEN_MAX = 16_384
 """Units of one hidden layer: a 16k x 16k layer is already 1 GiB of float32 weights."""
+ENSEMBLE_MAX = 32
+"""Most members of an inverse-model ensemble."""
 
 Seed = Annotated[int, Field(ge=0, le=SEED_MAX)]
 Count = Annotated[int, Field(ge=1, le=MANY)]
@@ -175,6 +177,9 @@ class InverseModelSettings(TrainSettings, _AgentFeatures):
     std_head: StdHead = "fixed"
     """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
     uncertainty)."""
+    ensemble: Annotated[int, Field(ge=1, le=ENSEMBLE_MAX)] = 1
+    """Inverse models fitted alike from other seeds (1: one, the paper's); their mean labels,
+    and their disagreement adds to the uncertainty."""
 
 
 class PolicySettings(TrainSettings):

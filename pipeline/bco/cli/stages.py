@@ -91,7 +91,7 @@ def fit_inverse_model(
         out or transitions.parent / layout.INVERSE_MODEL,
         metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
     )
-    with progress_bar("fit inverse model", cfg.max_epochs) as advance:
+    with progress_bar("fit inverse model", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = fit(
             data,
             indices,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,11 +44,15 @@ def model_bytes(m: Model) -> bytes:
         "input.mean": m.input_mean.astype(np.float32),
         "input.std": m.input_std.astype(np.float32),
     }
-    for i, (w, b) in enumerate(m.layers):
-        tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
-        tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
-    if m.log_std is not None:
-        tensors["head.log_std"] = m.log_std.astype(np.float32)
+    # Member 0 under the plain names (a single model's file is an ensemble's first member's);
+    # the others under members.<k>.
+    for k, member in enumerate(m.members()):
+        prefix = f"members.{k}." if k else ""
+        for i, (w, b) in enumerate(member.layers):
+            tensors[f"{prefix}layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
+            tensors[f"{prefix}layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
+        if member.log_std is not None:
+            tensors[f"{prefix}head.log_std"] = member.log_std.astype(np.float32)
     header = {
         "format": MODEL_FORMAT,
         "schema_version": SCHEMA_VERSION,
@@ -59,6 +64,7 @@ def model_bytes(m: Model) -> bytes:
             "activation": m.architecture.activation,
             # written only where it is not the paper's head, so other models keep their bytes
             **({"std_head": m.architecture.std_head} if m.architecture.std_head != "fixed" else {}),
+            **({"ensemble": m.architecture.ensemble} if m.architecture.ensemble > 1 else {}),
         },
         "input_kind": m.input_kind,
         "input_indices": list(m.input_indices),
@@ -97,7 +103,19 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
     if roles is not None and header.role not in roles:
         wanted = " or ".join(r.replace("_", " ") for r in roles)
         raise BcoError(f"{path}: expected a {wanted}, found a {header.role.replace('_', ' ')}")
-    model = Model(
+
+    def weights(prefix: str) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray | None]:
+        layers = [
+            (
+                _tensor(tensors, f"{prefix}layers.{i}.weight", path),
+                _tensor(tensors, f"{prefix}layers.{i}.bias", path),
+            )
+            for i in range(header.n_layers)
+        ]
+        log_std = f"{prefix}head.log_std"
+        return layers, _tensor(tensors, log_std, path) if log_std in tensors else None
+
+    single = Model(
         role=header.role,
         env=EnvInfo.from_dict(data["env"]),
         architecture=Architecture(
@@ -109,19 +127,22 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
         input_indices=tuple(header.input_indices),
         input_mean=_tensor(tensors, "input.mean", path),
         input_std=_tensor(tensors, "input.std", path),
-        layers=[
-            (
-                _tensor(tensors, f"layers.{i}.weight", path),
-                _tensor(tensors, f"layers.{i}.bias", path),
-            )
-            for i in range(header.n_layers)
-        ],
-        log_std=_tensor(tensors, "head.log_std", path) if "head.log_std" in tensors else None,
+        layers=[],
         input_clip=data.get("input_clip"),  # as written: the model's bytes survive a rewrite
         info=data.get("info", {}),
     )
-    _check_tensors(model, path)
-    return model
+    members = []
+    for k in range(header.architecture.ensemble):
+        layers, log_std = weights(f"members.{k}." if k else "")
+        members.append(replace(single, layers=layers, log_std=log_std))
+        _check_tensors(members[-1], path, f"members.{k}." if k else "")
+    extra = sorted({name.split(".")[1] for name in tensors if name.startswith("members.")})
+    if len(extra) != header.architecture.ensemble - 1:
+        raise BcoError(
+            f"{path}: the header names an ensemble of {header.architecture.ensemble}, the file "
+            f"holds {len(extra) + 1} members"
+        )
+    return Model.ensemble_of(members)
 
 
 def _tensor(tensors: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray:
@@ -133,8 +154,9 @@ def _tensor(tensors: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray
     return value
 
 
-def _check_tensors(model: Model, path: Path) -> None:
-    """Every tensor's shape follows from the architecture and the spaces; nothing else."""
+def _check_tensors(model: Model, path: Path, prefix: str = "") -> None:
+    """Every tensor's shape follows from the architecture and the spaces; nothing else.
+    `prefix` names an ensemble member's tensors in messages."""
     space = model.env.action_space
     sizes = [model.input_dim, *model.architecture.hidden, model.output_dim]
     expected = {"input.mean": (model.input_dim,), "input.std": (model.input_dim,)}
@@ -146,18 +168,22 @@ def _check_tensors(model: Model, path: Path) -> None:
         found[f"layers.{i}.weight"], found[f"layers.{i}.bias"] = w, b
     if model.std_from_input:
         if model.log_std is not None:
-            raise BcoError(f"{path}: a model with an input-dependent std has a 'head.log_std'")
+            raise BcoError(
+                f"{path}: a model with an input-dependent std has a '{prefix}head.log_std'"
+            )
     elif not space.is_discrete:
         if model.log_std is None:
-            raise BcoError(f"{path}: a continuous-action model needs the tensor 'head.log_std'")
+            raise BcoError(
+                f"{path}: a continuous-action model needs the tensor '{prefix}head.log_std'"
+            )
         expected["head.log_std"] = (space.dim,)
         found["head.log_std"] = model.log_std
     elif model.log_std is not None:
-        raise BcoError(f"{path}: a discrete-action model has a 'head.log_std' tensor")
+        raise BcoError(f"{path}: a discrete-action model has a '{prefix}head.log_std' tensor")
     for name, shape in expected.items():
         if tuple(found[name].shape) != shape:
             raise BcoError(
-                f"{path}: tensor {name!r} has shape {tuple(found[name].shape)}, but the "
+                f"{path}: tensor {prefix + name!r} has shape {tuple(found[name].shape)}, but the "
                 f"architecture and spaces in its header need {shape}"
             )
     if not (model.input_std > 0).all():

@@ -10,7 +10,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from bco.errors import BcoError, first_problem
-from bco.settings import HIDDEN_MAX, Activation, StdHead
+from bco.settings import ENSEMBLE_MAX, HIDDEN_MAX, Activation, StdHead
 
 
 class _Schema(BaseModel):
@@ -63,6 +63,7 @@ class ArchitectureMeta(_Schema):
     hidden: list[int]
     activation: Activation
     std_head: StdHead = "fixed"
+    ensemble: int = Field(1, ge=1, le=ENSEMBLE_MAX)
 
     @field_validator("hidden")
     @classmethod

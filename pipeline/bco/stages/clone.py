@@ -32,7 +32,7 @@ def sample_weights(
     if np.ptp(uncertainty) == 0:
         raise BcoError(
             "the inverse model is equally unsure of every transition (the paper's fixed std), so "
-            "`drop` has nothing to rank by: fit it with --std-head input"
+            "`drop` has nothing to rank by: fit it with --std-head input or --ensemble 2 or more"
         )
     weights = np.ones(len(uncertainty))
     most = np.argsort(-uncertainty, kind="stable")[: round(drop_fraction * len(uncertainty))]

@@ -40,7 +40,9 @@ def infer_demo_actions(
     space = model.action_space
     features = model.features(obs, next_obs)
     probs = std = None
-    if space.is_discrete:
+    if model.others:
+        probs, actions, std, confidence = _ensemble_labels(model, features)
+    elif space.is_discrete:
         probs = softmax(model.forward(features)).astype(np.float32)
         actions = probs.argmax(axis=1)
         confidence = probs.max(axis=1)
@@ -78,6 +80,28 @@ def infer_demo_actions(
 
 
 _ERF = np.frompyfunc(math.erf, 1, 1)
+
+
+def _ensemble_labels(
+    model: Model, features: np.ndarray
+) -> tuple[np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray]:
+    """An ensemble's (probs, actions, std, confidence). Discrete: the members' mean softmax.
+    Continuous: the mixture of the members' Gaussians, by its mean and its standard deviation,
+    sqrt(mean of the members' variances + variance of their means): where the members
+    disagree, the labels are less certain than any member says."""
+    members = model.members()
+    space = model.action_space
+    if space.is_discrete:
+        probs = np.mean([softmax(m.forward(features)) for m in members], axis=0)
+        probs = probs.astype(np.float32)
+        return probs, probs.argmax(axis=1), None, probs.max(axis=1)
+    outputs = [m.forward_with_std(features) for m in members]
+    means = np.stack([mean for mean, _ in outputs]).astype(np.float64)
+    variances = np.stack([sd for _, sd in outputs]).astype(np.float64) ** 2
+    mean = means.mean(axis=0)
+    std = np.sqrt(variances.mean(axis=0) + means.var(axis=0)).astype(np.float32)
+    actions, confidence = _gaussian_confidence(mean.astype(np.float32), std, space.low, space.high)
+    return None, actions, std, confidence
 
 
 def _gaussian_confidence(

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from bco import seeds
+from bco.errors import BcoError
 from bco.models import (
     INPUT_TRANSITION,
     ROLE_INVERSE_MODEL,
@@ -29,24 +31,46 @@ def fit_inverse_model(
     """Maximum likelihood on the agent-specific part of the states only (task features unseen).
 
     `init` continues training an existing inverse model on (more) data instead of starting anew.
-    Returns the model and its training metrics.
+    An ensemble (`arch.ensemble` > 1) trains each member alike, from its own seed
+    (seeds.ensemble_member_seed: member 0 is the single model), each continuing its own member
+    of `init`. Returns the model and its training metrics (member 0's, and every member's
+    validation loss).
     """
     idx = list(agent_indices)
     x = transition_features(transitions.obs, transitions.next_obs, idx)
     from bco.training import fit_model  # torch: imported only by the commands that train
 
-    model, metrics = fit_model(
-        x,
-        transitions.actions,
-        role=ROLE_INVERSE_MODEL,
-        env=transitions.env,
-        input_kind=INPUT_TRANSITION,
-        input_indices=tuple(idx),
-        arch=arch,
-        config=config,
-        seed=seed,
-        data_sha256=data_sha256,
-        progress=progress,
-        init=init,
-    )
+    if init is not None and init.architecture.ensemble != arch.ensemble:
+        raise BcoError(
+            f"cannot continue an ensemble of {init.architecture.ensemble} as one of {arch.ensemble}"
+        )
+    starts = init.members() if init is not None else [None] * arch.ensemble
+    fitted = []
+    for k, start in enumerate(starts):
+        fitted.append(
+            fit_model(
+                x,
+                transitions.actions,
+                role=ROLE_INVERSE_MODEL,
+                env=transitions.env,
+                input_kind=INPUT_TRANSITION,
+                input_indices=tuple(idx),
+                arch=arch.member,
+                config=config,
+                seed=seeds.ensemble_member_seed(seed, k),
+                data_sha256=data_sha256,
+                progress=progress,
+                init=start,
+            )
+        )
+    model, metrics = fitted[0]
+    if arch.ensemble > 1:
+        model = Model.ensemble_of([m for m, _ in fitted])
+        model.info["metrics"]["members_val_loss"] = [float(m["val_loss"]) for _, m in fitted]
+        metrics = {
+            **metrics,
+            "architecture": arch.describe(),
+            "ensemble": arch.ensemble,
+            "members_val_loss": [float(m["val_loss"]) for _, m in fitted],
+        }
     return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}

@@ -1,0 +1,100 @@
+"""Inverse-model ensembles: members trained alike from their own seeds, stored in one file,
+labelling by their mean softmax or the mixture of their Gaussians."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from bco import io
+from bco.envs import EnvSpec
+from bco.errors import BcoError
+from bco.models import INPUT_TRANSITION, ROLE_INVERSE_MODEL, Architecture, Model
+from bco.stages.infer import _ensemble_labels
+from bco.stages.inverse_model import fit_inverse_model
+
+from .conftest import FAST_TRAIN, LINEAR
+
+
+@pytest.fixture(scope="module")
+def exploration(cartpole_run):
+    return io.read_transitions(cartpole_run.exploration)
+
+
+def test_an_ensemble_of_one_is_the_single_model_and_members_differ(exploration, tmp_path):
+    single, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=3)
+    three, metrics = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=replace(LINEAR, ensemble=3), config=FAST_TRAIN, seed=3
+    )
+    members = three.members()
+    assert len(members) == 3 and metrics["ensemble"] == 3 and len(metrics["members_val_loss"]) == 3
+    # Member 0 trains from the single model's seed: the same weights.
+    for (w0, b0), (w, b) in zip(members[0].layers, single.layers, strict=True):
+        assert np.array_equal(w0, w) and np.array_equal(b0, b)
+    assert not np.array_equal(members[0].layers[0][0], members[1].layers[0][0])
+    io.write_model(tmp_path / "e.safetensors", three)
+    back = io.read_model(tmp_path / "e.safetensors")
+    assert back.architecture.ensemble == 3
+    assert io.model_bytes(back) == io.model_bytes(three)
+
+
+def test_a_refit_continues_every_member_and_keeps_the_ensemble(exploration):
+    arch = replace(LINEAR, ensemble=2)
+    first, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=arch, config=FAST_TRAIN, seed=0)
+    again, _ = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=arch, config=FAST_TRAIN, seed=1, init=first
+    )
+    assert again.architecture.ensemble == 2 and len(again.others) == 1
+    with pytest.raises(BcoError, match="cannot continue an ensemble of 2 as one of 1"):
+        fit_inverse_model(exploration, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=1,
+                          init=first)  # fmt: skip
+
+
+def _constant_gaussian(env, mean: float, std: float) -> Model:
+    """A linear continuous inverse model whose every output is N(mean, std^2)."""
+    dim = env.action_space.dim
+    return Model(
+        role=ROLE_INVERSE_MODEL, env=env, architecture=Architecture(()),
+        input_kind=INPUT_TRANSITION, input_indices=(0,), input_mean=np.zeros(2, np.float32),
+        input_std=np.ones(2, np.float32),
+        layers=[(np.zeros((dim, 2), np.float32), np.full(dim, mean, np.float32))],
+        log_std=np.full(dim, math.log(std), np.float32),
+    )  # fmt: skip
+
+
+def test_the_mixture_std_adds_the_members_disagreement():
+    """Known answer: two members N(-0.2, 0.1^2) and N(0.2, 0.1^2) make the mixture N(0, s^2)
+    with s^2 = 0.1^2 + 0.2^2; two that agree keep their own std."""
+    env = EnvSpec("Pendulum-v1").describe()
+    features = np.zeros((5, 2), np.float32)
+    apart = Model.ensemble_of(
+        [_constant_gaussian(env, -0.2, 0.1), _constant_gaussian(env, 0.2, 0.1)]
+    )
+    _, actions, std, _ = _ensemble_labels(apart, features)
+    np.testing.assert_allclose(actions, 0.0, atol=1e-6)
+    np.testing.assert_allclose(std, math.hypot(0.1, 0.2), rtol=1e-5)
+    alike = Model.ensemble_of(
+        [_constant_gaussian(env, 0.3, 0.1), _constant_gaussian(env, 0.3, 0.1)]
+    )
+    _, actions, std, confidence = _ensemble_labels(alike, features)
+    np.testing.assert_allclose(actions, 0.3, rtol=1e-6)
+    np.testing.assert_allclose(std, 0.1, rtol=1e-5)
+    _, _, _, apart_confidence = _ensemble_labels(apart, features)
+    assert (apart_confidence < confidence).all()
+
+
+def test_a_file_whose_members_do_not_match_its_header_is_refused(exploration, tmp_path):
+    two, _ = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=replace(LINEAR, ensemble=2), config=FAST_TRAIN, seed=0
+    )
+    three = replace(two, architecture=replace(two.architecture, ensemble=3))
+    io.write_model(tmp_path / "three.safetensors", three)
+    with pytest.raises(BcoError, match=r"missing the tensor 'members\.2\.layers\.0\.weight'"):
+        io.read_model(tmp_path / "three.safetensors")
+    one = replace(two, architecture=replace(two.architecture, ensemble=1))
+    io.write_model(tmp_path / "one.safetensors", one)
+    with pytest.raises(BcoError, match="header names an ensemble of 1, the file holds 2 members"):
+        io.read_model(tmp_path / "one.safetensors")
