@@ -15,10 +15,8 @@ from bco.analysis.audit import score_inferred_actions
 from bco.analysis.coverage import exploration_coverage
 from bco.envs import parse_indices
 from bco.io.config import settings_for
-from bco.models import Architecture, TrainConfig
-from bco.stages.explore import explore
 from bco.stages.infer import infer_demo_actions
-from bco.stages.inverse_model import fit_inverse_model
+from bco.sweeps.cells import pre_demo
 
 
 def main() -> None:
@@ -33,13 +31,15 @@ def main() -> None:
     truth = io.read_demo_actions(f"data/{args.domain}/demo_actions.withheld.parquet")
     for beta in (float(b) for b in args.exponents.split(",")):
         for seed in parse_indices(args.seeds, 1_000_000):
-            settings = d.explore.model_copy(update={"noise_exponent": beta, "seed": seed})
-            exploration = explore(d.env_spec(), settings)
-            indices = parse_indices(d.inverse_model.agent_features, exploration.env.obs_dim)
-            model, _ = fit_inverse_model(
-                exploration, indices, arch=Architecture.of(d.inverse_model),
-                config=TrainConfig.of(d.inverse_model), seed=seed,
-            )  # fmt: skip
+            pre = pre_demo(
+                {
+                    "env_id": d.env_id,
+                    "env_kwargs": d.env_kwargs,
+                    "explore": {**d.explore.model_dump(), "noise_exponent": beta, "seed": seed},
+                    "inverse_model": {**d.inverse_model.model_dump(), "seed": seed},
+                }
+            )
+            exploration, model = pre.transitions, pre.inverse_model
             inferred = infer_demo_actions(demos, model, model_sha256="")
             covered = exploration_coverage(model, exploration, inferred.obs, inferred.next_obs)
             score = score_inferred_actions(inferred, truth)

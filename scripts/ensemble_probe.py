@@ -19,12 +19,11 @@ import torch
 
 from bco import io
 from bco.analysis.audit import spearman
-from bco.envs import parse_indices
 from bco.io.config import settings_for
 from bco.models import Architecture, TrainConfig
-from bco.stages.explore import explore
 from bco.stages.infer import infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
+from bco.sweeps.cells import pre_demo
 
 
 def main() -> None:
@@ -45,15 +44,25 @@ def main() -> None:
         )
     }
     for seed in (int(s) for s in args.seeds.split(",")):
-        exploration = explore(d.env_spec(), d.explore.model_copy(update={"seed": seed}))
-        indices = parse_indices(d.inverse_model.agent_features, exploration.env.obs_dim)
-        members = []
-        for k in range(args.members):
+        # Member 0 is the pipeline's pre-demonstration work at this seed; the others refit it
+        # from their own seeds.
+        pre = pre_demo(
+            {
+                "env_id": d.env_id,
+                "env_kwargs": d.env_kwargs,
+                "explore": {**d.explore.model_dump(), "seed": seed},
+                "inverse_model": {**d.inverse_model.model_dump(), "seed": seed},
+            }
+        )
+        exploration = pre.transitions
+        models = [pre.inverse_model]
+        for k in range(1, args.members):
             model, _ = fit_inverse_model(
-                exploration, indices, arch=Architecture.of(d.inverse_model),
+                exploration, pre.inverse_model.input_indices, arch=Architecture.of(d.inverse_model),
                 config=TrainConfig.of(d.inverse_model), seed=seed + 1000 * k,
             )  # fmt: skip
-            members.append(infer_demo_actions(demos, model, model_sha256=""))
+            models.append(model)
+        members = [infer_demo_actions(demos, m, model_sha256="") for m in models]
         first = members[0]
         truth = np.stack(
             [

@@ -67,11 +67,11 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
     return removed
 
 
-def check_output(path: Path | str, *, folder: bool = False) -> Path:
+def check_output(path: Path | str, *, folder: bool = False, probe: bool = True) -> Path:
     """Refuse an output path that cannot be written, before any work is done.
 
     A file output must not be an existing folder; no existing ancestor may be a file; the
-    nearest existing ancestor must be writable."""
+    nearest existing ancestor must be writable, and (with `probe`) take a temporary file."""
     path = Path(path)
     what = "folder" if folder else "file"
     if _inputs is not None and path.resolve() in _inputs:
@@ -86,21 +86,22 @@ def check_output(path: Path | str, *, folder: bool = False) -> Path:
                 raise BcoError(f"{path}: cannot create the output {what}: {parent} is a file")
             if not os.access(parent, os.W_OK | os.X_OK):
                 raise BcoError(f"{path}: cannot create the output {what}: {parent} is not writable")
-            _probe(path, parent, what)
+            if probe:  # permissions alone do not tell: root passes them on /proc too
+                _temporary_beside(path, parent, what).unlink()
             break
     return path
 
 
-def _probe(path: Path, parent: Path, what: str) -> None:
-    """Create and remove a temporary in `parent`: permissions alone do not tell (root may write
-    everywhere, yet not into /proc or a read-only mount)."""
+def _temporary_beside(path: Path, parent: Path, what: str = "file") -> Path:
+    """A new empty temporary of the tool's naming for `path`, in `parent`; a folder that takes
+    no file (/proc, a read-only mount) is one line."""
     try:
-        fd, probe = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=parent)
+        fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=parent)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         raise BcoError(f"{path}: cannot create the output {what} in {parent} ({reason})") from None
     os.close(fd)
-    os.unlink(probe)
+    return Path(tmp)
 
 
 def _make_parent(path: Path) -> None:
@@ -117,15 +118,13 @@ def atomic_path(path: Path | str) -> Iterator[Path]:
     The file gets the mode the umask gives (0644 by default), not mkstemp's 0600. A path that is
     itself a staged temporary (`Outputs.staged`) is written directly: its rename is the atomic
     step, and a temporary beside it would not be recognised as its leftover."""
-    path = check_output(path)
+    path = check_output(path, probe=False)  # creating the temporary below is the probe
     if _is_temporary(path):
         yield path
         return
     _make_parent(path)
     remove_stale_temporaries(path)
-    fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = _temporary_beside(path, path.parent)
     try:
         os.chmod(tmp_path, 0o666 & ~_umask())
         yield tmp_path
@@ -184,9 +183,7 @@ def _staging(path: Path, *, folder: bool) -> Iterator[Path]:
         tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent))
         os.chmod(tmp, 0o777 & ~_umask())
     else:
-        fd, name = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=_TMP_SUFFIX, dir=path.parent)
-        os.close(fd)
-        tmp = Path(name)
+        tmp = _temporary_beside(path, path.parent)
         os.chmod(tmp, 0o666 & ~_umask())
     try:
         yield tmp

@@ -80,12 +80,9 @@ def episodes_stream(env: EnvInfo, episodes: Sequence[Episode]) -> Stream:
     ep = np.concatenate([np.full(e.length + 1, i) for i, e in enumerate(episodes)])
     frame = np.concatenate([np.arange(e.length + 1) for e in episodes])
     states = np.concatenate([e.obs for e in episodes])
-    shape = (len(ep),) if env.action_space.is_discrete else (len(ep), env.action_space.dim)
-    actions = np.zeros(shape, dtype=np.int64 if env.action_space.is_discrete else np.float32)
-    rewards = np.zeros(len(ep))
     acted = frame < np.concatenate([np.full(e.length + 1, e.length) for e in episodes])
-    actions[acted] = np.concatenate([e.actions for e in episodes])
-    rewards[acted] = np.concatenate([e.rewards for e in episodes])
+    actions = _on_acted_rows(np.concatenate([e.actions for e in episodes]), acted)
+    rewards = _on_acted_rows(np.concatenate([e.rewards for e in episodes]), acted)
     return Stream(env, ep, frame, states, actions, rewards, acted)
 
 
