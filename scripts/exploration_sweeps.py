@@ -1,10 +1,11 @@
 """Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
-action_repeat and noise_exponent, inverse_model's ensemble), written to
-<out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its `sweep:` block
-replaced by `--domains` x BCO(0) at `--demos` demos and `--seeds` seeds. The cells run through
-`bco sweep` (Ray) inside a network namespace of their own (these machines: loopback only).
+action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction and hidden),
+written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
+`sweep:` block replaced by `--domains` x `--methods` (bco0, and bc) at `--demos` demos and
+`--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network namespace of their own
+(these machines: loopback only).
 Example:
     python scripts/exploration_sweeps.py --domains mountaincar --variants uniform,pink
 """
@@ -28,6 +29,10 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
     "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
+    # Cloning variants (the domain's own exploration): less held out, a wider policy.
+    "val15": {"policy": {"val_fraction": 0.15}},
+    "wide64": {"policy": {"hidden": "64,64"}},
+    "val15wide64": {"policy": {"val_fraction": 0.15, "hidden": "64,64"}},
 }
 
 
@@ -37,11 +42,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--variants", default=",".join(VARIANTS))
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--demos", type=int, default=10)
+    parser.add_argument("--methods", default="bco0", help="bco0, or bco0,bc")
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "exploration")
     args = parser.parse_args(argv)
     domains = args.domains.split(",")
     study = yaml.safe_load((REPO / "paper" / "params.yaml").read_text())
-    study["sweep"] = {"seeds": args.seeds, "domains": {d: {"bco0": [args.demos]} for d in domains}}
+    study["sweep"] = {
+        "seeds": args.seeds,
+        "domains": {d: {m: [args.demos] for m in args.methods.split(",")} for d in domains},
+    }
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "study.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
         for name in args.variants.split(","):
@@ -67,7 +76,7 @@ def main(argv: list[str] | None = None) -> None:
                 "--domains",
                 args.domains,
                 "--methods",
-                "bco0",
+                args.methods,
             ]
             namespaced = ["unshare", "-n", "sh", "-c", 'ip link set lo up; exec "$@"', "sh", *cmd]
             subprocess.run(namespaced, check=True)
