@@ -50,9 +50,7 @@ def bc(
     from bco.baselines.bc import behavioral_cloning_baseline
 
     true_actions = true_actions or demos.parent / layout.WITHHELD_ACTIONS
-    d = io.read_demos(demos)
-    if episodes:
-        d = d.first_episodes(episodes, str(demos))
+    d = io.read_demos(demos, episodes)
     a = io.read_demo_actions(true_actions)
     arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
     outputs = io.Outputs(
@@ -108,9 +106,7 @@ def imitate(
     from bco.baselines.adversarial import NEEDS_ACTIONS, AdversarialRun, train_adversarial
 
     method = method.lower()
-    d = io.read_demos(demos)
-    if episodes:
-        d = d.first_episodes(episodes, str(demos))
+    d = io.read_demos(demos, episodes)
     settings = AdversarialRun.of(method, adversarial, d.env.obs_dim)
     slug = layout.domain_slug(d.env.env_id)
     hyper = config.resolve_block(generator or f"{layout.PARAMS}:domains.{slug}.expert.hyperparams")

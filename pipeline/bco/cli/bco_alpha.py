@@ -60,8 +60,7 @@ def bco_alpha_command(
     t = io.read_transitions(exploration)
     idm_file = inverse_model_file or folder / layout.INVERSE_MODEL
     idm = io.read_model(idm_file, role=ROLE_INVERSE_MODEL)
-    d = io.read_demos(demos or folder / layout.DEMOS)
-    d = d.first_episodes(demo_episodes) if demo_episodes else d
+    d = io.read_demos(demos or folder / layout.DEMOS, demo_episodes)
     reference = reference_for(d.env, expert_summary)
     settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha

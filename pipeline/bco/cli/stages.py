@@ -134,9 +134,7 @@ def infer_demo_actions(
     from bco.stages.infer import infer_demo_actions as infer
 
     model = model or demos.parent / layout.INVERSE_MODEL
-    d = io.read_demos(demos)
-    if episodes:
-        d = d.first_episodes(episodes, str(demos))
+    d = io.read_demos(demos, episodes)
     m = io.read_model(model, role=ROLE_INVERSE_MODEL)
     if agent_features is not None:
         expected = parse_indices(agent_features, d.env.obs_dim)

@@ -296,7 +296,8 @@ def write_demos(path: Path | str, d: Demos) -> None:
     _write_table(path, columns, _meta(DEMOS, d.env, d.meta))
 
 
-def read_demos(path: Path | str) -> Demos:
+def read_demos(path: Path | str, episodes: int = 0) -> Demos:
+    """The demos file; with `episodes`, its first that many trajectories (0: all)."""
     f = _load(path, DEMOS, _DEMO_COLUMNS)
     demos = Demos(
         env=f.env,
@@ -310,7 +311,7 @@ def read_demos(path: Path | str) -> Demos:
     check_frames(f.path, demos.episode_index, demos.frame_index, "demos")
     if len(demos.transition_rows()[0]) == 0:
         raise BcoError(f"{f.path}: the demonstrations hold no transition (episodes of one frame)")
-    return demos
+    return demos.first_episodes(episodes, str(path)) if episodes else demos
 
 
 def write_demo_actions(path: Path | str, a: DemoActions) -> None:
