@@ -1,7 +1,7 @@
 """Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
-action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction and hidden),
+action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction, hidden and ensemble),
 written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
 `sweep:` block replaced by `--domains` x `--methods` (bco0, and bc) at `--demos` demos and
 `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network namespace of their own
@@ -33,6 +33,7 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "val15": {"policy": {"val_fraction": 0.15}},
     "wide64": {"policy": {"hidden": "64,64"}},
     "val15wide64": {"policy": {"val_fraction": 0.15, "hidden": "64,64"}},
+    "policy5": {"policy": {"ensemble": 5}},  # five cloned policies acting by their mean
 }
 
 

@@ -1,5 +1,5 @@
-"""Inverse-model ensembles: members trained alike from their own seeds, stored in one file,
-labelling by their mean softmax or the mixture of their Gaussians."""
+"""Ensembles: members trained alike from their own seeds, stored in one file; inverse models
+label by their mean softmax or the mixture of their Gaussians, policies act by their mean."""
 
 from __future__ import annotations
 
@@ -12,7 +12,17 @@ import pytest
 from bco import io
 from bco.envs import EnvSpec
 from bco.errors import BcoError
-from bco.models import INPUT_TRANSITION, ROLE_INVERSE_MODEL, Architecture, Model
+from bco.models import (
+    INPUT_STATE,
+    INPUT_TRANSITION,
+    ROLE_INVERSE_MODEL,
+    ROLE_POLICY,
+    Architecture,
+    Model,
+)
+from bco.settings import EvaluateSettings
+from bco.stages.clone import behavioral_clone
+from bco.stages.evaluate import evaluate
 from bco.stages.infer import _ensemble_labels
 from bco.stages.inverse_model import fit_inverse_model
 
@@ -98,3 +108,59 @@ def test_a_file_whose_members_do_not_match_its_header_is_refused(exploration, tm
     io.write_model(tmp_path / "one.safetensors", one)
     with pytest.raises(BcoError, match="header names an ensemble of 1, the file holds 2 members"):
         io.read_model(tmp_path / "one.safetensors")
+
+
+def _constant_policy(env, out: list[float]) -> Model:
+    """A linear policy whose every output (logits or means) is `out`."""
+    dim, n = len(out), env.obs_dim
+    return Model(
+        role=ROLE_POLICY, env=env, architecture=Architecture(()), input_kind=INPUT_STATE,
+        input_indices=tuple(range(n)), input_mean=np.zeros(n, np.float32),
+        input_std=np.ones(n, np.float32),
+        layers=[(np.zeros((dim, n), np.float32), np.asarray(out, np.float32))],
+        log_std=None if env.action_space.is_discrete else np.zeros(dim, np.float32),
+    )  # fmt: skip
+
+
+def test_a_policy_ensemble_acts_by_its_members_mean():
+    """Known answers. Continuous: members whose means are -0.2 and 0.4 act 0.1. Discrete:
+    members with action probabilities (0.999, 0.001), (0.1, 0.9), (0.1, 0.9) act 1, the argmax
+    of their mean probabilities (0.4, 0.6), where the mean of their logits would pick 0."""
+    pendulum = EnvSpec("Pendulum-v1").describe()
+    mean = Model.ensemble_of(
+        [_constant_policy(pendulum, [-0.2]), _constant_policy(pendulum, [0.4])]
+    )
+    np.testing.assert_allclose(mean.act(np.zeros((3, 3), np.float32)), 0.1, rtol=1e-6)
+    cartpole = EnvSpec("CartPole-v1").describe()
+    logits = [[math.log(0.999), math.log(0.001)], *[[math.log(0.1), math.log(0.9)]] * 2]
+    vote = Model.ensemble_of([_constant_policy(cartpole, o) for o in logits])
+    assert vote.act(np.zeros((2, 4), np.float32)).tolist() == [1, 1]
+    assert np.mean(logits, axis=0).argmax() == 0
+
+
+def test_a_cloned_ensemble_starts_from_the_single_policy_and_acts_in_rollouts(
+    cartpole_run, tmp_path
+):
+    demos, truth = io.read_demos(cartpole_run.demos), io.read_demo_actions(cartpole_run.withheld)
+    obs = demos.obs[demos.transition_rows()[0]]
+    args = dict(config=FAST_TRAIN, seed=5)
+    single, _ = behavioral_clone(demos.env, obs, truth.actions, arch=LINEAR, **args)
+    three, metrics = behavioral_clone(
+        demos.env, obs, truth.actions, arch=replace(LINEAR, ensemble=3), **args
+    )
+    assert metrics["ensemble"] == 3 and len(three.others) == 2
+    for (w0, b0), (w, b) in zip(three.members()[0].layers, single.layers, strict=True):
+        assert np.array_equal(w0, w) and np.array_equal(b0, b)  # member 0 is the single policy
+    io.write_model(tmp_path / "policy.safetensors", three)
+    back = io.read_model(tmp_path / "policy.safetensors", role=ROLE_POLICY)
+    x = back.features(obs)
+    expected = np.mean([softmax_of(m, x) for m in three.members()], axis=0).argmax(axis=-1)
+    assert np.array_equal(back.act(x), expected)
+    _, result = evaluate(back, EvaluateSettings(episodes=3), None)
+    assert result.episodes == 3
+
+
+def softmax_of(model: Model, x: np.ndarray) -> np.ndarray:
+    z = model.forward(x)
+    e = np.exp(z - z.max(axis=-1, keepdims=True))
+    return e / e.sum(axis=-1, keepdims=True)

@@ -168,8 +168,19 @@ class Model:
         """Width of the last layer: logits or means, and the log stds of an 'input' head."""
         return self.action_space.dim * (2 if self.std_from_input else 1)
 
+    @cached_property
+    def _members(self) -> list[Model]:
+        return self.members()
+
     def forward(self, features: np.ndarray) -> np.ndarray:
-        """Logits (discrete) or Gaussian means (continuous), computed in numpy."""
+        """Logits (discrete) or Gaussian means (continuous), computed in numpy. An ensemble's are
+        its members' mean: of their means, or the log of their mean action probabilities."""
+        if self.others:
+            outs = [m.forward(features) for m in self._members]
+            if self.action_space.is_discrete:
+                probs = np.mean([softmax(o) for o in outs], axis=0)
+                return np.log(np.maximum(probs, np.finfo(np.float32).tiny))
+            return np.mean(outs, axis=0)
         out = self._raw(features)
         return out[..., : self.action_space.dim] if self.std_from_input else out
 

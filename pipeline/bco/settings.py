@@ -161,6 +161,9 @@ class TrainSettings(Section):
     """Share of the data held out for early stopping (the paper's 70/30 split)."""
     seed: Seed = 0
     """Random seed; same seed and inputs, same bytes."""
+    ensemble: Annotated[int, Field(ge=1, le=ENSEMBLE_MAX)] = 1
+    """Models fitted alike from other seeds (1: one, the paper's). Inverse models label by their
+    mixture, whose spread adds to the uncertainty; policies act by their mean action."""
 
 
 class _AgentFeatures(Section):
@@ -177,9 +180,6 @@ class InverseModelSettings(TrainSettings, _AgentFeatures):
     std_head: StdHead = "fixed"
     """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
     uncertainty)."""
-    ensemble: Annotated[int, Field(ge=1, le=ENSEMBLE_MAX)] = 1
-    """Inverse models fitted alike from other seeds (1: one, the paper's); their mean labels,
-    and their disagreement adds to the uncertainty."""
 
 
 class PolicySettings(TrainSettings):
@@ -403,6 +403,8 @@ _BCO_ALPHA_LOOP = ("max_iterations", "patience", "eval_episodes", "judge")
 _BCO_ALPHA_REFITS = ("refit_max_epochs", "refit_patience", "refit_samples", "seed")
 _FINAL = (("episodes", "final-episodes"), ("seed", "final-seed"))
 _IDM_REFIT = (("lr", "idm-lr"), ("batch_size", "idm-batch-size"))
+_POLICY_REFITS = tuple(n for n in _TRAINING if n != "seed")  # the loop's own seed: refits
+_POLICY_RENAMES = (("patience", "policy-patience"), ("ensemble", "policy-ensemble"))
 
 COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
     "demos": (Flags("demos", DemosSettings, skip=("used",)),),
@@ -415,7 +417,7 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
         Flags("bco_alpha", BcoAlphaSettings, ("alpha",)),
         Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_LOOP),
         Flags("evaluate", EvaluateSettings, renames=_FINAL, label="Final evaluation: "),
-        Flags("policy", PolicySettings, _TRAINING[:-1], renames=(("patience", "policy-patience"),)),
+        Flags("policy", PolicySettings, _POLICY_REFITS, renames=_POLICY_RENAMES),
         Flags(
             "inverse_model",
             InverseModelSettings,

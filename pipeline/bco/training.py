@@ -11,6 +11,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from bco import seeds
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import LOG_STD_MAX, LOG_STD_MIN, STD_INPUT, Architecture, Model, TrainConfig
@@ -338,6 +339,45 @@ def fit_model(
         },
     )
     return model, {**result.metrics, "architecture": arch.describe(), "seed": seed}
+
+
+def fit_members(
+    inputs: np.ndarray,
+    targets: np.ndarray,
+    *,
+    arch: Architecture,
+    seed: int,
+    init: Model | None = None,
+    **common: Any,
+) -> tuple[Model, dict[str, Any]]:
+    """`fit_model` for `arch.ensemble` members fitted alike, member k from its own seed
+    (seeds.ensemble_member_seed: member 0 is the single model), each continuing its own member
+    of `init`. Returns one model holding them, and member 0's metrics with every member's
+    validation loss."""
+    if init is not None and init.architecture.ensemble != arch.ensemble:
+        raise BcoError(
+            f"cannot continue an ensemble of {init.architecture.ensemble} as one of {arch.ensemble}"
+        )
+    starts = init.members() if init is not None else [None] * arch.ensemble
+    fitted = [
+        fit_model(
+            inputs,
+            targets,
+            arch=arch.member,
+            seed=seeds.ensemble_member_seed(seed, k),
+            init=start,
+            **common,
+        )
+        for k, start in enumerate(starts)
+    ]
+    model, metrics = fitted[0]
+    if arch.ensemble == 1:
+        return model, metrics
+    losses = [float(m["val_loss"]) for _, m in fitted]
+    model = Model.ensemble_of([m for m, _ in fitted])
+    model.info["metrics"]["members_val_loss"] = losses
+    described = {"architecture": arch.describe(), "ensemble": arch.ensemble}
+    return model, {**metrics, **described, "members_val_loss": losses}
 
 
 def _recorded(config: TrainConfig) -> dict[str, Any]:

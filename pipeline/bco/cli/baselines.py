@@ -57,7 +57,7 @@ def bc(
         out or layout.method_policy(demos.parent, "bc"),
         metrics_out or layout.metrics_file(demos.parent, "bc"),
     )
-    with progress_bar("BC (true actions)", cfg.max_epochs) as advance:
+    with progress_bar("BC (true actions)", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = behavioral_cloning_baseline(
             d,
             a,

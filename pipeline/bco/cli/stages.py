@@ -184,7 +184,7 @@ def behavioral_clone(
         out or inferred.parent / layout.POLICY,
         metrics_out or layout.metrics_file(inferred.parent, "policy"),
     )
-    with progress_bar("behavioral cloning", cfg.max_epochs) as advance:
+    with progress_bar("behavioral cloning", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = clone(
             x.env,
             x.obs,

@@ -274,7 +274,13 @@ def _judge(
 
 
 def _same_weights(a: Model | None, b: Model) -> bool:
-    if a is None or len(a.layers) != len(b.layers) or (a.log_std is None) != (b.log_std is None):
+    if a is None or len(a.others) != len(b.others):
+        return False
+    return all(_same_member(x, y) for x, y in zip(a.members(), b.members(), strict=True))
+
+
+def _same_member(a: Model, b: Model) -> bool:
+    if len(a.layers) != len(b.layers) or (a.log_std is None) != (b.log_std is None):
         return False
     pairs = [(a.input_mean, b.input_mean), (a.input_std, b.input_std)]
     for (weight_a, bias_a), (weight_b, bias_b) in zip(a.layers, b.layers, strict=True):

@@ -55,12 +55,14 @@ def behavioral_clone(
 ) -> tuple[Model, dict[str, Any]]:
     """Fit the policy on full states and (inferred or, for the BC baseline, true) actions.
 
-    `init` continues training an existing policy (BCO(alpha)'s "improve the policy");
-    `weights` weight each transition (`sample_weights`). Returns the policy and its metrics.
+    An ensemble (`arch.ensemble` > 1) clones each member alike from its own seed; they act by
+    their mean action. `init` continues training an existing policy, member by member
+    (BCO(alpha)'s "improve the policy"); `weights` weight each transition (`sample_weights`).
+    Returns the policy and its metrics.
     """
-    from bco.training import fit_model  # torch: imported only by the commands that train
+    from bco.training import fit_members  # torch: imported only by the commands that train
 
-    model, metrics = fit_model(
+    model, metrics = fit_members(
         states,
         actions,
         role=ROLE_POLICY,

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from bco import seeds
-from bco.errors import BcoError
 from bco.models import (
     INPUT_TRANSITION,
     ROLE_INVERSE_MODEL,
@@ -38,39 +36,20 @@ def fit_inverse_model(
     """
     idx = list(agent_indices)
     x = transition_features(transitions.obs, transitions.next_obs, idx)
-    from bco.training import fit_model  # torch: imported only by the commands that train
+    from bco.training import fit_members  # torch: imported only by the commands that train
 
-    if init is not None and init.architecture.ensemble != arch.ensemble:
-        raise BcoError(
-            f"cannot continue an ensemble of {init.architecture.ensemble} as one of {arch.ensemble}"
-        )
-    starts = init.members() if init is not None else [None] * arch.ensemble
-    fitted = []
-    for k, start in enumerate(starts):
-        fitted.append(
-            fit_model(
-                x,
-                transitions.actions,
-                role=ROLE_INVERSE_MODEL,
-                env=transitions.env,
-                input_kind=INPUT_TRANSITION,
-                input_indices=tuple(idx),
-                arch=arch.member,
-                config=config,
-                seed=seeds.ensemble_member_seed(seed, k),
-                data_sha256=data_sha256,
-                progress=progress,
-                init=start,
-            )
-        )
-    model, metrics = fitted[0]
-    if arch.ensemble > 1:
-        model = Model.ensemble_of([m for m, _ in fitted])
-        model.info["metrics"]["members_val_loss"] = [float(m["val_loss"]) for _, m in fitted]
-        metrics = {
-            **metrics,
-            "architecture": arch.describe(),
-            "ensemble": arch.ensemble,
-            "members_val_loss": [float(m["val_loss"]) for _, m in fitted],
-        }
+    model, metrics = fit_members(
+        x,
+        transitions.actions,
+        role=ROLE_INVERSE_MODEL,
+        env=transitions.env,
+        input_kind=INPUT_TRANSITION,
+        input_indices=tuple(idx),
+        arch=arch,
+        config=config,
+        seed=seed,
+        data_sha256=data_sha256,
+        progress=progress,
+        init=init,
+    )
     return model, {**metrics, "agent_indices": idx, "transitions": len(transitions)}
