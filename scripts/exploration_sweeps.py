@@ -1,8 +1,8 @@
 """Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
-action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction, hidden and ensemble),
-written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
+action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction, hidden and
+ensemble), written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
 `sweep:` block replaced by `--domains` x `--methods` (bco0, and bc) at `--demos` demos and
 `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network namespace of their own
 (these machines: loopback only).

@@ -51,6 +51,50 @@ def test_an_ensemble_of_one_is_the_single_model_and_members_differ(exploration, 
     assert io.model_bytes(back) == io.model_bytes(three)
 
 
+def test_every_member_trains_on_the_normalisation_it_acts_with(exploration):
+    """The file holds one input normalisation (member 0's), so member k trains with it: its
+    weights are those of a single fit at its seed given that normalisation, and members whose
+    normalisations differ cannot make one ensemble."""
+    from bco.models import transition_features
+    from bco.seeds import ensemble_member_seed
+    from bco.training import fit_model
+
+    three, _ = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=replace(LINEAR, ensemble=3), config=FAST_TRAIN, seed=3
+    )
+    first = three.members()[0]
+    x = transition_features(exploration.obs, exploration.next_obs, [0, 1, 2, 3])
+    for k, member in enumerate(three.members()[1:], start=1):
+        alone, _ = fit_model(
+            x,
+            exploration.actions,
+            role=ROLE_INVERSE_MODEL,
+            env=exploration.env,
+            input_kind=INPUT_TRANSITION,
+            input_indices=(0, 1, 2, 3),
+            arch=LINEAR,
+            config=FAST_TRAIN,
+            seed=ensemble_member_seed(3, k),
+            normalization=(first.input_mean, first.input_std),
+        )
+        for (w, b), (wa, ba) in zip(member.layers, alone.layers, strict=True):
+            assert np.array_equal(w, wa) and np.array_equal(b, ba)
+        own, _ = fit_model(
+            x,
+            exploration.actions,
+            role=ROLE_INVERSE_MODEL,
+            env=exploration.env,
+            input_kind=INPUT_TRANSITION,
+            input_indices=(0, 1, 2, 3),
+            arch=LINEAR,
+            config=FAST_TRAIN,
+            seed=ensemble_member_seed(3, k),
+        )
+        assert not np.array_equal(own.input_mean, first.input_mean)  # its own split's
+        with pytest.raises(ValueError, match="share one input normalisation"):
+            Model.ensemble_of([first, own])
+
+
 def test_a_refit_continues_every_member_and_keeps_the_ensemble(exploration):
     arch = replace(LINEAR, ensemble=2)
     first, _ = fit_inverse_model(exploration, (0, 1, 2, 3), arch=arch, config=FAST_TRAIN, seed=0)

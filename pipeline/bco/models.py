@@ -125,6 +125,12 @@ class Model:
     def ensemble_of(members: list[Model]) -> Model:
         """One model holding `members` (alike but for their weights) as an ensemble."""
         first = members[0]
+        for m in members[1:]:  # one normalisation is stored: every member must have learnt it
+            if not (
+                np.array_equal(m.input_mean, first.input_mean)
+                and np.array_equal(m.input_std, first.input_std)
+            ):
+                raise ValueError("ensemble members must share one input normalisation")
         arch = replace(first.architecture, ensemble=len(members))
         others = [(m.layers, m.log_std) for m in members[1:]]
         return replace(first, architecture=arch, others=others)

@@ -91,11 +91,13 @@ def train_max_likelihood(
     progress: EpochFn | None = None,
     init: Model | None = None,
     weights: np.ndarray | None = None,
+    normalization: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TrainResult:
     """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
 
     `weights` (one per sample, >= 0) weight each sample's log-likelihood, in training and in
-    the validation loss that stops it.
+    the validation loss that stops it. `normalization` (input mean, std) replaces the training
+    split's own (an ensemble's members share member 0's).
 
     The split is a seeded permutation: the first val_fraction of it validates. With `init`,
     training continues from that model's weights and input normalisation (BCO(alpha)'s
@@ -105,6 +107,8 @@ def train_max_likelihood(
     train_idx, val_idx = _split(len(inputs), config.val_fraction, seed)
     if init is not None:
         mean, std = init.input_mean, init.input_std
+    elif normalization is not None:
+        mean, std = normalization
     else:
         mean = inputs[train_idx].mean(axis=0)
         std = inputs[train_idx].std(axis=0)
@@ -306,6 +310,7 @@ def fit_model(
     progress: EpochFn | None = None,
     init: Model | None = None,
     weights: np.ndarray | None = None,
+    normalization: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Train a model and package it with its provenance (data hash, settings, versions).
 
@@ -320,6 +325,7 @@ def fit_model(
         progress=progress,
         init=init,
         weights=weights,
+        normalization=normalization,
     )
     model = Model(
         role=role,
@@ -353,23 +359,28 @@ def fit_members(
     """`fit_model` for `arch.ensemble` members fitted alike, member k from its own seed
     (seeds.ensemble_member_seed: member 0 is the single model), each continuing its own member
     of `init`. Returns one model holding them, and member 0's metrics with every member's
-    validation loss."""
+    validation loss.
+
+    The members share member 0's input normalisation: the ensemble stores one, and a member
+    that had trained on its own split's would act on inputs shifted from those it learnt."""
     if init is not None and init.architecture.ensemble != arch.ensemble:
         raise BcoError(
             f"cannot continue an ensemble of {init.architecture.ensemble} as one of {arch.ensemble}"
         )
     starts = init.members() if init is not None else [None] * arch.ensemble
-    fitted = [
-        fit_model(
+    fitted: list[tuple[Model, dict[str, Any]]] = []
+    for k, start in enumerate(starts):
+        shared = None if not fitted else (fitted[0][0].input_mean, fitted[0][0].input_std)
+        member = fit_model(
             inputs,
             targets,
             arch=arch.member,
             seed=seeds.ensemble_member_seed(seed, k),
             init=start,
+            normalization=shared,
             **common,
         )
-        for k, start in enumerate(starts)
-    ]
+        fitted.append(member)
     model, metrics = fitted[0]
     if arch.ensemble == 1:
         return model, metrics
