@@ -139,6 +139,7 @@ stages:
           patience: ${domains.cartpole.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          ensemble: 1
           std_head: ${defaults.inverse_model.std_head}
       mountaincar:
         inverse_model:
@@ -151,6 +152,7 @@ stages:
           patience: ${defaults.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          ensemble: 1
           std_head: ${defaults.inverse_model.std_head}
       reacher:
         inverse_model:
@@ -163,6 +165,7 @@ stages:
           patience: ${defaults.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          ensemble: ${domains.reacher.inverse_model.ensemble}
           std_head: ${domains.reacher.inverse_model.std_head}
       ant:
         inverse_model:
@@ -175,6 +178,7 @@ stages:
           patience: ${domains.ant.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
+          ensemble: 1
           std_head: ${domains.ant.inverse_model.std_head}
     do:
       cmd: >-
@@ -182,8 +186,8 @@ stages:
         --hidden ${item.inverse_model.hidden} --activation ${item.inverse_model.activation} --lr ${item.inverse_model.lr}
         --batch-size ${item.inverse_model.batch_size} --max-epochs ${item.inverse_model.max_epochs}
         --patience ${item.inverse_model.patience} --val-fraction ${item.inverse_model.val_fraction}
-        --seed ${item.inverse_model.seed} --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors
-        --metrics-out data/${key}/metrics/inverse_model.json
+        --seed ${item.inverse_model.seed} --ensemble ${item.inverse_model.ensemble} --std-head ${item.inverse_model.std_head}
+        --out data/${key}/inverse_model.safetensors --metrics-out data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:
@@ -253,6 +257,7 @@ stages:
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
           weighting: ${defaults.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
       mountaincar:
@@ -265,6 +270,7 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
           weighting: ${domains.mountaincar.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
       reacher:
@@ -277,6 +283,7 @@ stages:
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: ${domains.reacher.policy.ensemble}
           weighting: ${domains.reacher.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
       ant:
@@ -289,6 +296,7 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
           weighting: ${domains.ant.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
     do:
@@ -296,8 +304,9 @@ stages:
         bco behavioral-clone --inferred data/${key}/inferred_actions.parquet --hidden ${item.policy.hidden}
         --activation ${item.policy.activation} --lr ${item.policy.lr} --batch-size ${item.policy.batch_size}
         --max-epochs ${item.policy.max_epochs} --patience ${item.policy.patience} --val-fraction ${item.policy.val_fraction}
-        --seed ${item.policy.seed} --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}
-        --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
+        --seed ${item.policy.seed} --ensemble ${item.policy.ensemble} --weighting ${item.policy.weighting}
+        --drop-fraction ${item.policy.drop_fraction} --out data/${key}/policy.safetensors --metrics-out
+        data/${key}/metrics/policy.json
       deps:
       - data/${key}/inferred_actions.parquet
       outs:
@@ -355,6 +364,7 @@ stages:
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
       mountaincar:
         demos:
           used: ${defaults.demos.used}
@@ -367,6 +377,7 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
       reacher:
         demos:
           used: ${defaults.demos.used}
@@ -379,6 +390,7 @@ stages:
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: ${domains.reacher.policy.ensemble}
       ant:
         demos:
           used: ${defaults.demos.used}
@@ -391,13 +403,14 @@ stages:
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
+          ensemble: 1
     do:
       cmd: >-
         bco bc --demos data/${key}/demos.parquet --episodes ${item.demos.used} --true-actions data/${key}/demo_actions.withheld.parquet
         --hidden ${item.policy.hidden} --activation ${item.policy.activation} --lr ${item.policy.lr}
         --batch-size ${item.policy.batch_size} --max-epochs ${item.policy.max_epochs} --patience ${item.policy.patience}
-        --val-fraction ${item.policy.val_fraction} --seed ${item.policy.seed} --out data/${key}/bc/policy.safetensors
-        --metrics-out data/${key}/metrics/bc.json
+        --val-fraction ${item.policy.val_fraction} --seed ${item.policy.seed} --ensemble ${item.policy.ensemble}
+        --out data/${key}/bc/policy.safetensors --metrics-out data/${key}/metrics/bc.json
       deps:
       - data/${key}/demos.parquet
       - data/${key}/demo_actions.withheld.parquet
@@ -468,6 +481,7 @@ stages:
           max_epochs: ${domains.cartpole.policy.max_epochs}
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          ensemble: 1
           weighting: ${defaults.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
@@ -497,6 +511,7 @@ stages:
           max_epochs: ${defaults.policy.max_epochs}
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          ensemble: 1
           weighting: ${domains.mountaincar.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
@@ -526,6 +541,7 @@ stages:
           max_epochs: ${domains.reacher.policy.max_epochs}
           patience: ${domains.reacher.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          ensemble: ${domains.reacher.policy.ensemble}
           weighting: ${domains.reacher.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
@@ -555,6 +571,7 @@ stages:
           max_epochs: ${defaults.policy.max_epochs}
           patience: ${defaults.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
+          ensemble: 1
           weighting: ${domains.ant.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
@@ -569,11 +586,12 @@ stages:
         --judge ${item.bco_alpha.judge} --final-episodes ${item.evaluate.episodes} --final-seed ${item.evaluate.seed}
         --hidden ${item.policy.hidden} --activation ${item.policy.activation} --lr ${item.policy.lr}
         --batch-size ${item.policy.batch_size} --max-epochs ${item.policy.max_epochs} --policy-patience
-        ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --idm-lr ${item.inverse_model.lr}
-        --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs}
-        --refit-patience ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples}
-        --seed ${item.bco_alpha.seed} --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction}
-        --out data/${key}/bco_alpha/tool --metrics-out data/${key}/metrics/bco_alpha.json
+        ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --policy-ensemble ${item.policy.ensemble}
+        --idm-lr ${item.inverse_model.lr} --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs
+        ${item.bco_alpha.refit_max_epochs} --refit-patience ${item.bco_alpha.refit_patience} --refit-samples
+        ${item.bco_alpha.refit_samples} --seed ${item.bco_alpha.seed} --weighting ${item.policy.weighting}
+        --drop-fraction ${item.policy.drop_fraction} --out data/${key}/bco_alpha/tool --metrics-out
+        data/${key}/metrics/bco_alpha.json
       deps:
       - data/${key}/exploration.parquet
       - data/${key}/inverse_model.safetensors

@@ -143,11 +143,13 @@ domains:
       # the target is task-specific, so the inverse model never sees it.
       agent_features: 0-3,6-7
       std_head: input          # per-input std: the audit ranks by it, and cloning drops by it
+      ensemble: 5              # five inverse models label by their mixture: reports/ensemble
     policy:
       batch_size: 32
-      weighting: drop          # 20 seeds: 0.966 +/- 0.002 against the paper's 0.948 +/- 0.004
+      weighting: drop          # without the least certain labels: reports/uncertainty_reacher20.json
       max_epochs: 2000
       patience: 50
+      ensemble: 5              # five policies acting by their mean action: reports/cloning/policy5
     evaluate:
       episodes: 1000           # 50-step episodes are cheap
     bco_alpha:

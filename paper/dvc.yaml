@@ -359,7 +359,7 @@ stages:
       ${defaults.evaluate.seed} --hidden ${domains.cartpole.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${domains.cartpole.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs ${domains.cartpole.policy.max_epochs}
       --policy-patience ${domains.cartpole.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${domains.cartpole.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
+      --policy-ensemble 1 --idm-lr ${domains.cartpole.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
       --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
       --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
       ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
@@ -395,7 +395,7 @@ stages:
       ${defaults.evaluate.seed} --hidden ${domains.mountaincar.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${domains.mountaincar.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs
       ${defaults.policy.max_epochs} --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
+      --policy-ensemble 1 --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
       --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
       --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
       ${domains.mountaincar.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out
@@ -431,10 +431,11 @@ stages:
       ${defaults.evaluate.seed} --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${defaults.policy.lr} --batch-size ${domains.reacher.policy.batch_size} --max-epochs ${domains.reacher.policy.max_epochs}
       --policy-patience ${domains.reacher.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --idm-lr ${defaults.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs
-      ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples
-      ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting ${domains.reacher.policy.weighting}
-      --drop-fraction ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
+      --policy-ensemble ${domains.reacher.policy.ensemble} --idm-lr ${defaults.inverse_model.lr} --idm-batch-size
+      ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
+      --seed ${defaults.bco_alpha.seed} --weighting ${domains.reacher.policy.weighting} --drop-fraction
+      ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out ../data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/reacher/exploration.parquet
@@ -466,12 +467,12 @@ stages:
       ${defaults.bco_alpha.judge} --final-episodes ${defaults.evaluate.episodes} --final-seed ${defaults.evaluate.seed}
       --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation} --lr ${defaults.policy.lr}
       --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs} --policy-patience
-      ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --idm-lr ${defaults.inverse_model.lr}
-      --idm-batch-size ${domains.ant.inverse_model.batch_size} --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
-      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${domains.ant.bco_alpha.refit_samples}
-      --seed ${defaults.bco_alpha.seed} --weighting ${domains.ant.policy.weighting} --drop-fraction
-      ${defaults.policy.drop_fraction} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
-      ../data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --policy-ensemble 1
+      --idm-lr ${defaults.inverse_model.lr} --idm-batch-size ${domains.ant.inverse_model.batch_size}
+      --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
+      --refit-samples ${domains.ant.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
+      ${domains.ant.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out ../data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/ant/exploration.parquet
     - ../data/ant/inverse_model.safetensors
