@@ -23,6 +23,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 VARIANTS = {  # section -> keys written into the swept domains' own blocks
+    "defaults": {},  # params.yaml as it stands
     "uniform": {"explore": {"action_repeat": 1, "noise_exponent": 0.0}},  # the paper's
     "repeat4": {"explore": {"action_repeat": 4, "noise_exponent": 0.0}},
     "repeat8": {"explore": {"action_repeat": 8, "noise_exponent": 0.0}},
