@@ -50,7 +50,7 @@ def compare(baseline: Path, variant: Path) -> list[str]:
     columns = ["method", "demos", "seeds", "baseline", "variant", "paired, better"]
     columns.append("inference: baseline; variant")
     rows = ["| " + " | ".join(columns) + " |", "|---" * len(columns) + "|"]
-    for key in sorted(base.keys() & new.keys(), key=str):
+    for key in sorted(base.keys() & new.keys(), key=lambda k: (k[0], k[1], k[2] or 0.0)):
         seeds = sorted(base[key].keys() & new[key].keys())
         diff = [new[key][s]["normalized_score"] - base[key][s]["normalized_score"] for s in seeds]
         se = float(np.std(diff, ddof=1) / math.sqrt(len(diff))) if len(diff) > 1 else math.nan
