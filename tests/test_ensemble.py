@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -64,7 +65,8 @@ def test_every_member_trains_on_the_normalisation_it_acts_with(exploration):
     )
     first = three.members()[0]
     x = transition_features(exploration.obs, exploration.next_obs, [0, 1, 2, 3])
-    for k, member in enumerate(three.members()[1:], start=1):
+
+    def fit_alone(k: int, **normalization: Any) -> Model:
         alone, _ = fit_model(
             x,
             exploration.actions,
@@ -75,21 +77,15 @@ def test_every_member_trains_on_the_normalisation_it_acts_with(exploration):
             arch=LINEAR,
             config=FAST_TRAIN,
             seed=ensemble_member_seed(3, k),
-            normalization=(first.input_mean, first.input_std),
+            **normalization,
         )
+        return alone
+
+    for k, member in enumerate(three.members()[1:], start=1):
+        alone = fit_alone(k, normalization=(first.input_mean, first.input_std))
         for (w, b), (wa, ba) in zip(member.layers, alone.layers, strict=True):
             assert np.array_equal(w, wa) and np.array_equal(b, ba)
-        own, _ = fit_model(
-            x,
-            exploration.actions,
-            role=ROLE_INVERSE_MODEL,
-            env=exploration.env,
-            input_kind=INPUT_TRANSITION,
-            input_indices=(0, 1, 2, 3),
-            arch=LINEAR,
-            config=FAST_TRAIN,
-            seed=ensemble_member_seed(3, k),
-        )
+        own = fit_alone(k)
         assert not np.array_equal(own.input_mean, first.input_mean)  # its own split's
         with pytest.raises(ValueError, match="share one input normalisation"):
             Model.ensemble_of([first, own])
