@@ -3,7 +3,8 @@
 For each method and demo count both sweeps hold: the variant's mean normalized score with its
 95% bootstrap interval and worst seed, the paired difference (mean over the seeds both ran, with
 its standard error) and how many seeds it is better on; where inference was scored, the mean
-inference MAE and the uncertainty-error Spearman (median, seeds below 0.3, minimum) of each.
+inference MAE (continuous) or accuracy (discrete) and the uncertainty-error Spearman (median,
+seeds below 0.3, minimum; over the seeds where it is defined) of each.
 Example:
     python scripts/compare_sweeps.py data/sweeps/reacher.json reports/ensemble/defaults/reacher.json
 """
@@ -38,10 +39,17 @@ def _score(runs: dict[int, dict[str, Any]]) -> str:
 def _inference(runs: dict[int, dict[str, Any]]) -> str:
     if not all(SPEARMAN in r for r in runs.values()):
         return ""
-    rho = [r[SPEARMAN] for r in runs.values()]
-    mae = np.mean([r["inference_mae"] for r in runs.values()])
+    rho = [r[SPEARMAN] for r in runs.values() if r[SPEARMAN] is not None]
+    kind = "mae" if all("inference_mae" in r for r in runs.values()) else "accuracy"
+    label = np.mean([r[f"inference_{kind}"] for r in runs.values()])
     weak = sum(v < WEAK_SPEARMAN for v in rho)
-    return f"MAE {mae:.4f}; Spearman {np.median(rho):.3f}, {weak} below 0.3, min {min(rho):.3f}"
+    spread = f"Spearman {np.median(rho):.3f}, {weak} below 0.3, min {min(rho):.3f}" if rho else ""
+    return f"{kind} {label:.4f}" + (f", {spread}" if spread else "")
+
+
+def _label(key: tuple[str, int, float | None]) -> str:
+    method, _, alpha = key
+    return method if alpha is None else f"{method} {alpha:g}"
 
 
 def compare(baseline: Path, variant: Path) -> list[str]:
@@ -57,7 +65,7 @@ def compare(baseline: Path, variant: Path) -> list[str]:
         better = sum(d > 0 for d in diff)
         inference = f"{_inference(base[key])}; {_inference(new[key])}".strip("; ")
         rows.append(
-            f"| {key[0]} | {key[1]} | {len(seeds)} | {_score(base[key])} | {_score(new[key])} "
+            f"| {_label(key)} | {key[1]} | {len(seeds)} | {_score(base[key])} | {_score(new[key])} "
             f"| {np.mean(diff):+.4f} +/- {se:.4f}, {better} of {len(seeds)} | {inference} |"
         )
     return rows
