@@ -149,7 +149,7 @@ domains:
       weighting: drop          # without the least certain labels: reports/uncertainty_reacher20.json
       max_epochs: 2000
       patience: 50
-      ensemble: 5              # five policies acting by their mean action: reports/cloning/policy5
+      ensemble: 5              # five policies acting by their mean action: reports/ensemble
     evaluate:
       episodes: 1000           # 50-step episodes are cheap
     bco_alpha:
