@@ -30,6 +30,7 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
     "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
+    "ensemble10": {"inverse_model": {"ensemble": 10}},
     # Cloning variants (the domain's own exploration): less held out, a wider policy.
     "val15": {"policy": {"val_fraction": 0.15}},
     "wide64": {"policy": {"hidden": "64,64"}},
