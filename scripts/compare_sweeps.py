@@ -39,12 +39,13 @@ def _score(runs: dict[int, dict[str, Any]]) -> str:
 def _inference(runs: dict[int, dict[str, Any]]) -> str:
     if not all(SPEARMAN in r for r in runs.values()):
         return ""
-    rho = [r[SPEARMAN] for r in runs.values() if r[SPEARMAN] is not None]
     kind = "mae" if all("inference_mae" in r for r in runs.values()) else "accuracy"
-    label = np.mean([r[f"inference_{kind}"] for r in runs.values()])
-    weak = sum(v < WEAK_SPEARMAN for v in rho)
-    spread = f"Spearman {np.median(rho):.3f}, {weak} below 0.3, min {min(rho):.3f}" if rho else ""
-    return f"{kind} {label:.4f}" + (f", {spread}" if spread else "")
+    parts = [f"{kind} {np.mean([r[f'inference_{kind}'] for r in runs.values()]):.4f}"]
+    rho = [r[SPEARMAN] for r in runs.values() if r[SPEARMAN] is not None]
+    if rho:
+        weak = sum(v < WEAK_SPEARMAN for v in rho)
+        parts.append(f"Spearman {np.median(rho):.3f}, {weak} below 0.3, min {min(rho):.3f}")
+    return ", ".join(parts)
 
 
 def _label(key: tuple[str, int, float | None]) -> str:
@@ -63,7 +64,7 @@ def compare(baseline: Path, variant: Path) -> list[str]:
         diff = [new[key][s]["normalized_score"] - base[key][s]["normalized_score"] for s in seeds]
         se = float(np.std(diff, ddof=1) / math.sqrt(len(diff))) if len(diff) > 1 else math.nan
         better = sum(d > 0 for d in diff)
-        inference = f"{_inference(base[key])}; {_inference(new[key])}".strip("; ")
+        inference = "; ".join(filter(None, (_inference(base[key]), _inference(new[key]))))
         rows.append(
             f"| {_label(key)} | {key[1]} | {len(seeds)} | {_score(base[key])} | {_score(new[key])} "
             f"| {np.mean(diff):+.4f} +/- {se:.4f}, {better} of {len(seeds)} | {inference} |"

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 import pytest
@@ -66,7 +65,7 @@ def test_every_member_trains_on_the_normalisation_it_acts_with(exploration):
     first = three.members()[0]
     x = transition_features(exploration.obs, exploration.next_obs, [0, 1, 2, 3])
 
-    def fit_alone(k: int, **normalization: Any) -> Model:
+    def fit_alone(k: int, normalization: tuple[np.ndarray, np.ndarray] | None = None) -> Model:
         alone, _ = fit_model(
             x,
             exploration.actions,
@@ -77,7 +76,7 @@ def test_every_member_trains_on_the_normalisation_it_acts_with(exploration):
             arch=LINEAR,
             config=FAST_TRAIN,
             seed=ensemble_member_seed(3, k),
-            **normalization,
+            normalization=normalization,
         )
         return alone
 
