@@ -117,3 +117,31 @@ def test_evaluate_outside_the_repository_names_its_default_summary(cli, tmp_path
     r = cli("evaluate", "--policy", str(policy), "--episodes", "2")
     assert r.code == 2 and "relative to the current folder" in r.err
     assert "pass --expert-summary" in r.err and not list(tmp_path.iterdir())
+
+
+def test_outputs_default_beside_their_inputs(cli, cartpole_run, tmp_path):
+    """A path declared beside another lands in that one's folder, as its help says; a path
+    given explicitly wins."""
+    import shutil
+
+    for source in (cartpole_run.exploration, cartpole_run.demos, cartpole_run.withheld):
+        shutil.copy(source, tmp_path / source.name)
+    fast = ("--hidden", "linear", "--max-epochs", "5")
+    r = cli("fit-inverse-model", "--transitions", str(tmp_path / "exploration.parquet"), *fast)
+    assert r.code == 0, r.err
+    assert r.out.split() == [
+        "wrote",
+        str(tmp_path / "inverse_model.safetensors"),
+        "wrote",
+        str(tmp_path / "metrics" / "inverse_model.json"),
+    ]
+    r = cli("infer-demo-actions", "--demos", str(tmp_path / "demos.parquet"))
+    assert r.code == 0, r.err
+    assert r.out.split() == ["wrote", str(tmp_path / "inferred_actions.parquet")]
+    elsewhere = tmp_path / "elsewhere.json"
+    inferred = tmp_path / "inferred_actions.parquet"
+    r = cli("score-inference", "--inferred", str(inferred), "--out", str(elsewhere))
+    assert r.code == 0, r.err
+    assert r.out.split() == ["wrote", str(elsewhere)]
+    help_text = " ".join(cli("score-inference", "--help").out.split())
+    assert "[default: beside --inferred, demo_actions.withheld.parquet]" in help_text

@@ -9,9 +9,8 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app
-from bco.cli.common import (
-    wrote,
-)
+from bco.cli.common import wrote
+from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info
 from bco.errors import BcoError
 from bco.io import config
@@ -21,22 +20,17 @@ from bco.types import InferredActions
 
 
 @app.command("score-inference")
+@command_options("score-inference")
 def score_inference(
     inferred: Path = typer.Option(
         layout.DATA / "cartpole" / layout.INFERRED, help="Inferred actions (the audit file)."
     ),
-    true_actions: Path | None = typer.Option(
-        None, help="Withheld true actions [default: beside, demo_actions.withheld.parquet]"
-    ),
-    out: Path | None = typer.Option(
-        None, help="Metrics JSON [default: <folder>/metrics/inference.json]"
-    ),
+    true_actions: Path = beside("inferred", layout.WITHHELD_ACTIONS, "Withheld true actions"),
+    out: Path = metrics_beside("inferred", "inference", "Metrics JSON"),
     exploration: Path | None = typer.Option(
         None, help="Also measure how the exploration covers the demo transitions (its parquet)."
     ),
-    model: Path | None = typer.Option(
-        None, help="The inverse model, with --exploration [default: beside --inferred]"
-    ),
+    model: Path = beside("inferred", layout.INVERSE_MODEL, "The inverse model, with --exploration"),
 ) -> None:
     """Audit: compare inferred actions with the withheld true ones (never used for learning).
 
@@ -45,12 +39,11 @@ def score_inference(
     nearest explored one (demo_distance, in the exploration's own spacing)."""
     from bco.analysis.audit import score_inferred_actions
 
-    true_actions = true_actions or inferred.parent / layout.WITHHELD_ACTIONS
     x, truth = io.read_inferred(inferred), io.read_demo_actions(true_actions)
-    outputs = io.Outputs(out or layout.metrics_file(inferred.parent, "inference"))
+    outputs = io.Outputs(out)
     metrics = score_inferred_actions(x, truth)
     if exploration is not None:
-        metrics.update(_coverage(x, exploration, model or inferred.parent / layout.INVERSE_MODEL))
+        metrics.update(_coverage(x, exploration, model))
     with outputs.staged() as (tmp,):
         io.write_json(tmp, metrics)
     if "accuracy" in metrics:

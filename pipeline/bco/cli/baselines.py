@@ -16,7 +16,7 @@ from bco.cli.common import (
     write_model_and_metrics,
     wrote,
 )
-from bco.cli.options import settings_options
+from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
 from bco.io import config
 from bco.models import Architecture, TrainConfig
@@ -24,22 +24,16 @@ from bco.settings import AdversarialSettings, PolicySettings
 
 DemosOpt = Annotated[Path, typer.Option(help="Demos (parquet).")]
 DEFAULT_DEMOS = layout.DATA / "cartpole" / layout.DEMOS
-WithheldOpt = Annotated[
-    Path | None,
-    typer.Option(help="Withheld true actions [default: beside the demos]"),
-]
 
 
 @app.command()
-@settings_options("bc")
+@command_options("bc")
 def bc(
     demos: DemosOpt = DEFAULT_DEMOS,
-    true_actions: WithheldOpt = None,
+    true_actions: Path = beside("demos", layout.WITHHELD_ACTIONS, "Withheld true actions"),
     episodes: DemoEpisodesOpt = 0,
-    out: Path | None = typer.Option(None, help="Policy [default: <folder>/bc/policy.safetensors]"),
-    metrics_out: Path | None = typer.Option(
-        None, help="Training metrics [default: <folder>/metrics/bc.json]"
-    ),
+    out: Path = beside("demos", f"bc/{layout.POLICY}", "Policy"),
+    metrics_out: Path = metrics_beside("demos", "bc"),
     *,
     policy: PolicySettings,
 ) -> None:
@@ -49,14 +43,10 @@ def bc(
     """
     from bco.baselines.bc import behavioral_cloning_baseline
 
-    true_actions = true_actions or demos.parent / layout.WITHHELD_ACTIONS
     d = io.read_demos(demos, episodes)
     a = io.read_demo_actions(true_actions)
     arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
-    outputs = io.Outputs(
-        out or layout.method_policy(demos.parent, "bc"),
-        metrics_out or layout.metrics_file(demos.parent, "bc"),
-    )
+    outputs = io.Outputs(out, metrics_out)
     with progress_bar("BC (true actions)", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = behavioral_cloning_baseline(
             d,
@@ -81,11 +71,11 @@ GeneratorOpt = Annotated[
 
 
 @app.command()
-@settings_options("imitate")
+@command_options("imitate")
 def imitate(
     method: Annotated[str, typer.Argument(help="gail (s,a), gaifo (s,s', state-only) or fem.")],
     demos: DemosOpt = DEFAULT_DEMOS,
-    true_actions: WithheldOpt = None,
+    true_actions: Path = beside("demos", layout.WITHHELD_ACTIONS, "Withheld true actions"),
     episodes: DemoEpisodesOpt = 0,
     generator: GeneratorOpt = None,
     expert_summary: ExpertSummaryOpt = None,
@@ -112,7 +102,7 @@ def imitate(
     hyper = config.resolve_block(generator or f"{layout.PARAMS}:domains.{slug}.expert.hyperparams")
     true = None
     if NEEDS_ACTIONS[method]:
-        true = io.read_demo_actions(true_actions or demos.parent / layout.WITHHELD_ACTIONS)
+        true = io.read_demo_actions(true_actions)
     reference = reference_for(d.env, expert_summary)
     metrics_out = metrics_out or layout.metrics_file(demos.parent, method)
     outputs = io.Outputs(

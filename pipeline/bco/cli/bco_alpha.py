@@ -11,7 +11,7 @@ import typer
 from bco import io, layout
 from bco.cli.app import app
 from bco.cli.common import DemoEpisodesOpt, ExpertSummaryOpt, WorkersOpt, reference_for, wrote
-from bco.cli.options import settings_options
+from bco.cli.options import beside, command_options
 from bco.cli.ui import info, progress_bar
 from bco.models import ROLE_INVERSE_MODEL
 from bco.settings import BcoAlphaSettings, EvaluateSettings, InverseModelSettings, PolicySettings
@@ -20,18 +20,16 @@ from bco.types import IterationRecord
 
 
 @app.command("bco-alpha")
-@settings_options("bco-alpha")
+@command_options("bco-alpha")
 def bco_alpha_command(
     exploration: Path = typer.Option(
         layout.DATA / "cartpole" / layout.EXPLORATION,
         help="BCO(0)'s pre-demonstration transitions, I_pre.",
     ),
-    inverse_model_file: Path | None = typer.Option(
-        None, "--inverse-model", help="BCO(0)'s inverse model [default: beside --exploration]"
+    inverse_model_file: Path = beside(
+        "exploration", layout.INVERSE_MODEL, "BCO(0)'s inverse model", flag="--inverse-model"
     ),
-    demos: Path | None = typer.Option(
-        None, help="State-only demos [default: beside --exploration]"
-    ),
+    demos: Path = beside("exploration", layout.DEMOS, "State-only demos"),
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
     workers: WorkersOpt = 0,
@@ -58,9 +56,8 @@ def bco_alpha_command(
 
     folder = exploration.parent
     t = io.read_transitions(exploration)
-    idm_file = inverse_model_file or folder / layout.INVERSE_MODEL
-    idm = io.read_model(idm_file, role=ROLE_INVERSE_MODEL)
-    d = io.read_demos(demos or folder / layout.DEMOS, demo_episodes)
+    idm = io.read_model(inverse_model_file, role=ROLE_INVERSE_MODEL)
+    d = io.read_demos(demos, demo_episodes)
     reference = reference_for(d.env, expert_summary)
     settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha

@@ -11,7 +11,7 @@ import typer
 from bco import io, layout
 from bco.cli.app import app, demos_app
 from bco.cli.common import EnvKwargsOpt, EnvOpt, WorkersOpt, acting_model, wrote
-from bco.cli.options import settings_options
+from bco.cli.options import command_options
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
@@ -21,7 +21,7 @@ from bco.settings import DemosSettings
 
 
 @demos_app.callback(invoke_without_command=True)
-@settings_options("demos")
+@command_options("demos")
 def demos(
     ctx: typer.Context,
     expert: Path | None = typer.Option(

@@ -10,7 +10,7 @@ import typer
 from bco import io, layout
 from bco.cli.app import expert_app
 from bco.cli.common import wrote
-from bco.cli.options import settings_options
+from bco.cli.options import command_options
 from bco.cli.ui import info
 from bco.io import config
 from bco.settings import ExpertSettings, Flags
@@ -19,7 +19,7 @@ OVERRIDES = (Flags("expert", ExpertSettings, ("seed", "eval_episodes"), in_pipel
 
 
 @expert_app.command("train")
-@settings_options("expert train", OVERRIDES, overrides=True)
+@command_options("expert train", OVERRIDES, overrides=True)
 def expert_train(
     domain: Annotated[str, typer.Argument(help="Domain name in params.yaml (cartpole, ...).")],
     params: Path = typer.Option(layout.PARAMS, help="Params file holding the domain."),

@@ -1,9 +1,11 @@
-"""Command-line options made from the settings models (bco.settings), so each setting's type,
-bound, choices, default and help are declared once, in its model.
+"""Command-line options made from declarations: the settings models (bco.settings), so each
+setting's type, bound, choices, default and help are declared once, in its model; and path
+options whose default lies beside another path (`beside`), so the help and the rule are one.
 
 typer reads a command's options from its signature and has no option groups or models as
-options; `settings_options` builds the signature from the models' fields (a flag per field,
-validated by the field's own pydantic type) and hands the command one model per section.
+options; `command_options` builds the signature from the models' fields (a flag per field,
+validated by the field's own pydantic type), hands the command one model per section and
+resolves the paths declared `beside` another.
 """
 
 from __future__ import annotations
@@ -12,13 +14,42 @@ import functools
 import inspect
 import typing
 from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Annotated, Any, Literal, get_args, get_origin
 
 import typer
 from pydantic import TypeAdapter, ValidationError
 
+from bco import layout
 from bco.errors import BcoError, first_problem
 from bco.settings import COMMAND_FLAGS, Flags, Section
+
+
+@dataclass(frozen=True)
+class Beside:
+    """A path option that defaults to the file `name` in the folder of the path option `of`."""
+
+    of: str
+    name: str
+    help: str
+    flag: str = ""
+    """The option's flag where it is not the parameter's name."""
+
+    def option(self) -> Any:
+        where = f"[default: beside --{self.of.replace('_', '-')}, {self.name}]"
+        return typer.Option(*filter(None, [self.flag]), help=f"{self.help} {where}")
+
+
+def beside(of: str, name: str, help: str, flag: str = "") -> Any:
+    """Declare a path option defaulting to `name` beside the path option `of` (its default
+    value in the command's signature: `command_options` turns it into the option)."""
+    return Beside(of, name, help, flag)
+
+
+def metrics_beside(of: str, stem: str, help: str = "Training metrics JSON") -> Any:
+    """A metrics file option: `metrics/<stem>.json` beside the path option `of`."""
+    return Beside(of, f"{layout.METRICS}/{stem}.json", help)
 
 
 def help_text(model: type[Section], name: str) -> str:
@@ -80,29 +111,39 @@ def _key(group: Flags, name: str) -> str:
     return f"{group.section}__{name}"
 
 
-def settings_options(
+def _own(parameter: inspect.Parameter, hint: Any) -> inspect.Parameter:
+    """A parameter of the command itself, a `beside` declaration made an option."""
+    if isinstance(parameter.default, Beside):
+        hint = Annotated[Path | None, parameter.default.option()]
+        parameter = parameter.replace(default=None)
+    return parameter.replace(annotation=hint, kind=inspect.Parameter.KEYWORD_ONLY)
+
+
+def command_options(
     command_name: str, groups: tuple[Flags, ...] | None = None, *, overrides: bool = False
 ) -> Callable[[Callable], Callable]:
-    """Give a command the options of its settings (`COMMAND_FLAGS[command_name]`, or `groups`)
-    and pass it one model per section, as the keyword argument named after the section.
+    """Give a command the options of its settings (`COMMAND_FLAGS[command_name]`, or `groups`;
+    none for a command without settings) and pass it one model per section, as the keyword
+    argument named after the section; resolve its `beside` paths the user left out.
 
     With `overrides`, the options default to None and the command receives, per section, a
     mapping of only the flags given (to lay over settings read from params.yaml)."""
-    groups = groups if groups is not None else COMMAND_FLAGS[command_name]
+    groups = groups if groups is not None else COMMAND_FLAGS.get(command_name, ())
 
     def decorate(command: Callable) -> Callable:
         hints = typing.get_type_hints(command, include_extras=True)
         sections = dict.fromkeys(g.section for g in groups)
-        own = [
-            p.replace(annotation=hints[p.name], kind=inspect.Parameter.KEYWORD_ONLY)
-            for p in inspect.signature(command).parameters.values()
-            if p.name not in sections
-        ]
+        declared = inspect.signature(command).parameters.values()
+        besides = {p.name: p.default for p in declared if isinstance(p.default, Beside)}
+        own = [_own(p, hints[p.name]) for p in declared if p.name not in sections]
         fields = [(g, n) for g in groups for n in g.names()]
         added = [_parameter(g, n, overrides=overrides) for g, n in fields]
 
         @functools.wraps(command)
         def run(**values: Any) -> Any:
+            for name, path in besides.items():  # in declared order: one may lie beside another
+                if values[name] is None:
+                    values[name] = values[path.of].parent / path.name
             given: dict[str, dict[str, Any]] = {s: {} for s in sections}
             flags: dict[tuple[str, str], str] = {}
             for group, name in fields:

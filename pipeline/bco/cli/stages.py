@@ -20,7 +20,7 @@ from bco.cli.common import (
     write_model_and_metrics,
     wrote,
 )
-from bco.cli.options import settings_options
+from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
@@ -37,7 +37,7 @@ CARTPOLE = layout.DATA / layout.domain_slug(DEFAULT_ENV_ID)
 
 
 @app.command()
-@settings_options("explore")
+@command_options("explore")
 def explore(
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
@@ -66,17 +66,13 @@ def explore(
 
 
 @app.command("fit-inverse-model")
-@settings_options("fit-inverse-model")
+@command_options("fit-inverse-model")
 def fit_inverse_model(
     transitions: Path = typer.Option(
         CARTPOLE / layout.EXPLORATION, help="Exploration transitions (parquet)."
     ),
-    out: Path | None = typer.Option(
-        None, help="Model [default: beside --transitions, inverse_model.safetensors]"
-    ),
-    metrics_out: Path | None = typer.Option(
-        None, help="Training metrics JSON [default: <folder>/metrics/inverse_model.json]"
-    ),
+    out: Path = beside("transitions", layout.INVERSE_MODEL, "Model"),
+    metrics_out: Path = metrics_beside("transitions", "inverse_model"),
     *,
     inverse_model: InverseModelSettings,
 ) -> None:
@@ -87,10 +83,7 @@ def fit_inverse_model(
     indices = parse_indices(inverse_model.agent_features, data.env.obs_dim)
     arch, cfg = Architecture.of(inverse_model), TrainConfig.of(inverse_model)
     seed = inverse_model.seed
-    outputs = io.Outputs(
-        out or transitions.parent / layout.INVERSE_MODEL,
-        metrics_out or layout.metrics_file(transitions.parent, "inverse_model"),
-    )
+    outputs = io.Outputs(out, metrics_out)
     with progress_bar("fit inverse model", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = fit(
             data,
@@ -109,11 +102,10 @@ def fit_inverse_model(
 
 
 @app.command("infer-demo-actions")
+@command_options("infer-demo-actions")
 def infer_demo_actions(
     demos: Path = typer.Option(CARTPOLE / layout.DEMOS, help="State-only demos (parquet)."),
-    model: Path | None = typer.Option(
-        None, help="Inverse model [default: beside --demos, inverse_model.safetensors]"
-    ),
+    model: Path = beside("demos", layout.INVERSE_MODEL, "Inverse model"),
     iteration: int = typer.Option(
         0, help="BCO iteration recorded in the audit file.", min=0, max=MANY
     ),
@@ -121,9 +113,7 @@ def infer_demo_actions(
     agent_features: str | None = typer.Option(
         None, help="Expected agent-specific indices; refuse a model that uses others."
     ),
-    out: Path | None = typer.Option(
-        None, help="Audit file [default: beside --demos, inferred_actions.parquet]"
-    ),
+    out: Path = beside("demos", layout.INFERRED, "Audit file"),
 ) -> None:
     """Infer the demonstrator's missing actions with the inverse model (writes the audit file).
 
@@ -133,7 +123,6 @@ def infer_demo_actions(
     """
     from bco.stages.infer import infer_demo_actions as infer
 
-    model = model or demos.parent / layout.INVERSE_MODEL
     d = io.read_demos(demos, episodes)
     m = io.read_model(model, role=ROLE_INVERSE_MODEL)
     if agent_features is not None:
@@ -143,7 +132,7 @@ def infer_demo_actions(
                 f"{model}: the inverse model sees features {list(m.input_indices)}, "
                 f"not the expected {list(expected)}"
             )
-    outputs = io.Outputs(out or demos.parent / layout.INFERRED)
+    outputs = io.Outputs(out)
     result = infer(
         d, m, model_sha256=io.file_sha256(model), iteration=iteration, demos_name=str(demos)
     )
@@ -158,17 +147,13 @@ def infer_demo_actions(
 
 
 @app.command("behavioral-clone")
-@settings_options("behavioral-clone")
+@command_options("behavioral-clone")
 def behavioral_clone(
     inferred: Path = typer.Option(
         CARTPOLE / layout.INFERRED, help="Inferred demo actions (the audit file)."
     ),
-    out: Path | None = typer.Option(
-        None, help="Policy [default: beside --inferred, policy.safetensors]"
-    ),
-    metrics_out: Path | None = typer.Option(
-        None, help="Training metrics [default: <folder>/metrics/policy.json]"
-    ),
+    out: Path = beside("inferred", layout.POLICY, "Policy"),
+    metrics_out: Path = metrics_beside("inferred", "policy"),
     *,
     policy: PolicySettings,
 ) -> None:
@@ -180,10 +165,7 @@ def behavioral_clone(
     weighting = policy.weighting
     weights = sample_weights(x, weighting, policy.drop_fraction)
     arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
-    outputs = io.Outputs(
-        out or inferred.parent / layout.POLICY,
-        metrics_out or layout.metrics_file(inferred.parent, "policy"),
-    )
+    outputs = io.Outputs(out, metrics_out)
     with progress_bar("behavioral cloning", cfg.max_epochs * arch.ensemble) as advance:
         model, metrics = clone(
             x.env,
@@ -206,18 +188,14 @@ def behavioral_clone(
 
 
 @app.command()
-@settings_options("evaluate")
+@command_options("evaluate")
 def evaluate(
     policy: Path = typer.Option(CARTPOLE / layout.POLICY, help="Policy to evaluate (safetensors)."),
     expert_summary: ExpertSummaryOpt = None,
     stochastic: bool = typer.Option(False, help="Sample actions instead of the mode."),
     workers: WorkersOpt = 0,
-    out: Path | None = typer.Option(
-        None, help="Per-episode returns [default: beside, returns.parquet]"
-    ),
-    metrics_out: Path | None = typer.Option(
-        None, help="Metrics JSON [default: <folder>/metrics/evaluate.json]"
-    ),
+    out: Path = beside("policy", layout.RETURNS, "Per-episode returns"),
+    metrics_out: Path = metrics_beside("policy", "evaluate", "Metrics JSON"),
     mcap_out: Path | None = typer.Option(
         None, help="Also log the episodes as MCAP (state, action, reward)."
     ),
@@ -231,11 +209,7 @@ def evaluate(
     reference = reference_for(model.env, expert_summary)
     episodes = evaluate.episodes
     extra = () if mcap_out is None else (mcap_out,)
-    outputs = io.Outputs(
-        out or policy.parent / layout.RETURNS,
-        metrics_out or layout.metrics_file(policy.parent, "evaluate"),
-        *extra,
-    )
+    outputs = io.Outputs(out, metrics_out, *extra)
     with progress_bar(f"evaluate {model.env.env_id}", episodes) as advance:
         table, result = run(
             model,
