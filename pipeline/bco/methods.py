@@ -20,8 +20,6 @@ class Method:
     """Metrics file of its final evaluation, under data/<domain>/metrics/."""
     training_metrics: str | None
     """Metrics file of its training (interaction counts), if it has one."""
-    evaluation_stage: str
-    """The dvc.yaml stage (foreach over domains) that evaluates it."""
     seed_params: tuple[str, ...]
     """Params under domains.<d> that a seed sweep sets together (the last names the seed)."""
     colour: str
@@ -36,20 +34,16 @@ BCO0 = Method(
     False,
     "evaluate.json",
     "inverse_model.json",
-    "evaluate",
     ("explore.seed", "inverse_model.seed", "policy.seed"),
     "black",
 )
-BC = Method(
-    "bc", "BC", True, "bc_evaluate.json", "bc.json", "evaluate-bc", ("policy.seed",), "tab:grey"
-)
+BC = Method("bc", "BC", True, "bc_evaluate.json", "bc.json", ("policy.seed",), "tab:grey")
 GAIL = Method(
     "gail",
     "GAIL",
     True,
     "gail_evaluate.json",
     "gail.json",
-    "evaluate-gail",
     ("adversarial.seed",),
     "tab:red",
     adversarial=True,
@@ -60,7 +54,6 @@ FEM = Method(
     True,
     "fem_evaluate.json",
     "fem.json",
-    "evaluate-fem",
     ("adversarial.seed",),
     "tab:green",
     adversarial=True,
@@ -71,7 +64,6 @@ GAIFO = Method(
     False,
     "gaifo_evaluate.json",
     "gaifo.json",
-    "evaluate-gaifo",
     ("adversarial.seed",),
     "tab:purple",
     adversarial=True,
@@ -80,9 +72,6 @@ GAIFO = Method(
 EVALUATED: dict[str, Method] = {m.name: m for m in (BCO0, BC, GAIL, FEM, GAIFO)}
 """Methods with one final evaluation per domain, in the order the report lists them."""
 ADVERSARIAL: dict[str, Method] = {n: m for n, m in EVALUATED.items() if m.adversarial}
-
-BCO_ALPHA_LABEL = "BCO(alpha)"
-"""BCO(alpha) runs per (alpha, demo count) under metrics/bco_alpha/; never reads true actions."""
 
 
 def label(name: str) -> str:

@@ -56,7 +56,6 @@ StdHead = Literal["fixed", "input"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
-AdversarialMethod = Literal["gail", "gaifo", "fem"]
 SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
 
 
