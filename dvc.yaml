@@ -91,6 +91,7 @@ stages:
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
+          min_amplitude: ${defaults.explore.min_amplitude}
       mountaincar:
         env:
           env_id: ${domains.mountaincar.env_id}
@@ -99,6 +100,7 @@ stages:
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${domains.mountaincar.explore.noise_exponent}
+          min_amplitude: ${defaults.explore.min_amplitude}
       reacher:
         env:
           env_id: ${domains.reacher.env_id}
@@ -107,6 +109,7 @@ stages:
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
+          min_amplitude: ${domains.reacher.explore.min_amplitude}
       ant:
         env:
           env_id: ${domains.ant.env_id}
@@ -115,11 +118,12 @@ stages:
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
+          min_amplitude: ${defaults.explore.min_amplitude}
     do:
       cmd: >-
         bco explore --env ${item.env.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
         --action-repeat ${item.explore.action_repeat} --noise-exponent ${item.explore.noise_exponent}
-        --out data/${key}/exploration.parquet
+        --min-amplitude ${item.explore.min_amplitude} --out data/${key}/exploration.parquet
       deps:
       - data/params.checked
       outs:

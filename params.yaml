@@ -15,6 +15,7 @@ defaults:
     seed: 0
     action_repeat: 1           # each random action held this many steps (1: the paper's)
     noise_exponent: 0          # colored noise 1/f^beta: 0 uniform white (the paper's), 1 pink
+    min_amplitude: 1           # continuous: each episode's scale from U(min, 1); 1: the paper's
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
@@ -137,6 +138,7 @@ domains:
       max_transitions: 50      # a Reacher episode is 50 steps; the paper's Figure 5 used 50
     explore:
       steps: 5000              # paper: 5000
+      min_amplitude: 0         # slow, near-still arms explored too: docs/guides/exploration.md
     inverse_model:
       # Reacher-v5 observation: 0-1 cos(joint), 2-3 sin(joint), 4-5 target position,
       # 6-7 joint velocities, 8-9 fingertip - target. The arm's own features are 0-3 and 6-7;

@@ -1,8 +1,8 @@
 """Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
-action_repeat and noise_exponent, inverse_model's ensemble, policy's val_fraction, hidden and
-ensemble), written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
+action_repeat, noise_exponent and min_amplitude, inverse_model's ensemble, policy's
+val_fraction, hidden and ensemble), written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
 `sweep:` block replaced by `--domains` x `--methods` (bco0, and bc) at `--demos` demos and
 `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network namespace of their own
 (these machines: loopback only).
@@ -29,6 +29,7 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "repeat8": {"explore": {"action_repeat": 8, "noise_exponent": 0.0}},
     "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
     "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
+    "amplitude": {"explore": {"min_amplitude": 0.0}},  # each episode's amplitude from U(0, 1)
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
     "ensemble10": {"inverse_model": {"ensemble": 10}},
     # Cloning variants (the domain's own exploration): less held out, a wider policy.

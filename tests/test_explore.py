@@ -86,3 +86,50 @@ def test_pink_exploration_reaches_farther_along_mountaincar(tmp_path):
         io.write_transitions(tmp_path / f"w{workers}.parquet", t)
     assert (tmp_path / "w1.parquet").read_bytes() == (tmp_path / "w2.parquet").read_bytes()
     assert t.meta["noise_exponent"] == 1.0
+
+
+def _amplitude(env: str, steps: int, seed: int, min_amplitude: float, workers: int = 1):
+    settings = ExploreSettings(steps=steps, seed=seed, min_amplitude=min_amplitude)
+    return explore(EnvSpec(env), settings, workers=workers)
+
+
+def test_each_episode_keeps_its_own_amplitude():
+    """Pendulum's torques lie in [-2, 2] and its episodes are 200 steps: the largest of 200
+    uniform draws of an episode scaled by a is within 1% of 2a with probability 1 - 0.99^200.
+    At amplitude 1 every episode spans the range; from U(0, 1) some span under half of it;
+    from U(0.5, 1) none spans less than half."""
+
+    def spans(min_amplitude: float) -> np.ndarray:
+        t = _amplitude("Pendulum-v1", 4000, 2, min_amplitude)
+        return np.array([np.abs(t.actions[t.episode_index == e]).max() for e in range(20)])
+
+    assert spans(1.0).min() > 1.95
+    low = spans(0.0)
+    assert (low <= 2.0).all() and (low < 1.0).sum() >= 3 and np.ptp(low) > 1.0
+    assert spans(0.5).min() > 0.98
+
+
+def test_amplitude_explores_near_still_arms_and_is_independent_of_workers(tmp_path):
+    """The known answer: Reacher's arm under full-range random torques is rarely still. Over
+    seeds 0-9 the share of 1000 transitions with both joint speeds below 1 rad/s was
+    0.029-0.049 at amplitude 1 and 0.108-0.241 with each episode's amplitude from U(0, 1)."""
+    still = {
+        m: [
+            np.mean(np.abs(_amplitude("Reacher-v5", 1000, s, m).obs[:, 6:8]).max(axis=1) < 1.0)
+            for s in range(5)
+        ]
+        for m in (1.0, 0.0)
+    }
+    assert min(still[0.0]) > max(still[1.0])
+    for workers in (1, 2):
+        t = _amplitude("Pendulum-v1", 4500, 3, 0.0, workers=workers)
+        io.write_transitions(tmp_path / f"w{workers}.parquet", t)
+    assert (tmp_path / "w1.parquet").read_bytes() == (tmp_path / "w2.parquet").read_bytes()
+    assert t.meta["min_amplitude"] == 0.0
+
+
+def test_amplitude_of_discrete_actions_is_refused(cli, tmp_path):
+    out = tmp_path / "e.parquet"
+    r = cli("explore", "--steps", "10", "--min-amplitude", "0.5", "--out", str(out))
+    assert r.code == 2 and r.err.count("\n") == 1
+    assert "explore.min_amplitude 0.5 scales continuous actions" in r.err and not out.exists()

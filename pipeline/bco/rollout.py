@@ -42,15 +42,24 @@ def _envs_for(spec: EnvSpec, n: int) -> list[gym.Env]:
 
 
 class _RandomActions:
-    """Uniform random actions of one episode, from that episode's own generator."""
+    """Uniform random actions of one episode, from that episode's own generator; continuous
+    ones scaled about the range's middle by the episode's amplitude, drawn first from
+    U(min_amplitude, 1) where min_amplitude is below 1 (at 1 nothing is drawn: the paper's
+    actions, byte for byte)."""
 
     def __init__(
-        self, info: EnvInfo, rng: np.random.Generator, repeat: int = 1, exponent: float = 0.0
+        self,
+        info: EnvInfo,
+        rng: np.random.Generator,
+        repeat: int = 1,
+        exponent: float = 0.0,
+        min_amplitude: float = 1.0,
     ) -> None:
         self.space = info.action_space
         self.rng = rng
         self.repeat = repeat
         self.exponent = exponent
+        self.amplitude = 1.0 if min_amplitude >= 1 else float(rng.uniform(min_amplitude, 1.0))
         # Colored noise is drawn for a whole episode at once, so its slow components span it.
         self.length = info.max_episode_steps or RANDOM_BLOCK
         self.block: np.ndarray | list = []
@@ -64,12 +73,20 @@ class _RandomActions:
                     block = colored_actions(self.space, self.rng, self.length, self.exponent)
                 else:
                     block = random_actions(self.space, self.rng, RANDOM_BLOCK)
+                if self.amplitude != 1.0:
+                    block = self._scaled(block)
                 self.block = block.tolist() if self.space.is_discrete else block
                 self.pos = 0
             self.pos += 1
             self.held = self.repeat
         self.held -= 1
         return self.block[self.pos - 1]
+
+    def _scaled(self, block: np.ndarray) -> np.ndarray:
+        low = np.asarray(self.space.low, dtype=np.float32)
+        high = np.asarray(self.space.high, dtype=np.float32)
+        middle = (low + high) / 2
+        return (middle + np.float32(self.amplitude) * (block - middle)).astype(np.float32)
 
 
 def _play(
@@ -80,17 +97,20 @@ def _play(
     max_steps: int | None,
     action_repeat: int = 1,
     noise_exponent: float = 0.0,
+    min_amplitude: float = 1.0,
 ) -> list[Episode]:
     """One episode per seed, from reset(seed), cut after max_steps if given (then truncated);
     without a model, uniformly random actions (colored noise of `noise_exponent` where it is
-    above 0), each held for `action_repeat` steps.
+    above 0), each held for `action_repeat` steps, scaled by the episode's amplitude.
 
     The episodes run in lock-step on one environment each, so a policy's forward pass is one
     batched numpy call per step for all of them rather than one call per episode and step.
     """
     envs = _envs_for(info.spec, len(episode_seeds))
     rngs = [seeds.episode_rng(seed) for seed in episode_seeds]
-    randoms = [_RandomActions(info, rng, action_repeat, noise_exponent) for rng in rngs]
+    randoms = [
+        _RandomActions(info, rng, action_repeat, noise_exponent, min_amplitude) for rng in rngs
+    ]
     discrete = info.action_space.is_discrete
     states: list[list[np.ndarray]] = []
     for env, seed in zip(envs, episode_seeds, strict=True):
@@ -139,15 +159,15 @@ def _play(
 # --------------------------------------------------------------------------- tasks
 
 
-def _random_steps_task(args: tuple[EnvInfo, int, int, int, float]) -> list[Episode]:
-    info, shard_seed, steps, repeat, exponent = args
+def _random_steps_task(args: tuple[EnvInfo, int, int, int, float, float]) -> list[Episode]:
+    info, shard_seed, steps, repeat, exponent, min_amplitude = args
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
         # Sequential: each episode may use only the steps that the previous ones left.
         episode_seed = seeds.shard_episode_seed(shard_seed, k)
-        [ep] = _play(info, None, False, [episode_seed], remaining, repeat, exponent)
+        [ep] = _play(info, None, False, [episode_seed], remaining, repeat, exponent, min_amplitude)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -199,18 +219,19 @@ def random_steps(
     label: str,
     action_repeat: int = 1,
     noise_exponent: float = 0.0,
+    min_amplitude: float = 1.0,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> Transitions:
     """Exactly `steps` interactions of a random policy with uniform marginals (independent
     draws, or colored noise of `noise_exponent` > 0), each action held for `action_repeat`
-    steps, as transitions."""
+    steps, each episode's scaled by its amplitude from U(min_amplitude, 1), as transitions."""
     shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
     if steps % SHARD_STEPS:
         shard_sizes.append(steps % SHARD_STEPS)
     shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
     tasks = [
-        (info, s, n, action_repeat, noise_exponent)
+        (info, s, n, action_repeat, noise_exponent, min_amplitude)
         for s, n in zip(shard_seeds, shard_sizes, strict=True)
     ]
     shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)

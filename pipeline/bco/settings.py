@@ -139,6 +139,10 @@ class ExploreSettings(Section):
     noise_exponent: Annotated[float, Field(ge=0, le=3, allow_inf_nan=False)] = 0.0
     """Temporal correlation of the random actions: colored noise with power spectrum 1/f^beta,
     uniform marginals (0: independent draws, the paper's; 1: pink; 2: red)."""
+    min_amplitude: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
+    """Continuous actions: each episode's random actions are scaled about the middle of the
+    action range by the episode's own draw from U(min_amplitude, 1) (1: the full range in
+    every episode, the paper's); below 1, slow and near-still motion is explored too."""
 
 
 class TrainSettings(Section):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from bco.envs import EnvSpec
+from bco.errors import BcoError
 from bco.rollout import random_steps
 from bco.settings import ExploreSettings
 from bco.types import ProgressFn, Transitions
@@ -18,8 +19,14 @@ def explore(
     progress: ProgressFn | None = None,
 ) -> Transitions:
     """`steps` transitions (s, a, s', r) of random actions with uniform marginals (colored noise
-    where `noise_exponent` > 0), each held for `action_repeat` steps, reproducible from `seed`."""
+    where `noise_exponent` > 0), each held for `action_repeat` steps, each episode's scaled by
+    its own amplitude (`min_amplitude` < 1), reproducible from `seed`."""
     info = spec.describe()
+    if settings.min_amplitude < 1 and info.action_space.is_discrete:
+        raise BcoError(
+            f"explore.min_amplitude {settings.min_amplitude:g} scales continuous actions; "
+            f"{spec.env_id}'s are discrete (leave it at 1)"
+        )
     t = random_steps(
         info,
         settings.steps,
@@ -27,6 +34,7 @@ def explore(
         label=RANDOM_POLICY,
         action_repeat=settings.action_repeat,
         noise_exponent=settings.noise_exponent,
+        min_amplitude=settings.min_amplitude,
         workers=workers,
         progress=progress,
     )
@@ -36,4 +44,6 @@ def explore(
         t.meta["action_repeat"] = settings.action_repeat
     if settings.noise_exponent != 0:
         t.meta["noise_exponent"] = settings.noise_exponent
+    if settings.min_amplitude != 1:
+        t.meta["min_amplitude"] = settings.min_amplitude
     return t
