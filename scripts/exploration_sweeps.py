@@ -2,10 +2,10 @@
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
 action_repeat, noise_exponent and min_amplitude, inverse_model's ensemble, policy's
-val_fraction, hidden and ensemble), written to <out>/<variant>/<domain>.json. The grid is paper/params.yaml's study with its
-`sweep:` block replaced by `--domains` x `--methods` (bco0, and bc) at `--demos` demos and
-`--seeds` seeds. The cells run through `bco sweep` (Ray) inside a network namespace of their own
-(these machines: loopback only).
+val_fraction, hidden and ensemble), written to <out>/<variant>/<domain>.json. The grid is
+paper/params.yaml's study with its `sweep:` block replaced by `--domains` x `--methods` (bco0,
+and bc) at `--demos` demos and `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a
+network namespace of their own (these machines: loopback only).
 Example:
     python scripts/exploration_sweeps.py --domains mountaincar --variants uniform,pink
 """
