@@ -124,6 +124,25 @@ def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypat
     assert sweep_io.code_version() != before
 
 
+def test_code_version_ignores_comments_docstrings_and_layout(tmp_path, monkeypatch):
+    """Cells stay valid across edits that cannot change a number; any change of code counts."""
+    import bco
+
+    fake = tmp_path / "bco"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("")
+    module = fake / "training.py"
+    module.write_text('"""Fits."""\n\n\ndef rate(x):\n    """The rate."""\n    return x * 2\n')
+    monkeypatch.setattr(bco, "__file__", str(fake / "__init__.py"))
+    before = sweep_io.code_version()
+    module.write_text("def rate(x):  # why: doubled\n    return (\n        x * 2\n    )\n")
+    assert sweep_io.code_version() == before
+    module.write_text('def rate(x):\n    """Now documented otherwise."""\n    return x * 3\n')
+    assert sweep_io.code_version() != before
+    module.write_text('def rate(x):\n    return x * 2\n\n\nRATE = "a string value"\n')
+    assert sweep_io.code_version() != before
+
+
 def test_adversarial_modules_key_the_adversarial_cells_only(tmp_path, monkeypatch):
     """Editing GAIL/GAIfO/FEM's own modules changes their cells' code version, not the others';
     and none of the BCO and BC cells' modules imports them (else that split would be unsound)."""

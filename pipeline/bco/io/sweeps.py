@@ -4,6 +4,7 @@ inputs every cell of a domain reads, and the code version that keys the cells.""
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib.metadata
 import json
@@ -54,8 +55,9 @@ _PACKAGES = ("torch", "numpy", "gymnasium", "mujoco", "stable-baselines3", "sb3-
 
 
 def code_version(adversarial: bool = False) -> str:
-    """Digest of the package source that computes results, and of the numerical packages;
-    with `adversarial`, the version of GAIL, GAIfO and FEM cells (their own modules too)."""
+    """Digest of the package source that computes results (its syntax, see `_syntax`), and of
+    the numerical packages; with `adversarial`, the version of GAIL, GAIfO and FEM cells (their
+    own modules too)."""
     root = Path(bco.__file__).parent
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
@@ -63,12 +65,38 @@ def code_version(adversarial: bool = False) -> str:
         if rel.startswith(ADVERSARIAL_ONLY) and not adversarial:
             continue
         if not rel.startswith(_NOT_COMPUTING):
-            h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+            h.update(rel.encode() + b"\0" + _syntax(path.read_text()).encode() + b"\0")
     versions = {p: importlib.metadata.version(p) for p in _PACKAGES}
     record = {"packages": versions, "source": h.hexdigest()}
     return hashlib.sha256(
         json.dumps(record, sort_keys=True, separators=(",", ":")).encode()
     ).hexdigest()
+
+
+def _syntax(source: str) -> str:
+    """A module's syntax tree without its docstrings, as text: comments, docstrings and layout
+    do not change a cell's numbers, so editing them keeps finished cells valid. Written out by
+    hand, not by ast.dump, whose text lists fields that newer Pythons add empty."""
+
+    def text(node: Any) -> str:
+        if isinstance(node, list):
+            return "[" + ",".join(text(n) for n in node if not _is_docstring(n)) + "]"
+        if not isinstance(node, ast.AST):
+            return repr(node)
+        fields = ((k, getattr(node, k, None)) for k in node._fields)
+        inner = ",".join(f"{k}={text(v)}" for k, v in fields if v is not None and v != [])
+        return f"{type(node).__name__}({inner})"
+
+    return text(ast.parse(source))
+
+
+def _is_docstring(node: Any) -> bool:
+    """A statement that is a bare string: a docstring, which does nothing when run."""
+    return (
+        isinstance(node, ast.Expr)
+        and isinstance(node.value, ast.Constant)
+        and isinstance(node.value.value, str)
+    )
 
 
 def read_domain_inputs(
