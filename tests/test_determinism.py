@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
+import sys
+
 from bco import io
 from bco.envs import EnvSpec
 from bco.rollout import run_episodes
@@ -43,3 +48,33 @@ def test_evaluation_repeats_and_ignores_workers(cartpole_run):
     a = run_episodes(expert.env, None, 12, seed=4, deterministic=False, workers=1)
     b = run_episodes(expert.env, None, 12, seed=4, deterministic=False, workers=2)
     assert [e.total_return for e in a] == [e.total_return for e in b]
+
+
+_POLICY_OUTPUTS = """
+import hashlib, numpy as np
+from bco.envs import EnvSpec
+from bco.models import INPUT_STATE, ROLE_POLICY, Architecture, Model
+env = EnvSpec("Pendulum-v1").describe()
+rng = np.random.default_rng(0)
+shapes = [(256, 3), (256, 256), (1, 256)]
+layers = [(rng.standard_normal(s).astype(np.float32), np.zeros(s[0], np.float32)) for s in shapes]
+model = Model(ROLE_POLICY, env, Architecture((256, 256), "tanh"), INPUT_STATE, (0, 1, 2),
+              np.zeros(3, np.float32), np.ones(3, np.float32), layers, np.zeros(1, np.float32))
+out = model.forward(rng.standard_normal((500, 3)).astype(np.float32))
+print(hashlib.sha256(out.tobytes()).hexdigest())
+"""
+
+
+def test_model_outputs_do_not_depend_on_the_blas_thread_count():
+    """With one BLAS thread per core, products this size differ in their last bits between 1
+    and 4 threads on most CPUs; bco fixes the count, so the bits are the same."""
+    digests = set()
+    for threads in ("1", "4"):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
+        run = subprocess.run(
+            [sys.executable, "-c", _POLICY_OUTPUTS], env=env, capture_output=True, text=True
+        )
+        assert run.returncode == 0, run.stderr
+        digests.add(run.stdout.strip())
+    assert len(digests) == 1
+    assert len(hashlib.sha256().hexdigest()) == len(digests.pop())
