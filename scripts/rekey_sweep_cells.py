@@ -16,7 +16,7 @@ import collections
 import json
 from pathlib import Path
 
-from bco import layout
+from bco import layout, pipelines
 from bco.io import config
 from bco.io import sweeps as store_io
 from bco.sweeps import grid
@@ -38,7 +38,7 @@ def main() -> None:
             print(f"{version}  {count} cells")
         return
     params = config.check_params(layout.PARAMS)
-    study = config.check_study("paper/params.yaml", params)
+    study = config.check_study(pipelines.STUDY_PARAMS, params)
     assert study.sweep is not None
     digests = {}
     for domain in study.sweep.domains:
