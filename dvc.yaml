@@ -319,7 +319,7 @@ stages:
       - data/${key}/metrics/policy.json:
           cache: false
 
-  # BCO(0)'s policy against the expert and random.
+  # BCO(0)'s policy against the expert (or the demonstrator) and random.
   evaluate:
     foreach:
       cartpole:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +46,20 @@ _CURVE = {"cache": False, "x": "post_demo_interactions", "y": "normalized_score"
 
 Ref = Callable[[str, str, str], str]
 """(domain, dotted key, stage) -> the interpolation of where the value is written."""
+
+SCORED = "${item.scored.args}"
+SCORED_FILE = "${item.scored.file}"
+
+
+@dataclass(frozen=True)
+class Source:
+    """What an imported domain's demo file (demos.source) holds, which decides its stages."""
+
+    has_actions: bool
+    """The true actions: the audit (score-inference) and the BC baseline can run."""
+    has_return: bool
+    """The demonstrator's return (the file's rewards, or reference.demonstrator_return):
+    scores and BCO(alpha)'s judge have a reference."""
 
 
 TEMPLATE = Path(__file__).parent / "pipelines.yaml"
@@ -121,7 +136,8 @@ def _command(
     """The command with each SETTINGS replaced by the next group of its settings flags, as
     interpolations `${<ref>.<section>.<field>}` (`fixed`: other values by field; `skip`: fields
     this stage leaves at their defaults, as are those no params file writes)."""
-    name, unwritten = cmd.split()[1], t["unwritten"]
+    words, unwritten = cmd.split(), t["unwritten"]
+    name = " ".join(words[1:3]) if " ".join(words[1:3]) in COMMAND_FLAGS else words[1]
     groups = iter(g for g in COMMAND_FLAGS.get(name, ()) if g.in_pipeline)
 
     def flags(_: re.Match[str]) -> str:
@@ -155,7 +171,8 @@ def _foreach(name: str, spec: dict[str, Any], domains: list[str], refs: dict[str
     items: dict[str, Any] = {}
     for domain in domains:
         item: dict[str, Any] = {}
-        for path in dict.fromkeys(_ITEM.findall(spec["cmd"])):
+        used = " ".join([spec["cmd"], *map(str, spec.get("deps", []))])
+        for path in dict.fromkeys(_ITEM.findall(used)):
             section, key = path.split(".")
             source = refs.get(section, refs[""])
             item.setdefault(section, {})[key] = source(domain, path, name)
@@ -169,28 +186,99 @@ def _bco_alpha(
     domain: str,
     demos: str,
     run: str,
+    scored: tuple[str, str],
     metrics: str = "",
     **fixed: str,
 ) -> dict[str, Any]:
     """`bco bco-alpha` (BCO(alpha)) with a domain's settings and its input files; the run
-    folder is `run`, its metrics `metrics` (default: named as the run)."""
+    folder is `run`, its metrics `metrics` (default: named as the run); `scored`: what scores
+    are normalised by and its file."""
     words = {"data": data, "domain": domain, "demos": demos, "run": run}
     spec = _fill(t["bco_alpha"], **words, metrics=metrics or run)
+    spec = _fill(spec, scored=scored[0], scored_file=scored[1])
     return {**spec, "cmd": _command(t, spec["cmd"], **fixed)}
 
 
-def _tool_stage(t: dict[str, Any], spec: dict[str, Any]) -> dict[str, Any]:
+def _tool_stage(t: dict[str, Any], spec: dict[str, Any], scored: tuple[str, str]) -> dict[str, Any]:
     """A stage of dvc.yaml from its template, its command's settings filled in."""
     if "evaluation" in spec:
-        return _evaluation(t, "data", **spec["evaluation"])
+        return _evaluation(t, "data", **spec["evaluation"], scored=scored)
     if "bco_alpha" in spec:
-        return {**_bco_alpha(t, "data", "${key}", **spec["bco_alpha"]), **spec}
+        return {**_bco_alpha(t, "data", "${key}", **spec["bco_alpha"], scored=scored), **spec}
     return {**spec, "cmd": _command(t, spec["cmd"])}
 
 
-def _evaluation(t: dict[str, Any], data: str, folder: str, metrics: str) -> dict[str, Any]:
+def _evaluation(
+    t: dict[str, Any], data: str, folder: str, metrics: str, scored: tuple[str, str]
+) -> dict[str, Any]:
     spec = _fill(t["evaluation"], data=data, folder=folder, metrics=metrics)
+    spec = _fill(spec, scored=scored[0], scored_file=scored[1])
     return {**spec, "cmd": _command(t, spec["cmd"])}
+
+
+def _expert_scored(data: str, domain: str) -> tuple[str, str]:
+    """Scores against the domain's committed expert summary: its flag, and the file."""
+    summary = f"{data}/experts/{domain}/expert.json"
+    return f"--expert-summary {summary}", summary
+
+
+class _Scored:
+    """Per domain, what its scores are normalised by, as a foreach item (`${item.scored.*}`):
+    the expert summary, or for an imported domain its demos (`evaluate --demos`; bco-alpha
+    reads its own) and reference.demonstrator_return where written."""
+
+    def __init__(self, params: dict[str, Any], imported: dict[str, Source], data: str) -> None:
+        self.params, self.imported, self.data = params, imported, data
+
+    def __call__(self, domain: str, path: str, stage: str) -> str:
+        return self.of(domain, stage)[0 if path == "scored.args" else 1]
+
+    def of(self, domain: str, stage: str) -> tuple[str, str]:
+        if domain not in self.imported:
+            return _expert_scored(self.data, domain)
+        demos = f"{self.data}/{domain}/demos.parquet"
+        flags = [] if "bco-alpha" in stage else [f"--demos {demos}"]
+        block = self.params["domains"][domain]
+        if has_key(block, ["reference", "demonstrator_return"]):
+            written = f"${{domains.{domain}.reference.demonstrator_return}}"
+            flags.append(f"--demonstrator-return {written}")
+        return " ".join(flags), demos
+
+    def for_stage(self, domains: list[str]) -> tuple[str, str]:
+        """The template's words: literal where every domain scores against its expert (the
+        pipeline of the paper's domains reads as before), item values otherwise."""
+        if not any(d in self.imported for d in domains):
+            return _expert_scored(self.data, "${key}")
+        return SCORED, SCORED_FILE
+
+
+def _stage_domains(name: str, domains: list[str], imported: dict[str, Source]) -> list[str]:
+    """The domains a stage of the tool runs for: imported domains replace recording by import,
+    and run the audit and BC only with true actions, BCO(alpha) only with a reference."""
+    if name == "demos":
+        return [d for d in domains if d not in imported]
+    if name == "import-demos":
+        return [d for d in domains if d in imported and imported[d].has_actions]
+    if name == IMPORT_STATES:
+        return [d for d in domains if d in imported and not imported[d].has_actions]
+    if name in ("score-inference", "bc", "evaluate-bc"):
+        return [d for d in domains if d not in imported or imported[d].has_actions]
+    if name == "bco-alpha":
+        return [d for d in domains if d not in imported or imported[d].has_return]
+    return domains
+
+
+IMPORT_STATES = "import-state-demos"
+"""The import stage of sources without actions (DVC names one foreach's outputs for all)."""
+
+
+def _state_import(spec: dict[str, Any]) -> dict[str, Any]:
+    """The import stage for sources without actions: no withheld file to write."""
+    withheld = "data/${key}/demo_actions.withheld.parquet"
+    cmd = spec["cmd"].replace(f"--actions-out {withheld}", "")
+    comment = "Demonstrations recorded elsewhere (demos.source) without actions, imported."
+    outs = [o for o in spec["outs"] if o != withheld]
+    return {**spec, "cmd": cmd, "outs": outs, "comment": comment}
 
 
 def _comment(text: str) -> str:
@@ -222,17 +310,29 @@ def _unwritten(refs: dict[str, Any]) -> set[str]:
     return {f for f in fields if not refs.get(f.split(".")[0], refs[""]).written(f)}
 
 
-def tool_pipeline(params: dict[str, Any], template: dict[str, Any]) -> str:
-    """dvc.yaml's text for a params.yaml mapping (checked by config.check_params first)."""
+def tool_pipeline(
+    params: dict[str, Any], template: dict[str, Any], imported: dict[str, Source] | None = None
+) -> str:
+    """dvc.yaml's text for a params.yaml mapping (checked by config.check_params first);
+    `imported`: the domains whose demos come from demos.source, and what their files hold."""
+    imported = imported or {}
     refs: dict[str, Any] = {"": _Refs(params, ROOT_PARAMS)}
     template = {**template, "unwritten": _unwritten(refs)}
-    refs["env"] = _env_ref
+    scored = _Scored(params, imported, "data")
+    refs["env"], refs["scored"] = _env_ref, scored
     domains = list(params["domains"])
     check = {k: v for k, v in template["check-params"].items() if k != "comment"}
     stages: dict[str, Any] = {"check-params": check}
     comments = {"check-params": template["check-params"]["comment"]}
-    for name, spec in template["tool"].items():
-        stages[name] = _foreach(name, _tool_stage(template, spec), domains, refs)
+    specs = {**template["tool"], IMPORT_STATES: _state_import(template["tool"]["import-demos"])}
+    order = list(template["tool"])
+    order.insert(order.index("import-demos") + 1, IMPORT_STATES)
+    for name in order:
+        spec, here = specs[name], _stage_domains(name, domains, imported)
+        if not here:
+            continue
+        stage = _tool_stage(template, spec, scored.for_stage(here))
+        stages[name] = _foreach(name, stage, here, refs)
         comments[name] = spec["comment"]
     artifacts = {
         f"{d}-inverse-model": {
@@ -269,10 +369,19 @@ def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
     return spec
 
 
-def _table1(t: dict[str, Any], domain: str, refs: _Refs) -> dict[str, Any]:
+def _table1(t: dict[str, Any], domain: str, refs: _Refs, scored: _Scored) -> dict[str, Any]:
     """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
     stage, run = f"bco-alpha-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
-    spec = _bco_alpha(t, "../data", domain, "${item.demos}", run, ref="dom", alpha="${item.alpha}")
+    spec = _bco_alpha(
+        t,
+        "../data",
+        domain,
+        "${item.demos}",
+        run,
+        scored.of(domain, stage),
+        ref="dom",
+        alpha="${item.alpha}",
+    )
     cmd = _DOMAIN.sub(lambda m: str(refs(domain, m.group(1), stage)), spec["cmd"])
     metrics = f"../data/{domain}/metrics/{run}"
     matrix = {"alpha": "${bco_alpha.alphas}", "demos": refs(domain, "bco_alpha.demo_counts", stage)}
@@ -294,8 +403,15 @@ def _report(t: dict[str, Any], params: dict[str, Any], refs: _Refs) -> dict[str,
     }
 
 
-def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict[str, Any]) -> str:
+def study_pipeline(
+    params: dict[str, Any],
+    study: dict[str, Any],
+    template: dict[str, Any],
+    imported: dict[str, Source] | None = None,
+) -> str:
     """paper/dvc.yaml's text for params.yaml and paper/params.yaml (both checked first)."""
+    imported = imported or {}
+    scored = _Scored(params, imported, "../data")
     refs = {
         "": _Refs(params, ROOT_PARAMS),
         "adversarial": _Refs(study, STUDY_PARAMS, "adversarial"),
@@ -304,12 +420,18 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict
     domains = list(study["adversarial"]["domains"])
     stages: dict[str, Any] = {}
     comments: dict[str, str] = {}
-    for method in template["study"]["methods"]:
+    for method in template["study"]["methods"] if domains else ():
         evaluate = f"evaluate-{method}"
         stages[method] = _foreach(method, _adversarial(template, method), domains, refs)
         stages[evaluate] = _foreach(
             evaluate,
-            _evaluation(template, "../data", f"{method}/", f"{method}_evaluate"),
+            _evaluation(
+                template,
+                "../data",
+                f"{method}/",
+                f"{method}_evaluate",
+                scored=_expert_scored("../data", "${key}"),
+            ),
             domains,
             refs,
         )
@@ -320,7 +442,9 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict
             f"The {methods.label(method)} policy, by the tool's evaluation protocol."
         )
     for domain in params["domains"]:
-        stages[f"bco-alpha-{domain}"] = _table1(template, domain, refs[""])
+        if domain in imported and not imported[domain].has_return:
+            continue  # nothing to judge its iterations by
+        stages[f"bco-alpha-{domain}"] = _table1(template, domain, refs[""], scored)
         comments[f"bco-alpha-{domain}"] = _fill(template["table1"]["comment"], domain=domain)
     stages["report"] = _report(template, params, refs[""])
     comments["report"] = template["report"]["comment"]
@@ -333,11 +457,14 @@ def study_pipeline(params: dict[str, Any], study: dict[str, Any], template: dict
 
 
 def generated(
-    params: dict[str, Any], study: dict[str, Any], template: dict[str, Any]
+    params: dict[str, Any],
+    study: dict[str, Any],
+    template: dict[str, Any],
+    imported: dict[str, Source] | None = None,
 ) -> dict[str, str]:
     """Both pipelines' texts by file (relative to the repository root), from the stages'
-    template (pipelines.yaml)."""
+    template (pipelines.yaml); `imported`: the domains whose demos come from a file."""
     return {
-        ROOT_FILE: tool_pipeline(params, template),
-        STUDY_FILE: study_pipeline(params, study, template),
+        ROOT_FILE: tool_pipeline(params, template, imported),
+        STUDY_FILE: study_pipeline(params, study, template, imported),
     }

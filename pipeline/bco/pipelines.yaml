@@ -2,8 +2,9 @@
 # writes them. In each command, `${key}` is the domain; `${item.<section>.<key>}` a value of the
 # domain's params, which the generator points at where params.yaml writes it; `<settings>` the
 # command's next group of settings flags (bco.settings.COMMAND_FLAGS); `{data}` the data folder
-# as the stage's working folder sees it; `{method}`, `{folder}` and `{metrics}` are filled in
-# per stage.
+# as the stage's working folder sees it; `{scored}` and `{scored_file}` what scores are
+# normalised by (the expert summary, or the imported demos) and the file it is read from;
+# `{method}`, `{folder}` and `{metrics}` are filled in per stage.
 
 check-params:
   comment: |-
@@ -25,6 +26,18 @@ tool:
     deps:
     - data/params.checked
     - data/experts/${key}/policy.safetensors
+    outs:
+    - data/${key}/demos.parquet
+    - data/${key}/demo_actions.withheld.parquet
+  import-demos:
+    comment: |-
+      Demonstrations recorded elsewhere (demos.source), imported; their actions, where the file
+      has them, are withheld in a file of their own.
+    cmd: bco demos import ${item.demos.source} --env ${item.env.env_id} <settings>
+      --out data/${key}/demos.parquet --actions-out data/${key}/demo_actions.withheld.parquet
+    deps:
+    - data/params.checked
+    - ${item.demos.source}
     outs:
     - data/${key}/demos.parquet
     - data/${key}/demo_actions.withheld.parquet
@@ -81,7 +94,7 @@ tool:
     metrics:
     - data/${key}/metrics/policy.json
   evaluate:
-    comment: BCO(0)'s policy against the expert and random.
+    comment: BCO(0)'s policy against the expert (or the demonstrator) and random.
     evaluation: {folder: "", metrics: evaluate}
   bc:
     comment: |-
@@ -113,12 +126,11 @@ tool:
     - data/${key}/metrics/bco_alpha.iterations.json
 
 evaluation:
-  cmd: bco evaluate --policy {data}/${key}/{folder}policy.safetensors <settings>
-    --expert-summary {data}/experts/${key}/expert.json
+  cmd: bco evaluate --policy {data}/${key}/{folder}policy.safetensors <settings> {scored}
     --out {data}/${key}/{folder}returns.parquet --metrics-out {data}/${key}/metrics/{metrics}.json
   deps:
   - "{data}/${key}/{folder}policy.safetensors"
-  - "{data}/experts/${key}/expert.json"
+  - "{scored_file}"
   outs:
   - "{data}/${key}/{folder}returns.parquet"
   metrics:
@@ -128,14 +140,14 @@ bco_alpha:
   cmd: bco bco-alpha <settings> --demo-episodes {demos}
     --exploration {data}/{domain}/exploration.parquet
     --inverse-model {data}/{domain}/inverse_model.safetensors --demos {data}/{domain}/demos.parquet
-    --expert-summary {data}/experts/{domain}/expert.json <settings> <settings> <settings>
+    {scored} <settings> <settings> <settings>
     <settings> <settings> <settings>
     --out {data}/{domain}/{run} --metrics-out {data}/{domain}/metrics/{metrics}.json
   deps:
   - "{data}/{domain}/exploration.parquet"
   - "{data}/{domain}/inverse_model.safetensors"
   - "{data}/{domain}/demos.parquet"
-  - "{data}/experts/{domain}/expert.json"
+  - "{scored_file}"
 
 study:
   comment: |-

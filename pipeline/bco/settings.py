@@ -56,6 +56,7 @@ StdHead = Literal["fixed", "input"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
+DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
 SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
 
 
@@ -114,7 +115,7 @@ class Section(BaseModel):
 
 
 class DemosSettings(Section):
-    """The expert's demonstrations."""
+    """The demonstrations: recorded from the domain's expert, or imported from `source`."""
 
     episodes: Count = 10
     """Number of demonstrated trajectories to record."""
@@ -124,6 +125,46 @@ class DemosSettings(Section):
     """Keep only the first N transitions of each trajectory (default: all)."""
     seed: Seed = 100
     """Episode i starts from reset(seed + i)."""
+    source: str | None = None
+    """A demo file or folder recorded elsewhere (any format of `bco demos import`): the
+    pipeline imports it instead of recording demos from an expert (params.yaml only)."""
+
+
+class ImportDemosSettings(Section):
+    """How `bco demos import` reads a dataset recorded elsewhere."""
+
+    format: DemoFormat = "auto"
+    """The dataset's format; auto: detected from its layout and content."""
+    obs_indices: Features = "all"
+    """The recorded state's features that form the environment's observation, in order
+    (0-9 keeps the first ten: another layout or gym version); 'all'."""
+    obs_keys: str = ""
+    """Dict observations: the keys to flatten, in order (default: every key, sorted, as
+    gymnasium's FlattenObservation does)."""
+    obs_columns: str = "observation.state"
+    """Tables and LeRobot: the columns that form the state, in order (numbers or lists)."""
+    action_columns: str = "action"
+    """Tables and LeRobot: the action columns, where present (the withheld actions)."""
+    reward_column: str = "next.reward"
+    """Tables and LeRobot: the reward column, where present."""
+    episode_column: str = "episode_index"
+    """Tables and LeRobot: the column numbering the episodes."""
+    topic: str = "/state"
+    """MCAP: the topic whose JSON messages hold the states."""
+    fields: str = "state"
+    """MCAP: the message fields that form the state, in order (dotted paths for nested ones)."""
+    episode_field: str = "episode"
+    """MCAP: the field numbering the episodes; '' to split by --split-gap."""
+    split_gap: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    """MCAP without an episode field: a new episode after this many seconds."""
+
+
+class ReferenceSettings(Section):
+    """What scores are measured against where the domain has no bco expert."""
+
+    demonstrator_return: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    """The demonstrator's mean episode return, where the demos carry no rewards: scores are
+    then reported as the share of it, (R - R_random) / (R_demo - R_random)."""
 
 
 class ExploreSettings(Section):
@@ -287,8 +328,11 @@ class DomainSettings(Section):
     """Gymnasium environment id."""
     env_kwargs: dict[str, Any] = Field(default_factory=dict)
     """Extra gymnasium.make kwargs."""
-    expert: ExpertSettings
+    expert: ExpertSettings | None = None
+    """The domain's TRPO expert (`bco expert train`); none where demos come from `source`."""
     demos: DemosSettings
+    import_demos: ImportDemosSettings = ImportDemosSettings()
+    reference: ReferenceSettings = ReferenceSettings()
     explore: ExploreSettings
     inverse_model: InverseModelSettings
     policy: PolicySettings
@@ -297,6 +341,10 @@ class DomainSettings(Section):
 
     @model_validator(mode="after")
     def _demo_counts_recorded(self) -> DomainSettings:
+        if self.demos.source is None and self.expert is None:
+            raise ValueError("expert: required where demos.source is not set")
+        if self.demos.source is not None:
+            return self  # the file's episodes are counted when it is imported
         if self.demos.used > self.demos.episodes:
             raise ValueError(f"demos.used ({self.demos.used}) is more than demos.episodes")
         too_many = [n for n in self.bco_alpha.demo_counts if n > self.demos.episodes]
@@ -339,10 +387,12 @@ class Params(_Strict):
 
 class StudyDomains(_Strict):
     defaults: dict[str, Any] = Field(default_factory=dict)
-    domains: dict[str, AdversarialSettings] = Field(min_length=1)
+    domains: dict[str, AdversarialSettings] = Field(default_factory=dict)
+    """The domains GAIL, GAIfO and FEM run on (each needs its expert); may be empty."""
 
 
 SWEPT_METHODS = choices(SweptMethod)
+DEMO_FORMATS = choices(DemoFormat)
 
 
 class SweepParams(_Strict):
@@ -409,12 +459,17 @@ _IDM_REFIT = (("lr", "idm-lr"), ("batch_size", "idm-batch-size"))
 _POLICY_REFITS = tuple(n for n in _TRAINING if n != "seed")  # the loop's own seed: refits
 _POLICY_RENAMES = (("patience", "policy-patience"), ("ensemble", "policy-ensemble"))
 
+# The pipeline passes the reference with the files it is read from (bco.pipelines), not as a
+# settings group: a value that only some domains write has no default to stand for the others.
+_REFERENCE = Flags("reference", ReferenceSettings, in_pipeline=False)
+
 COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
-    "demos": (Flags("demos", DemosSettings, skip=("used",)),),
+    "demos": (Flags("demos", DemosSettings, skip=("used", "source")),),
+    "demos import": (Flags("import_demos", ImportDemosSettings),),
     "explore": (Flags("explore", ExploreSettings),),
     "fit-inverse-model": (Flags("inverse_model", InverseModelSettings),),
     "behavioral-clone": (Flags("policy", PolicySettings),),
-    "evaluate": (Flags("evaluate", EvaluateSettings),),
+    "evaluate": (Flags("evaluate", EvaluateSettings), _REFERENCE),
     "bc": (Flags("policy", PolicySettings, skip=("weighting", "drop_fraction")),),
     "bco-alpha": (
         Flags("bco_alpha", BcoAlphaSettings, ("alpha",)),
@@ -436,6 +491,7 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
             ("max_post_interactions", "target_score"),
             in_pipeline=False,
         ),
+        _REFERENCE,
     ),
     "imitate": (Flags("adversarial", AdversarialSettings),),
 }

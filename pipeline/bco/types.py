@@ -23,6 +23,9 @@ EpochFn = Callable[[int, float], None]
 LogFn = Callable[[str], None]
 """Receives one human-readable progress line."""
 
+REFERENCE_EXPERT = "expert"
+REFERENCE_DEMONSTRATOR = "demonstrator"
+
 Meta = dict[str, Any]
 """Free-form provenance recorded in an artifact's metadata (seeds, params, hashes)."""
 
@@ -140,6 +143,18 @@ class DemoActions:
 
 
 @dataclass
+class RecordedEpisode:
+    """One demonstrated trajectory as a dataset from elsewhere holds it: every visited state, and
+    the actions and rewards where the dataset has them (actions go to the withheld file)."""
+
+    obs: np.ndarray  # (T + 1, width of the dataset's state)
+    actions: np.ndarray | None  # (T,) or (T, act_dim); None for an action-free dataset
+    rewards: np.ndarray | None  # (T,); None where the dataset has none
+    terminated: bool  # ended in a terminal state (not cut by a time limit or the recording)
+    episode_return: float | None = None  # the dataset's own return of the whole episode
+
+
+@dataclass
 class InferredActions:
     """The audit file: per demonstrated transition, the action the inverse model inferred."""
 
@@ -201,11 +216,29 @@ class EpisodeReturns:
 
 @dataclass(frozen=True)
 class ExpertReference:
-    """The returns that normalise scores: expert = 1, random = 0."""
+    """The returns that normalise scores: expert = 1, random = 0; or, where the domain has no
+    bco expert, the demonstrator's mean return = 1 (the share of the demonstrator)."""
 
     expert_return: float
     random_return: float
     env_id: str | None = None  # the environment they were measured on, where known
+    kind: str = "expert"  # REFERENCE_EXPERT or REFERENCE_DEMONSTRATOR
+
+    def labels(self, score: float | None) -> dict[str, Any]:
+        """What a metrics file adds to say which reference its normalized `score` uses
+        (nothing for the paper's expert, so those files keep their bytes)."""
+        if self.kind == REFERENCE_EXPERT:
+            return {}
+        return {
+            "reference": self.kind,
+            "demonstrator_return": self.expert_return,
+            "share_of_demonstrator": score,
+        }
+
+    @property
+    def measured_expert(self) -> float | None:
+        """The expert's return, where this reference is an expert's."""
+        return self.expert_return if self.kind == REFERENCE_EXPERT else None
 
     def normalize(self, value: float) -> float:
         span = self.expert_return - self.random_return

@@ -12,7 +12,7 @@ from bco.cli.app import app
 from bco.cli.common import (
     DemoEpisodesOpt,
     ExpertSummaryOpt,
-    reference_for,
+    expert_reference,
     write_model_and_metrics,
     wrote,
 )
@@ -103,7 +103,7 @@ def imitate(
     true = None
     if NEEDS_ACTIONS[method]:
         true = io.read_demo_actions(true_actions)
-    reference = reference_for(d.env, expert_summary)
+    reference = expert_reference(d.env, expert_summary)
     metrics_out = metrics_out or layout.metrics_file(demos.parent, method)
     outputs = io.Outputs(
         out or layout.method_policy(demos.parent, method),

@@ -10,11 +10,25 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app
-from bco.cli.common import DemoEpisodesOpt, ExpertSummaryOpt, WorkersOpt, reference_for, wrote
+from bco.cli.common import (
+    DemoEpisodesOpt,
+    ExpertSummaryOpt,
+    WorkersOpt,
+    reference_for,
+    score_line,
+    wrote,
+)
 from bco.cli.options import beside, command_options
 from bco.cli.ui import info, progress_bar
+from bco.errors import BcoError
 from bco.models import ROLE_INVERSE_MODEL
-from bco.settings import BcoAlphaSettings, EvaluateSettings, InverseModelSettings, PolicySettings
+from bco.settings import (
+    BcoAlphaSettings,
+    EvaluateSettings,
+    InverseModelSettings,
+    PolicySettings,
+    ReferenceSettings,
+)
 from bco.stages.bco_alpha import BcoAlphaResult, BcoAlphaRun
 from bco.types import IterationRecord
 
@@ -44,6 +58,7 @@ def bco_alpha_command(
     evaluate: EvaluateSettings,
     policy: PolicySettings,
     inverse_model: InverseModelSettings,
+    reference: ReferenceSettings,
 ) -> None:
     """BCO(alpha): run the policy, refine the inverse model, re-infer, re-clone; keep the best.
 
@@ -58,7 +73,21 @@ def bco_alpha_command(
     t = io.read_transitions(exploration)
     idm = io.read_model(inverse_model_file, role=ROLE_INVERSE_MODEL)
     d = io.read_demos(demos, demo_episodes)
-    reference = reference_for(d.env, expert_summary)
+    normaliser = reference_for(
+        d.env,
+        expert_summary,
+        demos=d,
+        reference=reference,
+        evaluation=evaluate,
+        workers=workers,
+        demos_first=False,
+    )
+    if normaliser is None:
+        raise BcoError(
+            f"{demos}: no return to judge the iterations by: the demos record none and there is "
+            "no expert summary; pass --demonstrator-return (params.yaml: "
+            "reference.demonstrator_return) or --expert-summary"
+        )
     settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
@@ -72,18 +101,19 @@ def bco_alpha_command(
             t,
             idm,
             d,
-            reference=reference,
+            reference=normaliser,
             settings=settings,
             model_hash=io.model_sha256,
             workers=workers,
             on_iteration=lambda row: _report(row, advance),
         )
-    summary = summarize(result, d, settings=settings, reference=reference, workers=workers)
-    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(policy)})
+    summary = summarize(result, d, settings=settings, reference=normaliser, workers=workers)
+    labels = normaliser.labels(summary.normalized_score)
+    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(policy), **labels})
     info(
         f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
         f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
-        f"post-demo interactions; normalized score {summary.normalized_score:.3f} over "
+        f"post-demo interactions; {score_line(summary.normalized_score, labels, None)} over "
         f"{evaluate.episodes} episodes"
     )
     wrote(*written)

@@ -13,8 +13,8 @@ from bco import io, layout
 from bco.envs import EnvInfo
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLES_THAT_ACT, Model, check_model_fits
-from bco.settings import MANY
-from bco.types import ExpertReference
+from bco.settings import MANY, EvaluateSettings, ImportDemosSettings, ReferenceSettings
+from bco.types import DemoActions, Demos, ExpertReference
 
 EnvOpt = Annotated[str, typer.Option("--env", help="Gymnasium environment id.")]
 EnvKwargsOpt = Annotated[
@@ -32,6 +32,24 @@ ExpertSummaryOpt = Annotated[
 ]
 
 
+def imported_demos(
+    source: str | Path, env: EnvInfo, settings: ImportDemosSettings
+) -> tuple[Demos, DemoActions | None]:
+    """Demos (and their withheld actions, where the file has them) from a dataset recorded
+    elsewhere, in any format `bco demos import` reads."""
+    from bco.io.datasets import read_recording
+    from bco.stages.demos import demos_from_recording
+
+    recording = read_recording(source, env, settings)
+    return demos_from_recording(
+        env,
+        recording.episodes,
+        obs_indices=settings.obs_indices,
+        source=str(source),
+        meta=recording.meta,
+    )
+
+
 def write_model_and_metrics(outputs: io.Outputs, model: Model, metrics: dict[str, Any]) -> None:
     """A trained model and its metrics JSON: both written, or neither."""
     with outputs.staged() as (model_tmp, metrics_tmp):
@@ -39,7 +57,7 @@ def write_model_and_metrics(outputs: io.Outputs, model: Model, metrics: dict[str
         io.write_json(metrics_tmp, metrics)
 
 
-def reference_for(env: EnvInfo, path: Path | None) -> ExpertReference:
+def expert_reference(env: EnvInfo, path: Path | None) -> ExpertReference:
     """The expert summary for `env` (default: the domain's committed one), refusing one that was
     measured on another environment."""
     if path is None:
@@ -56,6 +74,53 @@ def reference_for(env: EnvInfo, path: Path | None) -> ExpertReference:
             f"{env.env_id}; pass that environment's expert.json as --expert-summary"
         )
     return reference
+
+
+def demonstrator_mean_return(demos: Demos) -> float | None:
+    """The demonstrator's mean episode return a demo file records: its rewards (imported
+    demos), or the expert's returns (recorded demos)."""
+    for key in ("demonstrator_mean_return", "expert_mean_return"):
+        if isinstance(demos.meta.get(key), int | float):
+            return float(demos.meta[key])
+    return None
+
+
+def reference_for(
+    env: EnvInfo,
+    expert_summary: Path | None,
+    *,
+    demos: Demos | None,
+    reference: ReferenceSettings,
+    evaluation: EvaluateSettings,
+    workers: int,
+    demos_first: bool,
+) -> ExpertReference | None:
+    """What scores are normalised by: the expert summary when given; else the demonstrator's
+    return (--demonstrator-return, or the demos' own) against a random policy measured on the
+    evaluation's start states; else the domain's committed expert summary where it exists
+    (before the demos' return unless `demos_first`); else None (raw returns only)."""
+    from bco.stages.evaluate import demonstrator_reference
+
+    if expert_summary is not None:
+        return expert_reference(env, expert_summary)
+    default = layout.expert_summary(env.env_id)
+    if not demos_first and reference.demonstrator_return is None and default.is_file():
+        return expert_reference(env, default)
+    demonstrated = reference.demonstrator_return
+    if demonstrated is None and demos is not None:
+        demonstrated = demonstrator_mean_return(demos)
+    if demonstrated is not None:
+        return demonstrator_reference(env, demonstrated, evaluation, workers=workers)
+    return expert_reference(env, default) if default.is_file() else None
+
+
+def score_line(score: float | None, labels: dict[str, Any], random_return: float | None) -> str:
+    """How a score reads on the terminal: which reference it is normalised by."""
+    if score is None:
+        return f"no expert or demonstrator return to normalise by (random: {random_return:.2f})"
+    if labels.get("reference"):
+        return f"share of the demonstrator's return {score:.3f}"
+    return f"normalized score {score:.3f}"
 
 
 def acting_model(path: Path) -> Model:

@@ -1,5 +1,6 @@
 """Commands that bring demonstrations in and data out: `demos` (record from an expert),
-`demos import` (state-only demos from MCAP) and `export` (MCAP, imitation, Minari)."""
+`demos import` (demos recorded elsewhere, in any common format) and `export` (MCAP,
+imitation, Minari, ONNX)."""
 
 from __future__ import annotations
 
@@ -10,14 +11,14 @@ import typer
 
 from bco import io, layout
 from bco.cli.app import app, demos_app
-from bco.cli.common import EnvKwargsOpt, EnvOpt, WorkersOpt, acting_model, wrote
+from bco.cli.common import EnvKwargsOpt, EnvOpt, WorkersOpt, acting_model, imported_demos, wrote
 from bco.cli.options import command_options
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
 from bco.io.interop import ExportFormat
 from bco.models import ROLE_EXPERT
-from bco.settings import DemosSettings
+from bco.settings import DemosSettings, ImportDemosSettings
 
 
 @demos_app.callback(invoke_without_command=True)
@@ -40,7 +41,7 @@ def demos(
 ) -> None:
     """Record expert trajectories as state-only demos; true actions go to a withheld file.
 
-    `bco demos import FILE.mcap` reads state-only demos recorded elsewhere instead.
+    `bco demos import FILE` reads demos recorded elsewhere instead.
     """
     if ctx.invoked_subcommand is not None:
         return
@@ -66,43 +67,52 @@ def demos(
 
 
 @demos_app.command("import")
+@command_options("demos import")
 def demos_import(
-    mcap_file: Annotated[Path, typer.Argument(help="MCAP file with JSON-encoded messages.")],
+    source: Annotated[
+        str,
+        typer.Argument(
+            help="Demo file or folder (MCAP, LeRobot, Minari folder or id, D4RL HDF5, "
+            "imitation npz/parquet/folder, stable-baselines npz, parquet or CSV)."
+        ),
+    ],
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
-    topic: str = typer.Option("/state", help="Topic whose messages hold the states."),
-    fields: str = typer.Option(
-        "state",
-        help="Comma-separated message fields that form the state, in order "
-        "(numbers or lists; dotted paths for nested fields).",
-    ),
-    episode_field: str = typer.Option(
-        "episode", help="Field numbering the episodes; '' to split by --split-gap."
-    ),
-    split_gap: float = typer.Option(
-        0.0, help="Without an episode field: a new episode after this many seconds.", min=0.0
-    ),
     out: Path | None = typer.Option(
         None, help="State-only demos [default: data/<domain>/demos.parquet]"
     ),
+    actions_out: Path | None = typer.Option(
+        None,
+        help="Withheld true actions, where the file has them "
+        "[default: beside --out, demo_actions.withheld.parquet]",
+    ),
+    *,
+    import_demos: ImportDemosSettings,
 ) -> None:
-    """Import state-only demonstrations from MCAP into the demos parquet (no actions needed).
+    """Import demonstrations recorded elsewhere: states into the demos parquet; actions, where
+    the file has them, into the withheld file (audits and BC only); rewards as the
+    demonstrator's return.
 
-    Example: bco demos import run.mcap --env Reacher-v5 --topic /arm --fields joints,target
+    Examples: bco demos import rollouts.npz --env CartPole-v1;
+    bco demos import expert.hdf5 --env Reacher-v5 --obs-indices 0-9;
+    bco demos import run.mcap --env Reacher-v5 --topic /arm --fields joints,target
     """
-    from bco.io.mcap import read_demos_mcap
-
     info_env = EnvSpec(env, parse_env_kwargs(env_kwargs)).describe()
-    names = [f.strip() for f in fields.split(",") if f.strip()]
-    if not names:
-        raise BcoError("--fields names no message field; give the fields that form the state")
-    if not episode_field and split_gap <= 0:
-        raise BcoError("without --episode-field, give --split-gap (seconds) to split episodes")
-    d = read_demos_mcap(mcap_file, info_env, topic, names, episode_field or None, split_gap or None)
-    outputs = io.Outputs(out or layout.domain_folder(env) / layout.DEMOS)
-    with outputs.staged() as (tmp,):
-        io.write_demos(tmp, d)
-    info(f"{d.n_episodes} demonstrations, {len(d.obs)} states from {mcap_file}:{topic}")
+    out = out or layout.domain_folder(env) / layout.DEMOS
+    actions_path = actions_out or out.parent / layout.WITHHELD_ACTIONS
+    d, a = imported_demos(source, info_env, import_demos)
+    outputs = io.Outputs(out, *(() if a is None else (actions_path,)))
+    with outputs.staged() as tmps:
+        io.write_demos(tmps[0], d)
+        if a is not None:
+            io.write_demo_actions(tmps[1], a)
+    has_return = "demonstrator_mean_return" in d.meta
+    found = [w for w, has in (("actions", a is not None), ("rewards", has_return)) if has]
+    kept = f"; {' and '.join(found)} kept" if found else "; no actions or rewards in the file"
+    info(
+        f"{d.n_episodes} demonstrations, {len(d.obs)} states from {source} "
+        f"({d.meta['format']}){kept}"
+    )
     wrote(*outputs.paths)
 
 

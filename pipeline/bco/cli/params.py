@@ -10,9 +10,10 @@ import typer
 
 from bco import io, layout, pipelines
 from bco.cli.app import app
-from bco.cli.common import wrote
+from bco.cli.common import imported_demos, wrote
 from bco.cli.ui import info
 from bco.errors import BcoError
+from bco.settings import Params
 
 STAMP = "params.yaml checked: every key known, every value of its type and in range\n"
 StudyOpt = Annotated[
@@ -45,6 +46,7 @@ def check_params(
             domain.env_spec().describe()  # once per domain: an env that cannot be built stops here
         except BcoError as exc:
             raise BcoError(f"{params}: domains.{name}: {exc}") from None
+    imported = imported_sources(params.parent, checked)  # each source read: it must fit
     studied = ""
     if study is not None:
         domains = config.check_study(study, checked).adversarial.domains
@@ -52,9 +54,10 @@ def check_params(
     with outputs.staged() as tmps:
         for tmp in tmps:
             io.write_text(tmp, STAMP)
+    sources = f", {len(imported)} demo sources imported" if imported else ""
     info(
         f"{params}: {len(checked.domains)} domains, every key known and in range, "
-        f"every environment built{studied}"
+        f"every environment built{sources}{studied}"
     )
     wrote(*outputs.paths)
 
@@ -78,9 +81,11 @@ def generate_dvc(
     from bco.io import config
 
     params_file, study_file = root / pipelines.ROOT_PARAMS, root / pipelines.STUDY_PARAMS
-    config.check_study(study_file, config.check_params(params_file))
+    checked = config.check_params(params_file)
+    config.check_study(study_file, checked)
     params, study = config.load_params(params_file), config.load_study(study_file)
-    texts = pipelines.generated(params, study, config.read_template())
+    imported = imported_sources(root, checked)
+    texts = pipelines.generated(params, study, config.read_template(), imported)
     if check:
         stale = [
             name
@@ -99,3 +104,27 @@ def generate_dvc(
         for tmp, text in zip(tmps, texts.values(), strict=True):
             io.write_text(tmp, text)
     wrote(*outputs.paths)
+
+
+def imported_sources(root: Path, params: Params) -> dict[str, pipelines.Source]:
+    """Every domain whose demos come from demos.source (relative to `root`, the params file's
+    folder), the file read as its import stage will read it: what it holds decides the stages
+    (actions: the audit and BC; a return: BCO(alpha)), and a file that does not fit its
+    environment stops here."""
+    out: dict[str, pipelines.Source] = {}
+    for name, domain in params.domains.items():
+        if domain.demos.source is None:
+            continue
+        source = root / domain.demos.source
+        try:
+            demos, actions = imported_demos(
+                source, domain.env_spec().describe(), domain.import_demos
+            )
+        except BcoError as exc:
+            raise BcoError(f"domains.{name}.demos.source: {exc}") from None
+        has_return = "demonstrator_mean_return" in demos.meta
+        out[name] = pipelines.Source(
+            has_actions=actions is not None,
+            has_return=has_return or domain.reference.demonstrator_return is not None,
+        )
+    return out

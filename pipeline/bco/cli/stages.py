@@ -17,6 +17,7 @@ from bco.cli.common import (
     WorkersOpt,
     acting_model,
     reference_for,
+    score_line,
     write_model_and_metrics,
     wrote,
 )
@@ -24,13 +25,14 @@ from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
 from bco.errors import BcoError
-from bco.models import ROLE_INVERSE_MODEL, Architecture, TrainConfig
+from bco.models import ROLE_INVERSE_MODEL, Architecture, TrainConfig, check_model_fits
 from bco.settings import (
     MANY,
     EvaluateSettings,
     ExploreSettings,
     InverseModelSettings,
     PolicySettings,
+    ReferenceSettings,
 )
 
 CARTPOLE = layout.DATA / layout.domain_slug(DEFAULT_ENV_ID)
@@ -192,6 +194,11 @@ def behavioral_clone(
 def evaluate(
     policy: Path = typer.Option(CARTPOLE / layout.POLICY, help="Policy to evaluate (safetensors)."),
     expert_summary: ExpertSummaryOpt = None,
+    demos: Path | None = typer.Option(
+        None,
+        help="Demos whose recorded return is the reference, where the domain has no expert "
+        "summary (scores: share of the demonstrator).",
+    ),
     stochastic: bool = typer.Option(False, help="Sample actions instead of the mode."),
     workers: WorkersOpt = 0,
     out: Path = beside("policy", layout.RETURNS, "Per-episode returns"),
@@ -201,12 +208,26 @@ def evaluate(
     ),
     *,
     evaluate: EvaluateSettings,
+    reference: ReferenceSettings,
 ) -> None:
-    """Average return over many episodes and the score normalised to random = 0, expert = 1."""
+    """Average return over many episodes and the normalised score: random = 0, and expert = 1
+    (its expert.json) or, without an expert, the demonstrator = 1 (--demos, --demonstrator-return).
+    Without either, the raw return beside a random policy's from the same start states."""
     from bco.stages.evaluate import evaluate as run
 
     model = acting_model(policy)
-    reference = reference_for(model.env, expert_summary)
+    shown = None if demos is None else io.read_demos(demos)
+    if shown is not None:
+        check_model_fits(model, shown.env, str(demos), f"policy {policy}")
+    normaliser = reference_for(
+        model.env,
+        expert_summary,
+        demos=shown,
+        reference=reference,
+        evaluation=evaluate,
+        workers=workers,
+        demos_first=True,
+    )
     episodes = evaluate.episodes
     extra = () if mcap_out is None else (mcap_out,)
     outputs = io.Outputs(out, metrics_out, *extra)
@@ -214,12 +235,13 @@ def evaluate(
         table, result = run(
             model,
             evaluate,
-            reference,
+            normaliser,
             deterministic=not stochastic,
             workers=workers,
             progress=advance,
         )
-    metrics = {**result.to_dict(), "policy_sha256": io.file_sha256(policy)}
+    labels = {} if normaliser is None else normaliser.labels(result.normalized_score)
+    metrics = {**result.to_dict(), **labels, "policy_sha256": io.file_sha256(policy)}
     with outputs.staged() as tmps:
         io.write_returns(tmps[0], table)
         io.write_json(tmps[1], metrics)
@@ -230,6 +252,6 @@ def evaluate(
             write_mcap(tmps[2], stream, policy, "bco evaluate")
     info(
         f"mean return {result.mean_return:.2f} +/- {result.stderr_return:.2f} over "
-        f"{episodes} episodes; normalized score {result.normalized_score:.3f}"
+        f"{episodes} episodes; {score_line(result.normalized_score, labels, result.random_return)}"
     )
     wrote(*outputs.paths)

@@ -165,6 +165,12 @@ def check_study(path: Path | str, params: Params) -> StudyParams:
     unknown = sorted(set(study.adversarial.domains) - set(params.domains))
     if unknown:
         raise BcoError(f"{path}: adversarial.domains {unknown} are not domains of params.yaml")
+    without = sorted(d for d in study.adversarial.domains if params.domains[d].expert is None)
+    if without:
+        raise BcoError(
+            f"{path}: adversarial.domains {without} have no expert in params.yaml; GAIL, GAIfO "
+            "and FEM train their generator with the expert's settings"
+        )
     if study.sweep is not None:
         _check_sweep(path, study.sweep, params, set(study.adversarial.domains))
     return study

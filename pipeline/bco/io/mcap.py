@@ -4,7 +4,8 @@ Out: one topic per stream (/state, /action, /reward), JSON messages described by
 schemas, log times on a real clock (the recording start plus the environment's time step per
 frame, episodes back to back), and no path of the writer's machine in any metadata. In:
 state-only demonstrations from any JSON-encoded topic, the state built from named fields and
-split into episodes by an episode field or by gaps in time. It writes atomically.
+split into episodes by an episode field or by gaps in time (bco.io.datasets). It writes
+atomically.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from bco.errors import BcoError
 from bco.io import tables
 from bco.io.files import atomic_path, file_sha256, require_file
 from bco.io.tables import check_finite
-from bco.types import Demos, Episode
+from bco.types import Episode
 
 STATE_TOPIC, ACTION_TOPIC, REWARD_TOPIC = "/state", "/action", "/reward"
 PROFILE = "bco"
@@ -221,15 +222,14 @@ def _log_times(episodes: np.ndarray, frames: np.ndarray, dt: float) -> np.ndarra
     return np.round(steps * dt * 1e9).astype(np.int64)
 
 
-def read_demos_mcap(
+def read_mcap_states(
     path: Path | str,
-    env: EnvInfo,
     topic: str = STATE_TOPIC,
     fields: Sequence[str] = ("state",),
     episode_field: str | None = "episode",
-    split_gap: float | None = None,
-) -> Demos:
-    """State-only demos from JSON messages on `topic`.
+    split_gap: float = 0.0,
+) -> list[np.ndarray]:
+    """Each episode's states, in time order, from JSON messages on `topic`.
 
     The state is the concatenation of `fields` (numbers or lists of numbers, dotted paths into
     nested objects allowed). Episodes come from `episode_field`, or, if that is None, start
@@ -239,42 +239,19 @@ def read_demos_mcap(
     states, episodes, times = _read_messages(path, topic, fields, episode_field)
     if not states:
         raise BcoError(f"{path}: no messages on topic {topic!r}")
-    obs = np.asarray(states, dtype=np.float32)
-    if obs.shape[1] != env.obs_dim:
-        raise BcoError(
-            f"{path}: fields {list(fields)} give a {obs.shape[1]}-dim state, "
-            f"{env.env_id} observes {env.obs_dim}"
-        )
+    obs = np.asarray(states, dtype=np.float64)
     check_finite(path, topic, obs)
     t = np.asarray(times, dtype=np.int64)
     if episode_field is not None:
         ep = np.asarray(episodes, dtype=np.int64)
     else:
-        if split_gap is None:
+        if split_gap <= 0:
             raise BcoError("say how to split episodes: an episode field, or a gap in seconds")
         new = np.concatenate([[True], np.diff(t) > split_gap * 1e9])
         ep = np.cumsum(new) - 1
     order = np.lexsort((t, ep))  # by episode, then time
-    ep, t, obs = ep[order], t[order], obs[order]
-    frame = np.zeros(len(ep), dtype=np.int64)
-    for e in np.unique(ep):
-        rows = np.flatnonzero(ep == e)
-        frame[rows] = np.arange(len(rows))
-    last = np.concatenate([ep[1:] != ep[:-1], [True]])
-    if not (frame > 0).any():
-        raise BcoError(
-            f"{path}: every one of the {len(ep)} episodes has a single state, so there is no "
-            "transition to imitate; check --episode-field, or a larger --split-gap"
-        )
-    return Demos(
-        env=env,
-        episode_index=ep,
-        frame_index=frame,
-        obs=obs,
-        terminated=np.zeros(len(ep), dtype=bool),
-        truncated=last,  # where the recording ends, not a terminal state
-        meta={**_source(path), "topic": topic, "fields": list(fields)},
-    )
+    ep, obs = ep[order], obs[order]
+    return [obs[ep == e] for e in np.unique(ep)]
 
 
 def _read_messages(
@@ -283,6 +260,7 @@ def _read_messages(
     """Each message's state, episode number (if `episode_field`) and log time, in file order."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
+    from zstandard import ZstdError
 
     states: list[list[float]] = []
     episodes: list[int] = []
@@ -313,7 +291,9 @@ def _read_messages(
                         )
                     episodes.append(int(msg[episode_field]))
                 times.append(int(message.log_time))
-    except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
+    except (McapError, ValueError, OSError, EOFError, struct.error, ZstdError) as exc:
+        # A garbled compressed chunk fails inside the decompressor (zstandard or lz4), which
+        # raises its own error types rather than McapError.
         reason = str(exc) or f"{type(exc).__name__}: truncated or corrupt"
         raise BcoError(f"{path}: not a readable MCAP file ({reason})") from None
     return states, episodes, times

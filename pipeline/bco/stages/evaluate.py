@@ -1,13 +1,21 @@
-"""Stage `evaluate`: average return over many episodes, and the normalised score."""
+"""Stage `evaluate`: average return over many episodes, and the normalised score: against the
+domain's expert, or, without one, against the demonstrator and a random policy measured here."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from bco.envs import EnvInfo
 from bco.models import Model
 from bco.rollout import run_episodes
 from bco.settings import EvaluateSettings
-from bco.types import EpisodeReturns, Evaluation, ExpertReference, ProgressFn
+from bco.types import (
+    REFERENCE_DEMONSTRATOR,
+    EpisodeReturns,
+    Evaluation,
+    ExpertReference,
+    ProgressFn,
+)
 
 
 def evaluate(
@@ -19,7 +27,8 @@ def evaluate(
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> tuple[EpisodeReturns, Evaluation]:
-    """Mean return and standard error over `episodes` episodes started from seeds seed + i."""
+    """Mean return and standard error over `episodes` episodes started from seeds seed + i;
+    without a reference, the random policy's return on the same start states beside it."""
     episodes, seed = settings.episodes, settings.seed
     eps = run_episodes(
         policy.env,
@@ -33,6 +42,9 @@ def evaluate(
     returns = np.array([e.total_return for e in eps])
     lengths = np.array([e.length for e in eps])
     mean = float(returns.mean())
+    random = None if reference is None else reference.random_return
+    if reference is None:
+        random = random_return(policy.env, settings, workers=workers)
     result = Evaluation(
         env_id=policy.env.env_id,
         episodes=int(episodes),
@@ -41,8 +53,8 @@ def evaluate(
         mean_return=mean,
         stderr_return=stderr(returns),
         mean_length=float(lengths.mean()),
-        expert_return=None if reference is None else reference.expert_return,
-        random_return=None if reference is None else reference.random_return,
+        expert_return=None if reference is None else reference.measured_expert,
+        random_return=random,
         normalized_score=None if reference is None else reference.normalize(mean),
     )
     seed_column = np.array([e.seed for e in eps])
@@ -55,3 +67,20 @@ def evaluate(
 def stderr(values: np.ndarray) -> float:
     """Standard error of the mean (sample standard deviation); 0 for a single value."""
     return float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
+
+
+def random_return(env: EnvInfo, settings: EvaluateSettings, *, workers: int = 1) -> float:
+    """The uniform random policy's mean return from the evaluation's start states."""
+    eps = run_episodes(
+        env, None, settings.episodes, settings.seed, deterministic=False, workers=workers
+    )
+    return float(np.mean([e.total_return for e in eps]))
+
+
+def demonstrator_reference(
+    env: EnvInfo, demonstrator_return: float, settings: EvaluateSettings, *, workers: int = 1
+) -> ExpertReference:
+    """Scores as the share of the demonstrator's return, (R - R_random) / (R_demo - R_random),
+    the random policy measured from the evaluation's start states."""
+    random = random_return(env, settings, workers=workers)
+    return ExpertReference(demonstrator_return, random, env.env_id, kind=REFERENCE_DEMONSTRATOR)
