@@ -110,13 +110,25 @@ def test_ctrl_c_exits_130_with_one_line(cli, monkeypatch, tmp_path):
     assert not (tmp_path / "e.parquet").exists()
 
 
-def test_evaluate_outside_the_repository_names_its_default_summary(cli, tmp_path, monkeypatch):
-    """The default --expert-summary is relative to the current folder; the refusal says so."""
+def test_evaluate_without_a_reference_reports_the_raw_and_random_returns(
+    cli, tmp_path, monkeypatch
+):
+    """Without an expert summary or a demonstrator's return (here: outside the repository, so no
+    default summary either), evaluate still reports the raw return, and the random policy's
+    return measured on the same start seeds, and says there is nothing to normalise by."""
+    import json
+
     policy = REPO / "data" / "experts" / "cartpole" / "policy.safetensors"
     monkeypatch.chdir(tmp_path)
-    r = cli("evaluate", "--policy", str(policy), "--episodes", "2")
-    assert r.code == 2 and "relative to the current folder" in r.err
-    assert "pass --expert-summary" in r.err and not list(tmp_path.iterdir())
+    out, metrics = tmp_path / "r.parquet", tmp_path / "m.json"
+    args = ("--policy", str(policy), "--episodes", "3", "--out", str(out))
+    r = cli("evaluate", *args, "--metrics-out", str(metrics))
+    assert r.code == 0, r.err
+    assert "no expert or demonstrator return to normalise by" in " ".join(r.err.split())
+    m = json.loads(metrics.read_text())
+    assert m["normalized_score"] is None and m["expert_return"] is None
+    assert m["mean_return"] == 500.0  # the committed CartPole expert balances every episode
+    assert 8 <= m["random_return"] <= 100  # a random CartPole policy falls within steps
 
 
 def test_outputs_default_beside_their_inputs(cli, cartpole_run, tmp_path):

@@ -94,7 +94,7 @@ def test_bad_imports_are_one_line_errors(cli, cartpole_run, tmp_path):
     cli("export", str(cartpole_run.demos), "--out", str(mcap))
     out = tmp_path / "d.parquet"
     r = cli("demos", "import", str(mcap), "--env", "MountainCar-v0", "--out", str(out))
-    assert r.code == 2 and "give a 4-dim state, MountainCar-v0 observes 2" in r.err
+    assert r.code == 2 and "have 4 features; MountainCar-v0 observes 2" in r.err
     r = cli(
         "demos", "import", str(mcap), "--env", "CartPole-v1", "--topic", "/x", "--out", str(out)
     )
@@ -103,7 +103,9 @@ def test_bad_imports_are_one_line_errors(cli, cartpole_run, tmp_path):
         "demos", "import", str(mcap), "--env", "CartPole-v1", "--fields", "pos", "--out", str(out)
     )
     assert r.code == 2 and "no field 'pos'" in r.err
-    r = cli("demos", "import", str(cartpole_run.demos), "--env", "CartPole-v1", "--out", str(out))
+    assert not out.exists() and "Traceback" not in r.err
+    r = cli("demos", "import", str(cartpole_run.demos), "--env", "CartPole-v1", "--format", "mcap",
+            "--out", str(out))  # fmt: skip
     assert r.code == 2 and "not a readable MCAP file" in r.err
     assert not out.exists() and "Traceback" not in r.err
 

@@ -120,7 +120,10 @@ def demos_import(
 def export(
     source: Annotated[
         Path,
-        typer.Argument(help="Exploration transitions, demos, or inferred-actions (audit) parquet."),
+        typer.Argument(
+            help="Exploration transitions, demos, or inferred-actions (audit) parquet; or a "
+            "policy (safetensors) for --to onnx."
+        ),
     ],
     to: ExportFormat = typer.Option("mcap", "--to", help="The format."),
     out: Path | None = typer.Option(
@@ -132,10 +135,12 @@ def export(
         None, help="Minari dataset id [default: bco/<domain>-<file>-v0]"
     ),
 ) -> None:
-    """Export for other tools: MCAP (Foxglove), `imitation` trajectories, a Minari dataset.
+    """Export for other tools: MCAP (Foxglove), `imitation` trajectories, a Minari dataset; a
+    policy as ONNX (input `state`, output `action`, normalisation inside the graph).
 
     MCAP takes any of the three files (demos: states only); imitation and Minari need actions,
     so they take exploration transitions or an audit file (demo states + inferred actions).
+    Example: bco export data/cartpole/policy.safetensors --to onnx
     """
     from bco.io.interop import export as run
 

@@ -1,4 +1,4 @@
-"""Exports to other imitation-learning tools: Minari datasets and `imitation` trajectories.
+"""Exports to other tools: Minari datasets and `imitation` trajectories; policies as ONNX.
 
 Both take whole trajectories: every visited state (T + 1), the T actions (true for exploration,
 inferred for demos), rewards where known, and whether the trajectory ended in a terminal state.
@@ -162,12 +162,14 @@ def _create(scratch: Path, dataset_id: str, env: EnvInfo, buffers: list) -> None
             os.environ["MINARI_DATASETS_PATH"] = previous
 
 
-ExportFormat = Literal["mcap", "imitation", "minari"]
+ExportFormat = Literal["mcap", "imitation", "minari", "onnx"]
 
 
 def export(source: Path, to: str, out: Path | None, dataset_id: str | None) -> tuple[Path, str]:
     """`source` (exploration, demos or an audit file) as MCAP, `imitation` trajectories or a
-    Minari dataset; the path written and a one-line summary."""
+    Minari dataset, or a policy as ONNX; the path written and a one-line summary."""
+    if to == "onnx" or source.suffix == ".safetensors":
+        return _export_policy(source, to, out)
     if to == "mcap":
         from bco.io.mcap import stream_of, write_mcap
 
@@ -187,3 +189,18 @@ def export(source: Path, to: str, out: Path | None, dataset_id: str | None) -> t
             out or Path(os.environ.get("MINARI_DATASETS_PATH", default)), name, env, trajectories
         )
     return out, f"{len(trajectories)} trajectories of {env.env_id} as {to}"
+
+
+def _export_policy(source: Path, to: str, out: Path | None) -> tuple[Path, str]:
+    """A policy or expert (safetensors) as an ONNX graph."""
+    from bco.io.models import read_model
+    from bco.io.onnx import write_onnx
+    from bco.models import ROLES_THAT_ACT
+
+    if to != "onnx":
+        raise BcoError(f"{source}: a model exports to ONNX (--to onnx), not to {to}")
+    model = read_model(source, role=ROLES_THAT_ACT)
+    out = check_output(out or source.with_suffix(".onnx"))
+    write_onnx(out, model, source)
+    members = f", {len(model.members())} members" if model.others else ""
+    return out, f"{model.role} for {model.env.env_id} ({model.architecture.describe()}{members})"

@@ -92,11 +92,12 @@ def demos_from_recording(
     width = _state_width(episodes, source)
     indices = list(parse_indices(obs_indices, width))
     if len(indices) != env.obs_dim:
-        mapped = "" if obs_indices == "all" else f" mapped by --obs-indices {obs_indices}"
+        mapped = (
+            "" if obs_indices == "all" else f", --obs-indices {obs_indices} picks {len(indices)}"
+        )
         raise BcoError(
-            f"{source}: the recorded states have {width} features{mapped}, giving "
-            f"{len(indices)}; {env.env_id} observes {env.obs_dim} (pick them with "
-            f"--obs-indices, such as 0-{env.obs_dim - 1})"
+            f"{source}: the recorded states have {width} features{mapped}; {env.env_id} "
+            f"observes {env.obs_dim} (pick them with --obs-indices, such as 0-{env.obs_dim - 1})"
         )
     with_actions = [e.actions is not None for e in episodes]
     if any(with_actions) and not all(with_actions):
