@@ -96,6 +96,8 @@ def _bad_tables(f: Path) -> None:
     _parquet_with(demos, f / "obs_dim_text.parquet", meta=lambda m: json.dumps(
         {**m, "env": {**m["env"], "obs_dim": "four"}}).encode())  # fmt: skip
     _parquet_with(demos, f / "meta_list.parquet", meta=lambda m: b"[1, 2]")
+    _parquet_with(demos, f / "v0_demos.parquet", meta=lambda m: json.dumps(
+        {**m, "env": {**m["env"], "env_id": "CartPole-v0"}}).encode())  # fmt: skip
     _parquet_with(demos, f / "meta_not_json.parquet", meta=lambda m: b"{not json")
     _parquet_with(demos, f / "newer_schema.parquet", meta=lambda m: json.dumps(
         {**m, "schema_version": 99}).encode())  # fmt: skip
@@ -185,8 +187,62 @@ def _bad_mcaps(f: Path) -> None:
     (f / "truncated.mcap").write_bytes(whole[: len(whole) // 2])
 
 
+def _bad_datasets(f: Path) -> None:
+    """Demo datasets of other tools' layouts, each broken one way."""
+    import h5py
+
+    obs = np.zeros((6, 4))
+    np.savez(f / "object.npz", obs=np.array([obs[:3], obs[:2]], dtype=object),
+             acts=np.zeros(3), indices=np.array([2]))  # fmt: skip
+    np.savez(f / "good.npz", obs=obs, acts=np.zeros(4, np.int64), indices=np.array([2]))
+    whole = (f / "good.npz").read_bytes()
+    (f / "truncated.npz").write_bytes(whole[: len(whole) // 2])
+    np.savez(f / "lengths.npz", obs=obs, actions=np.zeros((4, 1)),
+             episode_starts=np.array([1, 0, 0, 1, 0, 0], bool))  # fmt: skip
+    np.savez(f / "no_indices.npz", obs=obs, acts=np.zeros(4))
+    np.savez(f / "narrow.npz", obs=obs[:, :3], acts=np.zeros(4), indices=np.array([2]))
+    nan = obs.copy()
+    nan[2, 1] = np.nan
+    with h5py.File(f / "nan.hdf5", "w") as h:
+        h["observations"], h["actions"], h["timeouts"] = nan, np.zeros(6), np.eye(6)[5]
+    with h5py.File(f / "lengths.hdf5", "w") as h:
+        h["observations"], h["actions"] = obs, np.zeros(5)
+    with h5py.File(f / "no_obs.hdf5", "w") as h:
+        h["actions"] = np.zeros(5)
+    whole = (f / "nan.hdf5").read_bytes()
+    (f / "truncated.hdf5").write_bytes(whole[: len(whole) // 3])
+    with h5py.File(f / "text.hdf5", "w") as h:
+        h["observations"] = np.array([b"abc"] * 6)
+    (f / "lerobot" / "meta").mkdir(parents=True)
+    (f / "lerobot" / "meta" / "info.json").write_text('{"features": {"observation.image": {}}}')
+    (f / "table.csv").write_text("x0,x1,x2,x3\n0,0,0,0\n1,1,1,1\n")
+    np.savez(f / "wide_actions.npz", obs=obs[:, :2], acts=np.zeros((4, 2)), indices=np.array([2]))
+    np.savez(f / "bad_action.npz", obs=obs, acts=np.full(4, 5), indices=np.array([2]))
+
+
+def _garbled_mcap(f: Path) -> None:
+    """A zstd-compressed MCAP whose chunk bytes are garbled (its records still parse)."""
+    from mcap.writer import CompressionType, Writer
+
+    with (f / "garbled.mcap").open("wb") as out:
+        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer.start()
+        schema = writer.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        channel = writer.register_channel("/state", message_encoding="json", schema_id=schema)
+        for i in range(200):
+            msg = {"episode": 0, "state": [0.1 * i, 0.0, 0.0, 0.0]}
+            writer.add_message(channel, log_time=i, publish_time=i, data=json.dumps(msg).encode())
+        writer.finish()
+    data = bytearray((f / "garbled.mcap").read_bytes())
+    frame = data.find(bytes([0x28, 0xB5, 0x2F, 0xFD]))  # the zstd frame inside the chunk
+    data[frame + 20 : frame + 60] = bytes(b ^ 0xFF for b in data[frame + 20 : frame + 60])
+    (f / "garbled.mcap").write_bytes(bytes(data))
+
+
 def _bad_other_files(f: Path) -> None:
     _bad_mcaps(f)
+    _garbled_mcap(f)
+    _bad_datasets(f)
     (f / "text.safetensors").write_text("not a model")
     shutil.copy(EXPERTS / "reacher" / "expert.json", f / "reacher_expert.json")
     (f / "expert_not_json.json").write_text("{")
@@ -410,6 +466,49 @@ CASES = [
          "domains.cartpole: unknown environment 'NoSuch-v0'"),
     Case("params-env-time-step", ("check-params", "{f}/p_dt.yaml"),
          "domains.reacher: Reacher-v5 with kwargs {'frame_skip': 0} cannot be built"),
+    Case("mcap-garbled-chunk", ("demos", "import", "{f}/garbled.mcap", "--env", "CartPole-v1",
+         *OUT), "garbled.mcap: not a readable MCAP file", ("out.file",)),
+    Case("npz-object-array", ("demos", "import", "{f}/object.npz", "--env", "CartPole-v1", *OUT),
+         "'obs' is an object array, which only a pickle can load", ("out.file",)),
+    Case("npz-truncated", ("demos", "import", "{f}/truncated.npz", "--env", "CartPole-v1", *OUT),
+         "not a readable npz file", ("out.file",)),
+    Case("npz-lengths", ("demos", "import", "{f}/lengths.npz", "--env", "CartPole-v1", *OUT),
+         "4 actions for 6 states", ("out.file",)),
+    Case("npz-missing-key", ("demos", "import", "{f}/no_indices.npz", "--format", "imitation",
+         "--env", "CartPole-v1", *OUT), "no 'indices' array", ("out.file",)),
+    Case("npz-wrong-shape", ("demos", "import", "{f}/narrow.npz", "--env", "CartPole-v1", *OUT),
+         "have 3 features; CartPole-v1 observes 4", ("out.file",)),
+    Case("npz-action-range", ("demos", "import", "{f}/bad_action.npz", "--env", "CartPole-v1",
+         *OUT), "actions outside 0..1 for CartPole-v1", ("out.file",)),
+    Case("npz-action-width", ("demos", "import", "{f}/wide_actions.npz", "--env",
+         "MountainCarContinuous-v0", *OUT),
+         "actions have 2 dimensions, MountainCarContinuous-v0 takes 1", ("out.file",)),
+    Case("hdf5-nan", ("demos", "import", "{f}/nan.hdf5", "--env", "CartPole-v1", *OUT),
+         "1 states hold NaN or infinite values", ("out.file",)),
+    Case("hdf5-lengths", ("demos", "import", "{f}/lengths.hdf5", "--env", "CartPole-v1", *OUT),
+         "'actions' has 5 rows, 'observations' 6", ("out.file",)),
+    Case("hdf5-missing-key", ("demos", "import", "{f}/no_obs.hdf5", "--env", "CartPole-v1",
+         *OUT), "no 'observations' dataset", ("out.file",)),
+    Case("hdf5-truncated", ("demos", "import", "{f}/truncated.hdf5", "--env", "CartPole-v1",
+         *OUT), "not a readable HDF5 file", ("out.file",)),
+    Case("hdf5-text", ("demos", "import", "{f}/text.hdf5", "--env", "CartPole-v1", *OUT),
+         "'observations' holds |S3 values, expected numbers", ("out.file",)),
+    Case("lerobot-missing-feature", ("demos", "import", "{f}/lerobot", "--env", "CartPole-v1",
+         *OUT), "no feature 'observation.state'", ("out.file",)),
+    Case("table-missing-episodes", ("demos", "import", "{f}/table.csv", "--env", "CartPole-v1",
+         "--obs-columns", "x0,x1,x2,x3", *OUT), "no episode column 'episode_index'",
+         ("out.file",)),
+    Case("table-missing-column", ("demos", "import", "{f}/table.csv", "--env", "CartPole-v1",
+         "--obs-columns", "x0,x9", *OUT), "no column 'x9'", ("out.file",)),
+    Case("obs-keys-not-dict", ("demos", "import", "{f}/good.npz", "--format", "minari", "--env",
+         "CartPole-v1", *OUT), "Minari cannot read the dataset", ("out.file",)),
+    Case("import-missing", ("demos", "import", "{f}/nope.npz", "--env", "CartPole-v1", *OUT),
+         "nope.npz", ("out.file",)),
+    Case("std-head-input-discrete", ("fit-inverse-model", "--transitions", X, "--std-head",
+         "input", *OUT, "--metrics-out", "{o}/m.json"), "--std-head input is for continuous",
+         BOTH),
+    Case("evaluate-demos-other-env", ("evaluate", "--policy", P, "--demos", "{f}/v0_demos.parquet",
+         "--episodes", "1", *OUT, "--metrics-out", "{o}/m.json"), "does not fit", BOTH),
     Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--format", "mcap", "--fields", " , ",
          *OUT),
          "--fields names no message field", ("out.file",)),

@@ -82,6 +82,12 @@ def fit_inverse_model(
     from bco.stages.inverse_model import fit_inverse_model as fit
 
     data = io.read_transitions(transitions)
+    if data.env.action_space.is_discrete and inverse_model.std_head == "input":
+        raise BcoError(
+            f"{transitions}: --std-head input is for continuous actions; {data.env.env_id}'s "
+            "are discrete, and their softmax already gives each transition its uncertainty "
+            "(use --std-head fixed)"
+        )
     indices = parse_indices(inverse_model.agent_features, data.env.obs_dim)
     arch, cfg = Architecture.of(inverse_model), TrainConfig.of(inverse_model)
     seed = inverse_model.seed
