@@ -16,6 +16,7 @@ nav:
   - Home: index.md
   - Quick start: quickstart.md
   - Guides:
+      - From your demonstrations to a policy: guides/from-demos.md
       - Your own environment: guides/own-environment.md
       - Your own demos: guides/own-demos.md
       - Exploration: guides/exploration.md

@@ -279,3 +279,59 @@ def test_an_action_free_dataset_imports_states_only(cli, episodes, tmp_path):
     assert r.code == 0, r.err
     assert [p.name for p in out.parent.iterdir()] == ["demos.parquet"]
     assert io.read_demos(out).n_episodes == len(episodes)
+
+
+def test_dict_observations_flatten_in_sorted_key_order():
+    """Dict observations (goal-conditioned robotics) become one vector, keys sorted as
+    gymnasium's FlattenObservation orders them, or the keys chosen, in the order chosen; the
+    environment is flattened alike, so imported states fit it."""
+    import gymnasium as gym
+
+    from bco.errors import BcoError
+    from bco.io.datasets import flat_observations
+
+    obs = {
+        "observation": np.arange(6.0).reshape(2, 3),
+        "desired_goal": np.full((2, 2), 7.0),
+        "achieved_goal": np.full((2, 2), 9.0),
+    }
+    flat = flat_observations(obs, "", "ds")
+    assert flat.tolist()[0] == [9.0, 9.0, 7.0, 7.0, 0.0, 1.0, 2.0]
+    picked = flat_observations(obs, "observation,desired_goal", "ds")
+    assert picked.tolist()[1] == [3.0, 4.0, 5.0, 7.0, 7.0]
+    with pytest.raises(BcoError, match="no key 'goal'; they have"):
+        flat_observations(obs, "goal", "ds")
+
+    space = gym.spaces.Dict({k: gym.spaces.Box(-10, 10, (v.shape[1],)) for k, v in obs.items()})
+    sample = {k: v[0].astype(np.float32) for k, v in obs.items()}
+    assert gym.spaces.flatten(space, sample).tolist() == flat[0].tolist()
+
+
+def test_an_environment_with_dict_observations_is_flattened():
+    import gymnasium as gym
+
+    class Goal(gym.Env):
+        observation_space = gym.spaces.Dict(
+            {
+                "observation": gym.spaces.Box(-1, 1, (3,)),
+                "desired_goal": gym.spaces.Box(-1, 1, (2,)),
+            }
+        )
+        action_space = gym.spaces.Discrete(2)
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            return {
+                "observation": np.zeros(3, np.float32),
+                "desired_goal": np.ones(2, np.float32),
+            }, {}
+
+        def step(self, action):
+            obs, _ = self.reset()
+            return obs, 0.0, False, False, {}
+
+    gym.register("BcoTestGoal-v0", entry_point=Goal, max_episode_steps=5)
+    info = EnvSpec("BcoTestGoal-v0").describe()
+    assert info.obs_dim == 5
+    obs, _ = EnvSpec("BcoTestGoal-v0").make().reset(seed=0)
+    assert obs.tolist() == [1.0, 1.0, 0.0, 0.0, 0.0]  # desired_goal sorts before observation

@@ -10,6 +10,7 @@ import pytest
 import typer
 import yaml
 
+from bco import flags as F
 from bco import settings as S
 from bco.cli import app
 from bco.cli.experts import OVERRIDES
@@ -54,8 +55,8 @@ def test_params_defaults_are_the_models_defaults(section):
         assert getattr(defaults, name) == _normal(model, name, value), f"{section}.{name}"
 
 
-def _settings_options() -> list[tuple[str, S.Flags, str]]:
-    groups = {**S.COMMAND_FLAGS, "expert train": OVERRIDES}
+def _settings_options() -> list[tuple[str, F.Flags, str]]:
+    groups = {**F.COMMAND_FLAGS, "expert train": OVERRIDES}
     return [(c, g, n) for c, gs in groups.items() for g in gs for n in g.names()]
 
 

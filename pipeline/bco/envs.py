@@ -57,13 +57,19 @@ class EnvSpec:
     def make(self, render_mode: str | None = None) -> gym.Env:
         """Build the environment. A `module:EnvId` id imports `module` first (it registers
         EnvId), from the current folder as well as the installed packages, so that a project's
-        own environment package works from the project folder as it is typed."""
+        own environment package works from the project folder as it is typed. A Dict
+        observation (goal-conditioned robotics) is flattened by gymnasium's FlattenObservation:
+        every key's values, the keys in sorted order."""
         if ":" in self.env_id:
             _importable_from_here()
         try:
             # render_mode only when asked for: an env of one's own need not take the argument
             rendering = {} if render_mode is None else {"render_mode": render_mode}
-            return gym.make(self.env_id, **rendering, **self.kwargs)
+            env = gym.make(self.env_id, **rendering, **self.kwargs)
+            if isinstance(env.observation_space, gym.spaces.Dict):
+                # Goal-conditioned environments: one flat vector, the keys in sorted order
+                return gym.wrappers.FlattenObservation(env)
+            return env
         except ImportError as exc:
             module = self.env_id.split(":", 1)[0]
             raise BcoError(
@@ -119,7 +125,12 @@ class EnvInfo:
     def from_env(cls, spec: EnvSpec, env: gym.Env) -> EnvInfo:
         obs_space = env.observation_space
         if not isinstance(obs_space, gym.spaces.Box) or len(obs_space.shape) != 1:
-            raise BcoError(f"{spec.env_id}: only flat Box observation spaces are supported")
+            raise BcoError(
+                f"{spec.env_id}: a {type(obs_space).__name__} observation space of shape "
+                f"{obs_space.shape}; bco reads flat vectors (Box or Dict spaces): register the "
+                "environment wrapped in gymnasium.wrappers.FlattenObservation, in a module of "
+                "your own named as module:EnvId"
+            )
         act = env.action_space
         if isinstance(act, gym.spaces.Discrete):
             action_space = ActionSpace(kind="discrete", n=int(act.n))

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +26,16 @@ import yaml
 
 from bco import methods
 from bco.errors import BcoError
-from bco.settings import COMMAND_FLAGS, setting_default
+from bco.flags import COMMAND_FLAGS
+from bco.settings import setting_default
+from bco.sources import (
+    IMPORT_STATES,
+    Scored,
+    Source,
+    expert_scored,
+    stage_domains,
+    state_import,
+)
 
 ROOT_FILE = "dvc.yaml"
 STUDY_FILE = "paper/dvc.yaml"
@@ -46,20 +54,6 @@ _CURVE = {"cache": False, "x": "post_demo_interactions", "y": "normalized_score"
 
 Ref = Callable[[str, str, str], str]
 """(domain, dotted key, stage) -> the interpolation of where the value is written."""
-
-SCORED = "${item.scored.args}"
-SCORED_FILE = "${item.scored.file}"
-
-
-@dataclass(frozen=True)
-class Source:
-    """What an imported domain's demo file (demos.source) holds, which decides its stages."""
-
-    has_actions: bool
-    """The true actions: the audit (score-inference) and the BC baseline can run."""
-    has_return: bool
-    """The demonstrator's return (the file's rewards, or reference.demonstrator_return):
-    scores and BCO(alpha)'s judge have a reference."""
 
 
 TEMPLATE = Path(__file__).parent / "pipelines.yaml"
@@ -216,71 +210,6 @@ def _evaluation(
     return {**spec, "cmd": _command(t, spec["cmd"])}
 
 
-def _expert_scored(data: str, domain: str) -> tuple[str, str]:
-    """Scores against the domain's committed expert summary: its flag, and the file."""
-    summary = f"{data}/experts/{domain}/expert.json"
-    return f"--expert-summary {summary}", summary
-
-
-class _Scored:
-    """Per domain, what its scores are normalised by, as a foreach item (`${item.scored.*}`):
-    the expert summary, or for an imported domain its demos (`evaluate --demos`; bco-alpha
-    reads its own) and reference.demonstrator_return where written."""
-
-    def __init__(self, params: dict[str, Any], imported: dict[str, Source], data: str) -> None:
-        self.params, self.imported, self.data = params, imported, data
-
-    def __call__(self, domain: str, path: str, stage: str) -> str:
-        return self.of(domain, stage)[0 if path == "scored.args" else 1]
-
-    def of(self, domain: str, stage: str) -> tuple[str, str]:
-        if domain not in self.imported:
-            return _expert_scored(self.data, domain)
-        demos = f"{self.data}/{domain}/demos.parquet"
-        flags = [] if "bco-alpha" in stage else [f"--demos {demos}"]
-        block = self.params["domains"][domain]
-        if has_key(block, ["reference", "demonstrator_return"]):
-            written = f"${{domains.{domain}.reference.demonstrator_return}}"
-            flags.append(f"--demonstrator-return {written}")
-        return " ".join(flags), demos
-
-    def for_stage(self, domains: list[str]) -> tuple[str, str]:
-        """The template's words: literal where every domain scores against its expert (the
-        pipeline of the paper's domains reads as before), item values otherwise."""
-        if not any(d in self.imported for d in domains):
-            return _expert_scored(self.data, "${key}")
-        return SCORED, SCORED_FILE
-
-
-def _stage_domains(name: str, domains: list[str], imported: dict[str, Source]) -> list[str]:
-    """The domains a stage of the tool runs for: imported domains replace recording by import,
-    and run the audit and BC only with true actions, BCO(alpha) only with a reference."""
-    if name == "demos":
-        return [d for d in domains if d not in imported]
-    if name == "import-demos":
-        return [d for d in domains if d in imported and imported[d].has_actions]
-    if name == IMPORT_STATES:
-        return [d for d in domains if d in imported and not imported[d].has_actions]
-    if name in ("score-inference", "bc", "evaluate-bc"):
-        return [d for d in domains if d not in imported or imported[d].has_actions]
-    if name == "bco-alpha":
-        return [d for d in domains if d not in imported or imported[d].has_return]
-    return domains
-
-
-IMPORT_STATES = "import-state-demos"
-"""The import stage of sources without actions (DVC names one foreach's outputs for all)."""
-
-
-def _state_import(spec: dict[str, Any]) -> dict[str, Any]:
-    """The import stage for sources without actions: no withheld file to write."""
-    withheld = "data/${key}/demo_actions.withheld.parquet"
-    cmd = spec["cmd"].replace(f"--actions-out {withheld}", "")
-    comment = "Demonstrations recorded elsewhere (demos.source) without actions, imported."
-    outs = [o for o in spec["outs"] if o != withheld]
-    return {**spec, "cmd": cmd, "outs": outs, "comment": comment}
-
-
 def _comment(text: str) -> str:
     return "".join(f"  # {line}\n".replace("#  \n", "#\n") for line in text.splitlines())
 
@@ -318,17 +247,17 @@ def tool_pipeline(
     imported = imported or {}
     refs: dict[str, Any] = {"": _Refs(params, ROOT_PARAMS)}
     template = {**template, "unwritten": _unwritten(refs)}
-    scored = _Scored(params, imported, "data")
+    scored = Scored(imported, "data", _with_return(params))
     refs["env"], refs["scored"] = _env_ref, scored
     domains = list(params["domains"])
     check = {k: v for k, v in template["check-params"].items() if k != "comment"}
     stages: dict[str, Any] = {"check-params": check}
     comments = {"check-params": template["check-params"]["comment"]}
-    specs = {**template["tool"], IMPORT_STATES: _state_import(template["tool"]["import-demos"])}
+    specs = {**template["tool"], IMPORT_STATES: state_import(template["tool"]["import-demos"])}
     order = list(template["tool"])
     order.insert(order.index("import-demos") + 1, IMPORT_STATES)
     for name in order:
-        spec, here = specs[name], _stage_domains(name, domains, imported)
+        spec, here = specs[name], stage_domains(name, domains, imported)
         if not here:
             continue
         stage = _tool_stage(template, spec, scored.for_stage(here))
@@ -345,6 +274,12 @@ def tool_pipeline(
         for d in domains
     }
     return _dump({"artifacts": artifacts, "stages": stages}, comments, ROOT_PARAMS)
+
+
+def _with_return(params: dict[str, Any]) -> set[str]:
+    """The domains whose block writes reference.demonstrator_return."""
+    path = ["reference", "demonstrator_return"]
+    return {d for d, block in params["domains"].items() if has_key(block, path)}
 
 
 def _env_ref(domain: str, path: str, stage: str) -> str:
@@ -369,7 +304,7 @@ def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
     return spec
 
 
-def _table1(t: dict[str, Any], domain: str, refs: _Refs, scored: _Scored) -> dict[str, Any]:
+def _table1(t: dict[str, Any], domain: str, refs: _Refs, scored: Scored) -> dict[str, Any]:
     """The study's BCO(alpha) grid for one domain (Table 1): a matrix of alpha x demo count."""
     stage, run = f"bco-alpha-{domain}", "bco_alpha/a${item.alpha}-d${item.demos}"
     spec = _bco_alpha(
@@ -411,7 +346,7 @@ def study_pipeline(
 ) -> str:
     """paper/dvc.yaml's text for params.yaml and paper/params.yaml (both checked first)."""
     imported = imported or {}
-    scored = _Scored(params, imported, "../data")
+    scored = Scored(imported, "../data", _with_return(params))
     refs = {
         "": _Refs(params, ROOT_PARAMS),
         "adversarial": _Refs(study, STUDY_PARAMS, "adversarial"),
@@ -430,7 +365,7 @@ def study_pipeline(
                 "../data",
                 f"{method}/",
                 f"{method}_evaluate",
-                scored=_expert_scored("../data", "${key}"),
+                scored=expert_scored("../data", "${key}"),
             ),
             domains,
             refs,

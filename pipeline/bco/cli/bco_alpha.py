@@ -30,7 +30,7 @@ from bco.settings import (
     ReferenceSettings,
 )
 from bco.stages.bco_alpha import BcoAlphaResult, BcoAlphaRun
-from bco.types import IterationRecord
+from bco.types import Demos, ExpertReference, IterationRecord
 
 
 @app.command("bco-alpha")
@@ -73,21 +73,7 @@ def bco_alpha_command(
     t = io.read_transitions(exploration)
     idm = io.read_model(inverse_model_file, role=ROLE_INVERSE_MODEL)
     d = io.read_demos(demos, demo_episodes)
-    normaliser = reference_for(
-        d.env,
-        expert_summary,
-        demos=d,
-        reference=reference,
-        evaluation=evaluate,
-        workers=workers,
-        demos_first=False,
-    )
-    if normaliser is None:
-        raise BcoError(
-            f"{demos}: no return to judge the iterations by: the demos record none and there is "
-            "no expert summary; pass --demonstrator-return (params.yaml: "
-            "reference.demonstrator_return) or --expert-summary"
-        )
+    normaliser = _judged_against(d, demos, expert_summary, reference, evaluate, workers)
     settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha
     metrics_out = metrics_out or layout.bco_alpha_metrics(folder, alpha, d.n_episodes)
@@ -117,6 +103,34 @@ def bco_alpha_command(
         f"{evaluate.episodes} episodes"
     )
     wrote(*written)
+
+
+def _judged_against(
+    d: Demos,
+    path: Path,
+    expert_summary: Path | None,
+    reference: ReferenceSettings,
+    evaluate: EvaluateSettings,
+    workers: int,
+) -> ExpertReference:
+    """What the iterations are judged and scored by: the expert summary (given, or the
+    domain's committed one), else the demonstrator's return; refused when there is neither."""
+    normaliser = reference_for(
+        d.env,
+        expert_summary,
+        demos=d,
+        reference=reference,
+        evaluation=evaluate,
+        workers=workers,
+        demos_first=False,
+    )
+    if normaliser is None:
+        raise BcoError(
+            f"{path}: no return to judge the iterations by: the demos record none and there is "
+            "no expert summary; pass --demonstrator-return (params.yaml: "
+            "reference.demonstrator_return) or --expert-summary"
+        )
+    return normaliser
 
 
 def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:

@@ -12,8 +12,9 @@ from bco.cli.app import expert_app
 from bco.cli.common import wrote
 from bco.cli.options import command_options
 from bco.cli.ui import info
+from bco.flags import Flags
 from bco.io import config
-from bco.settings import ExpertSettings, Flags
+from bco.settings import ExpertSettings
 
 OVERRIDES = (Flags("expert", ExpertSettings, ("seed", "eval_episodes"), in_pipeline=False),)
 

@@ -23,7 +23,8 @@ from pydantic import TypeAdapter, ValidationError
 
 from bco import layout
 from bco.errors import BcoError, first_problem
-from bco.settings import COMMAND_FLAGS, Flags, Section
+from bco.flags import COMMAND_FLAGS, Flags
+from bco.settings import Section
 
 
 @dataclass(frozen=True)

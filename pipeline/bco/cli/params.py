@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from bco import io, layout, pipelines
+from bco import io, layout, pipelines, sources
 from bco.cli.app import app
 from bco.cli.common import imported_demos, wrote
 from bco.cli.ui import info
@@ -106,12 +106,12 @@ def generate_dvc(
     wrote(*outputs.paths)
 
 
-def imported_sources(root: Path, params: Params) -> dict[str, pipelines.Source]:
+def imported_sources(root: Path, params: Params) -> dict[str, sources.Source]:
     """Every domain whose demos come from demos.source (relative to `root`, the params file's
     folder), the file read as its import stage will read it: what it holds decides the stages
     (actions: the audit and BC; a return: BCO(alpha)), and a file that does not fit its
     environment stops here."""
-    out: dict[str, pipelines.Source] = {}
+    out: dict[str, sources.Source] = {}
     for name, domain in params.domains.items():
         if domain.demos.source is None:
             continue
@@ -123,7 +123,7 @@ def imported_sources(root: Path, params: Params) -> dict[str, pipelines.Source]:
         except BcoError as exc:
             raise BcoError(f"domains.{name}.demos.source: {exc}") from None
         has_return = "demonstrator_mean_return" in demos.meta
-        out[name] = pipelines.Source(
+        out[name] = sources.Source(
             has_actions=actions is not None,
             has_return=has_return or domain.reference.demonstrator_return is not None,
         )
