@@ -136,3 +136,26 @@ def test_compare_says_whether_a_run_lies_within_its_seeds(cli, metrics_tree, tmp
     assert json.loads(out.read_text())[0]["verdict"] == "below all seeds"
     r = cli("compare", "--data", str(data), "--sweeps", str(tmp_path / "none"))
     assert r.code == 2 and "no sweeps folder" in r.err
+
+
+def test_a_domain_without_an_expert_is_reported_against_its_demonstrator():
+    """An imported domain's scores are the share of its demonstrator's return: the report marks
+    it and says so; a domain with raw returns only (no reference at all) is left out."""
+    from bco.analysis.report import collect, results_markdown
+    from bco.types import DomainMetrics
+
+    shared = {"env_id": "CartPole-v1", "episodes": 10, "stderr_return": 1.0}
+    imported = {**shared, "mean_return": 300.0, "expert_return": None, "random_return": 20.0,
+                "reference": "demonstrator", "demonstrator_return": 500.0,
+                "normalized_score": 280 / 480, "share_of_demonstrator": 280 / 480}  # fmt: skip
+    raw = {**shared, "mean_return": 30.0, "expert_return": None, "random_return": 20.0,
+           "normalized_score": None}  # fmt: skip
+    tree = {
+        "pole": DomainMetrics("pole", {"evaluate.json": imported}, [], []),
+        "raw": DomainMetrics("raw", {"evaluate.json": raw}, [], []),
+    }
+    results = collect(tree, {"pole": 3})
+    assert list(results) == ["pole"] and results["pole"].reference == "demonstrator"
+    text = results_markdown(results)
+    assert "| CartPole-v1 | 500.00 (demonstrator) | 20.00 |" in text
+    assert "| 0.583 ± 0.002 |" in text and "share of the demonstrator's return" in text

@@ -63,6 +63,8 @@ def compare_with_sweeps(results: dict[str, DomainResults]) -> list[Comparison]:
             row = r.swept(name, demos, alpha)
             if row is None:
                 continue
+            if r.reference != "expert":  # a share of the demonstrator, not the paper's score
+                label = f"{label} vs {r.reference}"
             scores = [float(s) for s in row["scores"]]
             out.append(
                 Comparison(

@@ -9,7 +9,7 @@ from typing import Any
 from bco import methods
 from bco.analysis.sweeps import aggregate_sweep
 from bco.methods import EVALUATED
-from bco.types import DomainMetrics
+from bco.types import REFERENCE_EXPERT, DomainMetrics
 
 # Torabi et al. 2018, Table 1: mean post-demonstration interactions per (demo count, alpha).
 PAPER_TABLE1: dict[str, dict[int, dict[float, int]]] = {
@@ -65,6 +65,9 @@ class DomainResults:
     bco_alpha: list[dict[str, Any]]
     sweep: list[dict[str, Any]]  # aggregated rows: method, demos, seeds, mean, interval
     tool_bco_alpha: dict[str, Any] | None = None  # the pipeline's own BCO(alpha) run
+    reference: str = REFERENCE_EXPERT
+    """What 1 is: the expert (expert_return), or the demonstrator, whose return expert_return
+    then holds (a domain imported without a bco expert)."""
 
     def swept(self, method: str, demos: int | None, alpha: float | None = None) -> dict | None:
         """The sweep's aggregate of `method` at `demos` (and `alpha`), if it was swept."""
@@ -89,9 +92,13 @@ def collect(
     out: dict[str, DomainResults] = {}
     for name, dm in tree.items():
         bco0 = dm.files.get(methods.BCO0.evaluation_metrics)
-        if bco0 is None:
-            continue
-        span = bco0["expert_return"] - bco0["random_return"]
+        if bco0 is None or bco0.get("normalized_score") is None:
+            continue  # no evaluation, or raw returns only (no expert, no demonstrator return)
+        reference = bco0.get("reference", REFERENCE_EXPERT)
+        top = (
+            bco0["expert_return"] if reference == REFERENCE_EXPERT else bco0["demonstrator_return"]
+        )
+        span = top - bco0["random_return"]
         results = {}
         for method in EVALUATED.values():
             result = _method_result(dm, method, span, (demos_used or {}).get(name))
@@ -100,8 +107,9 @@ def collect(
         out[name] = DomainResults(
             domain=name,
             env_id=bco0["env_id"],
-            expert_return=float(bco0["expert_return"]),
+            expert_return=float(top),
             random_return=float(bco0["random_return"]),
+            reference=reference,
             methods=results,
             bco_alpha=dm.bco_alpha,
             sweep=aggregate_sweep(dm.sweep_runs),
@@ -164,7 +172,8 @@ def results_markdown(results: dict[str, DomainResults]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results.values():
-        head = f"| {r.env_id} | {r.expert_return:.2f} | {r.random_return:.2f} "
+        marked = "" if r.reference == REFERENCE_EXPERT else " (demonstrator)"
+        head = f"| {r.env_id} | {r.expert_return:.2f}{marked} | {r.random_return:.2f} "
         for name, m in r.methods.items():
             method = EVALUATED[name]
             aggregate, seeds = _over_seeds(r.swept(name, m.demo_episodes))
@@ -196,6 +205,12 @@ def results_markdown(results: dict[str, DomainResults]) -> str:
         "run moves with the CPU's float rounding (docs/results.md: Results on another "
         "machine); the aggregates are the results.\n"
     )
+    if any(r.reference != REFERENCE_EXPERT for r in results.values()):
+        out.append(
+            "Domains marked (demonstrator) have no bco expert: their scores are the share of the "
+            "demonstrator's return, (R - R_random) / (R_demo - R_random), the random policy "
+            "measured from the evaluation's start states.\n"
+        )
     return "\n".join(out)
 
 
