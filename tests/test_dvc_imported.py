@@ -3,7 +3,7 @@ per format family (npz, HDF5, a LeRobot parquet folder, Minari, MCAP) and no exp
 A file with actions and rewards (npz) runs every stage, the audit and BC included, and
 evaluates against its demonstrator; a states-only file (MCAP) runs BCO(0) and BCO(alpha)
 against reference.demonstrator_return; the other families are imported by their own stage
-(their chain is the npz one's). Changing a file reruns its import and what follows, no more."""
+(their chain is the npz one's). Changing a file reruns its import and what reads the demos."""
 
 from __future__ import annotations
 
@@ -105,7 +105,8 @@ def test_a_project_without_an_expert_runs_from_its_demo_files(tmp_path, episodes
     for domain in ("hdf5", "lerobot", "minari"):
         assert (tmp_path / "data" / domain / "demo_actions.withheld.parquet").is_file()
 
-    _mcap(demos / "arm.mcap", episodes[1:3])  # another file: its chain reruns, no other stage
+    # Another file: its import reruns, and the stages that read the demos, nothing else.
+    _mcap(demos / "arm.mcap", episodes[1:3])
     again = _ran(_dvc(tmp_path, "repro", *chains, *imports))
     unchanged = ("explore", "fit-inverse-model")  # they never read the demos
     assert again == {f"{s}@mcap" for s in _STATES_ONLY if s not in unchanged}

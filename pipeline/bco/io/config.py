@@ -191,6 +191,11 @@ def _check_sweep(
         where = f"{path}: sweep.domains.{name}"
         if name not in params.domains:
             raise BcoError(f"{where}: not a domain of params.yaml")
+        if params.domains[name].demos.source is not None:
+            raise BcoError(
+                f"{where}: its demos are imported (demos.source), and `bco sweep` runs only "
+                "domains whose demos an expert records; run its seeds with `dvc exp run`"
+            )
         recorded = params.domains[name].demos.episodes
         for method, counts in grid.items():
             too_many = [n for n in counts if n > recorded]
