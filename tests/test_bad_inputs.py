@@ -96,6 +96,8 @@ def _bad_tables(f: Path) -> None:
     _parquet_with(demos, f / "obs_dim_text.parquet", meta=lambda m: json.dumps(
         {**m, "env": {**m["env"], "obs_dim": "four"}}).encode())  # fmt: skip
     _parquet_with(demos, f / "meta_list.parquet", meta=lambda m: b"[1, 2]")
+    _parquet_with(demos, f / "no_return.parquet", meta=lambda m: json.dumps(
+        {k: v for k, v in m.items() if not k.startswith("expert_")}).encode())  # fmt: skip
     _parquet_with(demos, f / "v0_demos.parquet", meta=lambda m: json.dumps(
         {**m, "env": {**m["env"], "env_id": "CartPole-v0"}}).encode())  # fmt: skip
     _parquet_with(demos, f / "meta_not_json.parquet", meta=lambda m: b"{not json")
@@ -509,6 +511,12 @@ CASES = [
          BOTH),
     Case("evaluate-demos-other-env", ("evaluate", "--policy", P, "--demos", "{f}/v0_demos.parquet",
          "--episodes", "1", *OUT, "--metrics-out", "{o}/m.json"), "does not fit", BOTH),
+    Case("bco-alpha-no-demonstrator-return", ("bco-alpha", "--exploration", X, "--inverse-model",
+         IDM, "--demos", "{f}/no_return.parquet", "--against", "demonstrator",
+         "--max-iterations", "1", "--out", "{o}/run", "--metrics-out", "{o}/m.json"),
+         "no return to judge the iterations by", ("run", "m.json")),
+    Case("against-unknown", ("evaluate", "--policy", P, "--against", "teacher", *OUT),
+         "Input should be 'auto', 'expert' or 'demonstrator'", BOTH),
     Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--format", "mcap", "--fields", " , ",
          *OUT),
          "--fields names no message field", ("out.file",)),

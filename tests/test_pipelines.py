@@ -152,3 +152,45 @@ def test_study_domains_must_be_tool_domains(tmp_path):
     checked = config.check_params(tmp_path / "params.yaml")
     with pytest.raises(BcoError, match=r"adversarial.domains \['pong'\] are not domains"):
         config.check_study(tmp_path / "study.yaml", checked)
+
+
+def test_an_imported_domain_in_the_repositorys_params(tmp_path):
+    """A domain added to params.yaml with a demo file: it inherits `defaults:` but not the
+    expert's block, imports instead of recording, runs the audit and BC only where the file has
+    actions, and scores against its demonstrator even where its environment's expert summary
+    is committed (the stages do not depend on it)."""
+    import numpy as np
+
+    from bco.sources import Source
+
+    obs = np.zeros((6, 4))
+    np.savez(tmp_path / "rollouts.npz", obs=obs, acts=np.zeros(4, np.int64), indices=[2])
+    params = config.load_params(REPO / "params.yaml")
+    params["domains"]["pole"] = {
+        "env_id": "CartPole-v1",
+        "demos": {"source": str(tmp_path / "rollouts.npz"), "used": 2},
+    }
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(params))
+    checked = config.check_params(path)
+    assert checked.domains["pole"].expert is None  # defaults.expert is not inherited
+    assert checked.domains["pole"].policy.val_fraction == 0.3  # the rest of defaults is
+    study = config.load_study(REPO / "paper" / "params.yaml")
+    for has_actions in (True, False):
+        imported = {"pole": Source(has_actions=has_actions, has_return=True)}
+        text = pipelines.generated(params, study, config.read_template(), imported)["dvc.yaml"]
+        stages = yaml.safe_load(text)["stages"]
+        assert "pole" not in stages["demos"]["foreach"]
+        importer = "import-demos" if has_actions else "import-state-demos"
+        assert list(stages[importer]["foreach"]) == ["pole"]
+        for name in ("score-inference", "bc", "evaluate-bc"):
+            assert ("pole" in stages[name]["foreach"]) is has_actions
+        evaluate = stages["evaluate"]["foreach"]
+        assert evaluate["pole"]["scored"]["args"] == (
+            "--against demonstrator --demos data/pole/demos.parquet"
+        )
+        assert evaluate["cartpole"]["scored"]["file"] == "data/experts/cartpole/expert.json"
+        assert stages["bco-alpha"]["foreach"]["pole"]["scored"]["args"] == "--against demonstrator"
+    without_return = {"pole": Source(has_actions=False, has_return=False)}
+    text = pipelines.generated(params, study, config.read_template(), without_return)["dvc.yaml"]
+    assert "pole" not in yaml.safe_load(text)["stages"]["bco-alpha"]["foreach"]

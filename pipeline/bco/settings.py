@@ -55,6 +55,7 @@ StdHead = Literal["fixed", "input"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
+Against = Literal["auto", "expert", "demonstrator"]
 DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
 SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
 
@@ -160,6 +161,11 @@ class ImportDemosSettings(Section):
 
 class ReferenceSettings(Section):
     """What scores are measured against where the domain has no bco expert."""
+
+    against: Against = "auto"
+    """What a score of 1 is: the expert (its summary, given or the domain's committed one), the
+    demonstrator (its return: the demos' rewards or --demonstrator-return), or auto (the expert
+    where there is a summary, else the demonstrator)."""
 
     demonstrator_return: Annotated[float, Field(allow_inf_nan=False)] | None = None
     """The demonstrator's mean episode return, where the demos carry no rewards: scores are

@@ -55,7 +55,9 @@ class Scored:
         if domain not in self.imported:
             return expert_scored(self.data, domain)
         demos = f"{self.data}/{domain}/demos.parquet"
-        flags = [] if "bco-alpha" in stage else [f"--demos {demos}"]
+        # bco-alpha reads its own demos' return; neither may fall back on a committed expert
+        # of the same environment, which the stage does not depend on
+        flags = ["--against demonstrator"] + ([] if "bco-alpha" in stage else [f"--demos {demos}"])
         if domain in self.with_return:
             written = f"${{domains.{domain}.reference.demonstrator_return}}"
             flags.append(f"--demonstrator-return {written}")

@@ -95,23 +95,25 @@ def reference_for(
     workers: int,
     demos_first: bool,
 ) -> ExpertReference | None:
-    """What scores are normalised by: the expert summary when given; else the demonstrator's
-    return (--demonstrator-return, or the demos' own) against a random policy measured on the
-    evaluation's start states; else the domain's committed expert summary where it exists
-    (before the demos' return unless `demos_first`); else None (raw returns only)."""
+    """What scores are normalised by (`reference.against`): the expert summary (given, or the
+    domain's committed one), or the demonstrator's return (--demonstrator-return, or the demos'
+    own) against a random policy measured on the evaluation's start states. `auto` takes a given
+    summary first, then the demonstrator where `demos_first` (evaluate --demos), then the
+    committed summary; None where there is nothing to normalise by (raw returns only)."""
     from bco.stages.evaluate import demonstrator_reference
 
-    if expert_summary is not None:
+    against, given = reference.against, reference.demonstrator_return
+    if against == "expert" or (against == "auto" and expert_summary is not None):
         return expert_reference(env, expert_summary)
+    recorded = None if demos is None else demonstrator_mean_return(demos)
+    demonstrated = given if given is not None else recorded
     default = layout.expert_summary(env.env_id)
-    if not demos_first and reference.demonstrator_return is None and default.is_file():
+    prefer_demos = given is not None or (demos_first and recorded is not None)
+    if against == "auto" and not prefer_demos and default.is_file():
         return expert_reference(env, default)
-    demonstrated = reference.demonstrator_return
-    if demonstrated is None and demos is not None:
-        demonstrated = demonstrator_mean_return(demos)
-    if demonstrated is not None:
-        return demonstrator_reference(env, demonstrated, evaluation, workers=workers)
-    return expert_reference(env, default) if default.is_file() else None
+    if demonstrated is None:
+        return None
+    return demonstrator_reference(env, demonstrated, evaluation, workers=workers)
 
 
 def score_line(score: float | None, labels: dict[str, Any], random_return: float | None) -> str:

@@ -86,7 +86,11 @@ def merged_domains(params: dict[str, Any], tree: str = "") -> dict[str, dict[str
     that holds its own `defaults` and `domains` (paper/params.yaml's 'adversarial')."""
     node = (params.get(tree) or {}) if tree else params
     defaults = node.get("defaults") or {}
-    return {name: with_defaults(defaults, block) for name, block in node["domains"].items()}
+    merged = {name: with_defaults(defaults, block) for name, block in node["domains"].items()}
+    for name, block in node["domains"].items():
+        if has_key(block, ["demos", "source"]) and not has_key(block, ["expert"]):
+            merged[name].pop("expert", None)  # imported demos: no expert to inherit settings for
+    return merged
 
 
 def settings_for(path: Path | str, name: str) -> DomainSettings:
@@ -136,7 +140,9 @@ def check_params(path: Path | str) -> Params:
     try:
         return Params.model_validate(merged)
     except ValidationError as exc:
-        raise BcoError(f"{path}: {first_problem(exc, _origin(data))}") from None
+        missing = exc.errors()[0]["type"] == "missing"
+        hint = "; write it in the domain or in `defaults:` (as params.yaml does)" if missing else ""
+        raise BcoError(f"{path}: {first_problem(exc, _origin(data))}{hint}") from None
 
 
 def load_study(path: Path | str) -> dict[str, Any]:
