@@ -1,6 +1,6 @@
 """A real `dvc repro` of a project that has demos and no expert: params.yaml names a demo file
 per format family (npz, HDF5, a LeRobot parquet folder, Minari, MCAP) and no expert at all.
-A file with actions and rewards (npz) runs every stage, the audit and BC included, and
+A file with actions and rewards (npz) runs every stage of BCO, the audit included, and
 evaluates against its demonstrator; a states-only file (MCAP) runs BCO(0) and BCO(alpha)
 against reference.demonstrator_return; the other families are imported by their own stage
 (their chain is the npz one's). Changing a file reruns its import and what reads the demos."""
@@ -8,6 +8,7 @@ against reference.demonstrator_return; the other families are imported by their 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -24,8 +25,9 @@ from .test_import_formats import _d4rl, _lerobot, _sb3, episodes  # noqa: F401 (
 _STATES_ONLY = ("import-state-demos", "explore", "fit-inverse-model", "infer-demo-actions",
                 "behavioral-clone", "evaluate", "bco-alpha")  # fmt: skip
 _WITH_ACTIONS = ("import-demos", "explore", "fit-inverse-model", "infer-demo-actions",
-                 "score-inference", "behavioral-clone", "evaluate", "bc", "evaluate-bc",
-                 "bco-alpha")  # fmt: skip
+                 "score-inference", "behavioral-clone", "evaluate", "bco-alpha")  # fmt: skip
+# BC (`bc`, `evaluate-bc`) runs the same commands as for recorded demos, on the same withheld
+# file: tests/test_pipelines.py checks that an imported domain with actions gets it.
 
 
 def _mcap(path: Path, eps) -> None:
@@ -105,8 +107,11 @@ def test_a_project_without_an_expert_runs_from_its_demo_files(tmp_path, episodes
     for domain in ("hdf5", "lerobot", "minari"):
         assert (tmp_path / "data" / domain / "demo_actions.withheld.parquet").is_file()
 
-    # Another file: its import reruns, and the stages that read the demos, nothing else.
+    # Another file: its import reruns, and what reads the demos follows (here up to the
+    # inference: the rest would follow it alike, and `dvc status` says they are stale).
     _mcap(demos / "arm.mcap", episodes[1:3])
-    again = _ran(_dvc(tmp_path, "repro", *chains, *imports))
-    unchanged = ("explore", "fit-inverse-model")  # they never read the demos
-    assert again == {f"{s}@mcap" for s in _STATES_ONLY if s not in unchanged}
+    again = _ran(_dvc(tmp_path, "repro", "infer-demo-actions@mcap"))
+    assert again == {"import-state-demos@mcap", "infer-demo-actions@mcap"}
+    stale = _dvc(tmp_path, "status", *chains, *imports)
+    stale_stages = set(re.findall(r"^(\S+@\S+):", stale, re.M))
+    assert stale_stages == {f"{s}@mcap" for s in ("behavioral-clone", "evaluate", "bco-alpha")}
