@@ -8,15 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-
-def _written(block: Any, parts: list[str]) -> bool:
-    for part in parts:
-        if not isinstance(block, dict) or part not in block:
-            return False
-        block = block[part]
-    return True
-
-
 SCORED = "${item.scored.args}"
 SCORED_FILE = "${item.scored.file}"
 
