@@ -278,6 +278,10 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_sde.yaml").write_text(params.replace("n_critic_updates: 20", "use_sde: true", 1))
     (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
     (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
+    cartpole_demos = "    demos:\n      episodes: 10             # recorded; the largest"
+    for name, source in (("p_source.yaml", "narrow.npz"), ("p_no_source.yaml", "nope.npz")):
+        sourced = cartpole_demos.replace("    demos:\n", f"    demos:\n      source: {source}\n")
+        (f / name).write_text(params.replace(cartpole_demos, sourced, 1))
     (f / "p_dt.yaml").write_text(
         params.replace("env_id: Reacher-v5", "env_id: Reacher-v5\n    env_kwargs: {frame_skip: 0}")
     )
@@ -517,6 +521,10 @@ CASES = [
          "no return to judge the iterations by", ("run", "m.json")),
     Case("against-unknown", ("evaluate", "--policy", P, "--against", "teacher", *OUT),
          "Input should be 'auto', 'expert' or 'demonstrator'", BOTH),
+    Case("params-source-misfit", ("check-params", "{f}/p_source.yaml"),
+         "domains.cartpole.demos.source: "),
+    Case("params-source-missing", ("check-params", "{f}/p_no_source.yaml"),
+         "nope.npz: demonstration dataset file not found"),
     Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--format", "mcap", "--fields", " , ",
          *OUT),
          "--fields names no message field", ("out.file",)),
