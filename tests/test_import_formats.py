@@ -310,6 +310,8 @@ def test_dict_observations_flatten_in_sorted_key_order():
 def test_an_environment_with_dict_observations_is_flattened():
     import gymnasium as gym
 
+    from bco.errors import BcoError
+
     class Goal(gym.Env):
         observation_space = gym.spaces.Dict(
             {
@@ -335,3 +337,14 @@ def test_an_environment_with_dict_observations_is_flattened():
     assert info.obs_dim == 5
     obs, _ = EnvSpec("BcoTestGoal-v0").make().reset(seed=0)
     assert obs.tolist() == [1.0, 1.0, 0.0, 0.0, 0.0]  # desired_goal sorts before observation
+    # The agent-specific features by key, as artifacts record the layout.
+    assert info.obs_keys == {"desired_goal": (0, 2), "observation": (2, 5)}
+    assert info.feature_indices("observation") == (2, 3, 4)
+    assert info.feature_indices("observation,0") == (2, 3, 4, 0)
+    assert type(info).from_dict(info.to_dict()) == info
+    assert "obs_keys" not in EnvSpec("CartPole-v1").describe().to_dict()  # Box: bytes as before
+    with pytest.raises(BcoError, match="or keys of the observation: desired_goal, observation"):
+        info.feature_indices("goal")
+    from bco.settings import InverseModelSettings
+
+    assert InverseModelSettings(agent_features="observation,1").agent_features == "observation,1"

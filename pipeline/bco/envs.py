@@ -120,6 +120,9 @@ class EnvInfo:
     action_space: ActionSpace
     max_episode_steps: int | None
     dt: float  # seconds per step, for timestamps
+    obs_keys: dict[str, tuple[int, int]] | None = None
+    """A flattened Dict observation's layout: each key's [start, end) in the flat vector, in
+    the order FlattenObservation lays them out; None for a Box observation."""
 
     @classmethod
     def from_env(cls, spec: EnvSpec, env: gym.Env) -> EnvInfo:
@@ -155,6 +158,7 @@ class EnvInfo:
             action_space=action_space,
             max_episode_steps=env.spec.max_episode_steps if env.spec else None,
             dt=dt,
+            obs_keys=_flattened_layout(env),
         )
 
     @property
@@ -164,7 +168,16 @@ class EnvInfo:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["action_space"] = self.action_space.to_dict()
+        if self.obs_keys is None:
+            del d["obs_keys"]  # a Box observation's artifacts keep their bytes
+        else:
+            d["obs_keys"] = {k: list(v) for k, v in self.obs_keys.items()}
         return d
+
+    def feature_indices(self, text: str | None) -> tuple[int, ...]:
+        """Observation indices from '0-3,6-7', 'all', or (a flattened Dict observation) the
+        names of its keys, such as 'observation' or 'observation,achieved_goal'."""
+        return parse_indices(text, self.obs_dim, self.obs_keys)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> EnvInfo:
@@ -175,7 +188,26 @@ class EnvInfo:
             action_space=ActionSpace.from_dict(d["action_space"]),
             max_episode_steps=d.get("max_episode_steps"),
             dt=float(d.get("dt", 1.0)),
+            obs_keys=_layout_of(d.get("obs_keys")),
         )
+
+
+def _flattened_layout(env: gym.Env) -> dict[str, tuple[int, int]] | None:
+    """Where each key of a Dict observation lies once FlattenObservation has flattened it."""
+    if not isinstance(env, gym.wrappers.FlattenObservation):
+        return None
+    layout, start = {}, 0
+    for key, space in env.env.observation_space.spaces.items():
+        width = int(gym.spaces.flatdim(space))
+        layout[str(key)] = (start, start + width)
+        start += width
+    return layout
+
+
+def _layout_of(value: Any) -> dict[str, tuple[int, int]] | None:
+    if value is None:
+        return None
+    return {str(k): (int(v[0]), int(v[1])) for k, v in dict(value).items()}
 
 
 def _importable_from_here() -> None:
@@ -218,20 +250,29 @@ def parse_env_kwargs(text: str | None) -> dict[str, Any]:
     return value
 
 
-def parse_indices(text: str | None, obs_dim: int) -> tuple[int, ...]:
-    """Agent-specific feature indices from '0,1,2,3' or '0-3,6-7'; None or 'all' means every one."""
+def parse_indices(
+    text: str | None, obs_dim: int, keys: dict[str, tuple[int, int]] | None = None
+) -> tuple[int, ...]:
+    """Feature indices from '0,1,2,3' or '0-3,6-7'; None or 'all' means every one. With `keys`
+    (a flattened Dict observation's layout), a key's name stands for its features."""
     if text is None or text.strip().lower() in ("", "all"):
         return tuple(range(obs_dim))
     indices: list[int] = []
     for part in text.split(","):
         part = part.strip()
+        if keys is not None and part in keys:
+            indices.extend(range(*keys[part]))
+            continue
         try:
             if "-" in part:
                 lo, hi = (int(x) for x in part.split("-", 1))
             else:
                 lo = hi = int(part)
         except ValueError:
-            raise BcoError(f"bad feature indices {text!r}: use a list such as 0,1,6-7") from None
+            named = f", or keys of the observation: {', '.join(keys)}" if keys else ""
+            raise BcoError(
+                f"bad feature indices {text!r}: use a list such as 0,1,6-7{named}"
+            ) from None
         if hi < lo:
             raise BcoError(f"bad feature indices {text!r}: the range {part} ends before it starts")
         indices.extend(range(lo, hi + 1))

@@ -10,6 +10,7 @@ runs as `dvc repro` does.
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Any, Literal, get_args
 
 from pydantic import (
@@ -85,15 +86,20 @@ def _hidden(value: Any) -> str:
 def _features(value: Any) -> str:
     from bco.envs import parse_indices  # the syntax only: the environment checks the range
 
-    text = str(value).strip().lower()
-    if text != "all":
+    text = str(value).strip()
+    if text.lower() == "all":
+        return "all"
+    # Names stand for a Dict observation's keys: the environment checks them, with the range
+    numbers = ",".join(p for p in text.split(",") if not _KEY_NAME.match(p.strip()))
+    if numbers:
         try:
-            parse_indices(text, obs_dim=10**6)
+            parse_indices(numbers, obs_dim=10**6)
         except BcoError as exc:
             raise ValueError(str(exc)) from None
     return text
 
 
+_KEY_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 Hidden = Annotated[str, BeforeValidator(_hidden)]
 Features = Annotated[str, BeforeValidator(_features)]
 

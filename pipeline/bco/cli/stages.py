@@ -23,7 +23,7 @@ from bco.cli.common import (
 )
 from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
-from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs, parse_indices
+from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
 from bco.models import ROLE_INVERSE_MODEL, Architecture, TrainConfig, check_model_fits
 from bco.settings import (
@@ -88,7 +88,7 @@ def fit_inverse_model(
             "are discrete, and their softmax already gives each transition its uncertainty "
             "(use --std-head fixed)"
         )
-    indices = parse_indices(inverse_model.agent_features, data.env.obs_dim)
+    indices = data.env.feature_indices(inverse_model.agent_features)
     arch, cfg = Architecture.of(inverse_model), TrainConfig.of(inverse_model)
     seed = inverse_model.seed
     outputs = io.Outputs(out, metrics_out)
@@ -134,7 +134,7 @@ def infer_demo_actions(
     d = io.read_demos(demos, episodes)
     m = io.read_model(model, role=ROLE_INVERSE_MODEL)
     if agent_features is not None:
-        expected = parse_indices(agent_features, d.env.obs_dim)
+        expected = d.env.feature_indices(agent_features)
         if expected != m.input_indices:
             raise BcoError(
                 f"{model}: the inverse model sees features {list(m.input_indices)}, "

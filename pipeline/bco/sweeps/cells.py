@@ -11,7 +11,7 @@ from typing import Any
 
 from bco.analysis.audit import score_inferred_actions
 from bco.analysis.coverage import exploration_coverage
-from bco.envs import EnvSpec, parse_indices
+from bco.envs import EnvSpec
 from bco.models import Architecture, Model, TrainConfig
 from bco.settings import (
     AdversarialSettings,
@@ -65,7 +65,7 @@ def pre_demo(settings: dict[str, Any]) -> PreDemo:
     spec = EnvSpec(settings["env_id"], settings["env_kwargs"])
     im = InverseModelSettings(**settings["inverse_model"])
     transitions = explore(spec, ExploreSettings(**settings["explore"]), workers=1)
-    indices = parse_indices(im.agent_features, transitions.env.obs_dim)
+    indices = transitions.env.feature_indices(im.agent_features)
     model, metrics = fit_inverse_model(
         transitions, indices, arch=Architecture.of(im), config=TrainConfig.of(im), seed=im.seed
     )
