@@ -3,7 +3,9 @@ the exports. Commands read through it, call a core, and write through it.
 
 The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models` (safetensors),
 `experts` (an expert's summary), `results` (metrics for the report), `mcap` and
-`interop` (MCAP, Minari, imitation). The names below are the ones commands and tests use most.
+`interop` (MCAP, Minari, imitation), `datasets` and `dataset_tables` (demos recorded elsewhere,
+in other tools' layouts), `onnx` (policies out). The names below are the ones commands and
+tests use most.
 """
 
 from bco.io.experts import read_reference

@@ -79,9 +79,7 @@ def _episodes_of(table: pa.Table, column: str, path: Path) -> np.ndarray:
     return values.astype(np.int64)
 
 
-def _rows_table(
-    table: pa.Table, path: Path, s: ImportDemosSettings, *, last_action_dropped: bool = True
-) -> list[RecordedEpisode]:
+def _rows_table(table: pa.Table, path: Path, s: ImportDemosSettings) -> list[RecordedEpisode]:
     """One row per frame (LeRobot's convention and plain tables): the action of a frame leads to
     the next frame, so each episode's last action leads nowhere and is dropped; a reward column
     (`next.reward`) is the reward of that step."""
@@ -99,7 +97,7 @@ def _rows_table(
     out = []
     for e in dict.fromkeys(episodes[order].tolist()):
         rows = order[episodes[order] == e]
-        t = len(rows) - 1 if last_action_dropped else len(rows)
+        t = len(rows) - 1
         out.append(
             RecordedEpisode(
                 obs[rows],
