@@ -279,7 +279,9 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
     (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
     cartpole_demos = "    demos:\n      episodes: 10             # recorded; the largest"
-    for name, source in (("p_source.yaml", "narrow.npz"), ("p_no_source.yaml", "nope.npz")):
+    sources = (("p_source.yaml", "narrow.npz"), ("p_no_source.yaml", "nope.npz"),
+               ("p_few_sources.yaml", "good.npz"))  # fmt: skip
+    for name, source in sources:
         sourced = cartpole_demos.replace("    demos:\n", f"    demos:\n      source: {source}\n")
         (f / name).write_text(params.replace(cartpole_demos, sourced, 1))
     (f / "p_dt.yaml").write_text(
@@ -525,6 +527,8 @@ CASES = [
          "domains.cartpole.demos.source: "),
     Case("params-source-missing", ("check-params", "{f}/p_no_source.yaml"),
          "nope.npz: demonstration dataset file not found"),
+    Case("params-source-too-few", ("check-params", "{f}/p_few_sources.yaml"),
+         "good.npz holds 2 trajectories, but demos.used or bco_alpha.demo_counts ask for 10"),
     Case("mcap-no-fields", ("demos", "import", "{f}/a_file", "--format", "mcap", "--fields", " , ",
          *OUT),
          "--fields names no message field", ("out.file",)),

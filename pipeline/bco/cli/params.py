@@ -122,6 +122,12 @@ def imported_sources(root: Path, params: Params) -> dict[str, sources.Source]:
             )
         except BcoError as exc:
             raise BcoError(f"domains.{name}.demos.source: {exc}") from None
+        asked = max([domain.demos.used, *domain.bco_alpha.demo_counts])
+        if asked > demos.n_episodes:
+            raise BcoError(
+                f"domains.{name}: {source} holds {demos.n_episodes} trajectories, but "
+                f"demos.used or bco_alpha.demo_counts ask for {asked}"
+            )
         has_return = "demonstrator_mean_return" in demos.meta
         out[name] = sources.Source(
             has_actions=actions is not None,
