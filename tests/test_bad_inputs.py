@@ -222,6 +222,18 @@ def _bad_datasets(f: Path) -> None:
     np.savez(f / "bad_action.npz", obs=obs, acts=np.full(4, 5), indices=np.array([2]))
 
 
+def _protobuf_mcap(f: Path) -> None:
+    from mcap.writer import Writer
+
+    with (f / "protobuf.mcap").open("wb") as out:
+        writer = Writer(out)
+        writer.start()
+        schema = writer.register_schema(name="s", encoding="protobuf", data=b"")
+        channel = writer.register_channel("/state", message_encoding="protobuf", schema_id=schema)
+        writer.add_message(channel, log_time=0, publish_time=0, data=b"\x08\x01")
+        writer.finish()
+
+
 def _garbled_mcap(f: Path) -> None:
     """A zstd-compressed MCAP whose chunk bytes are garbled (its records still parse)."""
     from mcap.writer import CompressionType, Writer
@@ -244,6 +256,7 @@ def _garbled_mcap(f: Path) -> None:
 def _bad_other_files(f: Path) -> None:
     _bad_mcaps(f)
     _garbled_mcap(f)
+    _protobuf_mcap(f)
     _bad_datasets(f)
     (f / "text.safetensors").write_text("not a model")
     shutil.copy(EXPERTS / "reacher" / "expert.json", f / "reacher_expert.json")
@@ -476,6 +489,8 @@ CASES = [
          "domains.reacher: Reacher-v5 with kwargs {'frame_skip': 0} cannot be built"),
     Case("mcap-garbled-chunk", ("demos", "import", "{f}/garbled.mcap", "--env", "CartPole-v1",
          *OUT), "garbled.mcap: not a readable MCAP file", ("out.file",)),
+    Case("mcap-protobuf", ("demos", "import", "{f}/protobuf.mcap", "--env", "CartPole-v1", *OUT),
+         "is protobuf-encoded; bco imports JSON messages and ROS 2", ("out.file",)),
     Case("npz-object-array", ("demos", "import", "{f}/object.npz", "--env", "CartPole-v1", *OUT),
          "'obs' is an object array, which only a pickle can load", ("out.file",)),
     Case("npz-truncated", ("demos", "import", "{f}/truncated.npz", "--env", "CartPole-v1", *OUT),

@@ -170,3 +170,43 @@ def test_an_audit_export_carries_the_inverse_models_confidence(cli, cartpole_run
     assert len(actions) == len(audit.actions)
     np.testing.assert_allclose([a["confidence"] for a in actions], audit.confidence, rtol=1e-6)
     np.testing.assert_allclose([a["probs"] for a in actions], audit.probs, rtol=1e-6)
+
+
+def test_ros2_messages_import_by_their_fields(cli, tmp_path):
+    """ROS 2 bags in MCAP carry CDR messages with ros2msg schemas (written here by the MCAP
+    project's own mcap-ros2-support): the state from named fields, nested ones by dotted path,
+    episodes split by gaps in log time."""
+    import numpy as np
+    from mcap_ros2.writer import Writer
+
+    from bco import io
+
+    definition = (
+        "Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\n"
+        "================================================================================\n"
+        "MSG: bco_test/Header\nuint32 seq\n"
+    )
+    states = np.random.default_rng(0).normal(size=(9, 4))
+    path = tmp_path / "bag.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        schema = writer.register_msgdef("bco_test/JointState", definition.replace(
+            "Header header", "bco_test/Header header"))  # fmt: skip
+        for i, s in enumerate(states):
+            t = (i + (10 if i >= 5 else 0)) * 20_000_000  # a 0.2 s gap before the 6th state
+            msg = {"header": {"seq": i}, "name": ["cart", "pole"],
+                   "position": s[:2].tolist(), "velocity": s[2:].tolist()}  # fmt: skip
+            writer.write_message("/joint_states", schema, msg, log_time=t, publish_time=t)
+        writer.finish()
+    out = tmp_path / "demos.parquet"
+    r = cli("demos", "import", str(path), "--env", "CartPole-v1", "--topic", "/joint_states",
+            "--fields", "position,velocity", "--episode-field", "", "--split-gap", "0.1",
+            "--out", str(out))  # fmt: skip
+    assert r.code == 0, r.err
+    demos = io.read_demos(out)
+    np.testing.assert_array_equal(demos.obs, states.astype(np.float32))
+    assert demos.episode_index.tolist() == [0] * 5 + [1] * 4
+    r = cli("demos", "import", str(path), "--env", "CartPole-v1", "--topic", "/joint_states",
+            "--fields", "position,header.seq", "--episode-field", "", "--split-gap", "0.1",
+            "--out", str(tmp_path / "x.parquet"))  # fmt: skip
+    assert r.code == 2 and "have 3 features; CartPole-v1 observes 4" in r.err

@@ -268,15 +268,10 @@ def _read_messages(
     try:
         with path.open("rb") as f:
             reader = make_reader(f)
-            for _schema_record, channel, message in reader.iter_messages(topics=[topic]):
-                if channel.message_encoding != "json":
-                    raise BcoError(
-                        f"{path}: topic {topic} is {channel.message_encoding}-encoded; "
-                        "only JSON messages can be imported"
-                    )
-                msg = json.loads(message.data)
-                if not isinstance(msg, dict):
-                    raise BcoError(f"{path}: a {topic} message is not a JSON object")
+            decoders: dict[int, Any] = {}
+            for schema, channel, message in reader.iter_messages(topics=[topic]):
+                encoding = channel.message_encoding
+                msg = _decoded(path, topic, schema, encoding, message.data, decoders)
                 states.append(_state_of(msg, fields, path))
                 if len(states[-1]) != len(states[0]):
                     raise BcoError(
@@ -297,6 +292,41 @@ def _read_messages(
         reason = str(exc) or f"{type(exc).__name__}: truncated or corrupt"
         raise BcoError(f"{path}: not a readable MCAP file ({reason})") from None
     return states, episodes, times
+
+
+def _decoded(
+    path: Path, topic: str, schema: Any, encoding: str, data: bytes, decoders: dict[int, Any]
+) -> dict[str, Any]:
+    """One message as a mapping of its fields: JSON, or ROS 2's CDR decoded by mcap-ros2-support
+    (the MCAP project's own decoder for ros2msg schemas) from the schema the file carries; one
+    decoder per schema, kept in `decoders`."""
+    if encoding == "json":
+        msg = json.loads(data)
+        if not isinstance(msg, dict):
+            raise BcoError(f"{path}: a {topic} message is not a JSON object")
+        return msg
+    if encoding == "cdr" and schema is not None and schema.encoding == "ros2msg":
+        from mcap_ros2.decoder import DecoderFactory, McapROS2DecodeError
+
+        try:
+            if schema.id not in decoders:
+                decoders[schema.id] = DecoderFactory().decoder_for(encoding, schema)
+            return _fields(decoders[schema.id](data))
+        except (McapROS2DecodeError, ValueError, IndexError, struct.error) as exc:
+            raise BcoError(f"{path}: a {topic} message cannot be decoded as CDR ({exc})") from None
+    raise BcoError(
+        f"{path}: topic {topic} is {encoding}-encoded; bco imports JSON messages and ROS 2 "
+        "(cdr with a ros2msg schema)"
+    )
+
+
+def _fields(value: Any) -> Any:
+    """A decoded ROS 2 message (slotted objects, nested) as plain dicts and lists."""
+    if hasattr(value, "__slots__"):
+        return {name: _fields(getattr(value, name)) for name in value.__slots__}
+    if isinstance(value, list | tuple):
+        return [_fields(v) for v in value]
+    return value
 
 
 def _state_of(msg: dict[str, Any], fields: Sequence[str], path: Path) -> list[float]:
