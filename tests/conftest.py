@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-import torch
+import torch  # noqa: F401  (loaded before the limits below, so that they reach it too)
 
 from bco import io
 from bco.envs import EnvSpec
@@ -21,8 +21,10 @@ from bco.settings import (
 )
 from bco.stages.demos import record_demos
 from bco.stages.explore import ExploreSettings, explore
+from bco.threads import limit_worker_threads
 
-torch.set_num_threads(1)
+# The tests call the cores as the `bco` command runs them: on its fixed thread counts.
+limit_worker_threads()
 
 REPO = Path(__file__).resolve().parents[1]
 CARTPOLE_EXPERT = REPO / "data" / "experts" / "cartpole"

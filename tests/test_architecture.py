@@ -29,6 +29,54 @@ def test_dependencies_point_one_way():
     assert done.returncode == 0, done.stdout[-3000:]
 
 
+_IMPORT_EVERY_MODULE = """
+import importlib, pkgutil, sys
+import numpy, torch
+from threadpoolctl import threadpool_info, threadpool_limits
+threadpool_limits(limits=3, user_api="blas")
+torch.set_num_threads(3)
+def limits():
+    blas = sorted((i["internal_api"], i["num_threads"]) for i in threadpool_info())
+    return blas, torch.get_num_threads()
+before = limits()
+import bco
+for module in pkgutil.walk_packages(bco.__path__, "bco."):
+    if module.name != "bco.__main__":
+        importlib.import_module(module.name)
+print(before == limits(), before, limits())
+"""
+
+
+def test_importing_bco_leaves_the_callers_thread_limits_alone():
+    """A library user's numpy and torch keep the thread counts they set, whatever of bco they
+    import (the limits apply where bco computes: bco.threads)."""
+    done = subprocess.run(
+        [sys.executable, "-c", _IMPORT_EVERY_MODULE], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.startswith("True"), done.stdout
+
+
+def test_the_command_computes_on_fixed_threads_and_gives_them_back():
+    import torch
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from bco.threads import fixed_threads
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        threads = torch.get_num_threads()
+        torch.set_num_threads(2)
+        try:
+            with fixed_threads():
+                blas = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+                assert blas == {1}
+                assert torch.get_num_threads() == 1
+            assert torch.get_num_threads() == 2
+            blas = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+            assert blas == {2}
+        finally:
+            torch.set_num_threads(threads)
+
+
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_modules_and_functions_are_short(path):
     source = path.read_text()

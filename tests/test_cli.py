@@ -52,6 +52,22 @@ def test_every_command_is_registered():
     assert {c.split()[0] for c in COMMANDS} == set(group.commands)
 
 
+def test_help_lists_the_commands_in_pipeline_order(cli):
+    """Every command has its place in COMMAND_ORDER, and `bco --help` lists them so: the
+    stages from explore to evaluate in a row, before the baselines and the analysis."""
+    from bco.cli.app import COMMAND_ORDER
+
+    assert set(COMMAND_ORDER) == set(typer.main.get_command(app).commands)
+    listed = [
+        line.split()[0]
+        for line in cli("--help").out.split("Commands:")[1].splitlines()[1:]
+        if line.startswith("  ") and not line.startswith("   ")
+    ]
+    assert listed == list(COMMAND_ORDER)
+    stages = ["explore", "fit-inverse-model", "infer-demo-actions", "behavioral-clone", "evaluate"]
+    assert listed[listed.index("explore") :][:5] == stages
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_help_documents_every_option(cli, command, monkeypatch):
     monkeypatch.setenv("COLUMNS", "250")  # wide enough that no option name is wrapped

@@ -19,6 +19,7 @@ import numpy as np
 from bco import seeds
 from bco.envs import EnvInfo, EnvSpec, colored_actions, random_actions
 from bco.models import Model
+from bco.threads import limit_worker_threads
 from bco.types import Episode, ProgressFn, Transitions
 
 SHARD_STEPS = 2000
@@ -198,7 +199,7 @@ def _map(
                 progress(u)
         return results
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    with ctx.Pool(min(workers, len(tasks))) as pool:
+    with ctx.Pool(min(workers, len(tasks)), initializer=limit_worker_threads) as pool:
         for res, u in zip(pool.imap(fn, tasks), units, strict=True):
             results.append(res)
             if progress:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -16,11 +15,6 @@ from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import LOG_STD_MAX, LOG_STD_MIN, STD_INPUT, Architecture, Model, TrainConfig
 from bco.types import EpochFn
-
-# One thread unless told otherwise: these MLPs are too small to gain from more, extra threads
-# fight the rollout workers for cores, and a fixed count keeps float sums, and so the bytes of
-# every model, the same on machines with different numbers of cores.
-torch.set_num_threads(int(os.environ.get("BCO_TORCH_THREADS", "1")))
 
 # Adam without weight decay, as the paper; recorded in every model's training settings.
 ADAM_WEIGHT_DECAY = 0.0

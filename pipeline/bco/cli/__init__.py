@@ -27,6 +27,7 @@ from bco.cli import (  # noqa: F401
 )
 from bco.cli.app import app
 from bco.errors import BcoError
+from bco.threads import fixed_threads
 
 __all__ = ["app", "main"]
 
@@ -56,7 +57,7 @@ def _usage_line(exc: Exception) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Entry point: every user error becomes one `error:` line on stderr and exit status 2."""
     try:
-        with io.reading_inputs():
+        with io.reading_inputs(), fixed_threads():
             code = app(args=argv, prog_name="bco", standalone_mode=False)
         # Outside standalone mode typer 0.29 returns Ctrl-C (130) and ctx.exit codes instead of
         # raising them.

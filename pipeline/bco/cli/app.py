@@ -2,12 +2,47 @@
 
 from __future__ import annotations
 
+import click
 import typer
+from typer.core import TyperGroup
 
 from bco import __version__
 
+# `bco --help` lists the commands in the order a user meets them: the experts and demos, the
+# pipeline's stages, the baselines, the analysis, the params and the sweeps; any command not
+# named here comes last, in the order it registered.
+COMMAND_ORDER = (
+    "expert",
+    "demos",
+    "explore",
+    "fit-inverse-model",
+    "infer-demo-actions",
+    "behavioral-clone",
+    "evaluate",
+    "bco-alpha",
+    "bc",
+    "imitate",
+    "score-inference",
+    "audit",
+    "report",
+    "compare",
+    "export",
+    "check-params",
+    "generate-dvc",
+    "sweep",
+)
+
+
+class _InPipelineOrder(TyperGroup):
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        names = super().list_commands(ctx)
+        rank = {name: i for i, name in enumerate(COMMAND_ORDER)}
+        return sorted(names, key=lambda name: rank.get(name, len(rank)))
+
+
 app = typer.Typer(
     name="bco",
+    cls=_InPipelineOrder,
     help="Behavioral Cloning from Observation: imitation from state-only demonstrations.",
     no_args_is_help=True,
     add_completion=False,

@@ -18,6 +18,7 @@ from typing import Any
 
 from bco.sweeps.cells import DomainInputs, ModelHash, PreDemo, pre_demo, run_cell
 from bco.sweeps.grid import CellPlan
+from bco.threads import fixed_threads
 
 ATTEMPTS = "attempts"
 
@@ -98,21 +99,18 @@ def _start_attempt(scratch: str, name: str) -> tuple[Path, int]:
 
 
 def _pre_demo_task(settings: dict[str, Any]) -> PreDemo:
-    import torch
-
-    torch.set_num_threads(1)  # one CPU per task, as Ray schedules them
-    return pre_demo(settings)
+    with fixed_threads():  # one CPU per task, as Ray schedules them
+        return pre_demo(settings)
 
 
 def _cell_task(
     plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, scratch: str, model_hash: ModelHash
 ) -> dict[str, Any]:
     import ray
-    import torch
 
-    torch.set_num_threads(1)
     folder, attempt = _start_attempt(scratch, plan.key)
-    row = run_cell(plan, inputs, pre, model_hash)
+    with fixed_threads():
+        row = run_cell(plan, inputs, pre, model_hash)
     row.update(attempts=attempt, node=ray.get_runtime_context().get_node_id())
     shutil.rmtree(folder, ignore_errors=True)
     return row
