@@ -30,12 +30,12 @@ from bco import io
 from bco.io import config
 from bco.baselines.adversarial import AdversarialRun, train_adversarial
 from bco.settings import AdversarialSettings
-domain, data, params_file, method, steps, threads = sys.argv[1:7]
+domain, data, params_file, method, steps, threads, used = sys.argv[1:8]
 import torch
-torch.set_num_threads(int(threads))  # bco.training also reads BCO_TORCH_THREADS
+torch.set_num_threads(int(threads))  # as `bco imitate` computes with BCO_TORCH_THREADS
 params = config.load_params(params_file)
 folder = f"{data}/{domain}"
-demos = io.read_demos(f"{folder}/demos.parquet").first_episodes(10)
+demos = io.read_demos(f"{folder}/demos.parquet").first_episodes(int(used))
 true = io.read_demo_actions(f"{folder}/demo_actions.withheld.parquet")
 reference = io.read_reference(f"{data}/experts/{domain}/expert.json")
 hyper = config.settings_for(params_file, domain).expert.hyperparams
@@ -66,7 +66,7 @@ def raw_step_rate(env_id: str, steps: int) -> float:
 def loop_rate(code: str, args: argparse.Namespace, domain: str, threads: int) -> float:
     env = {**os.environ, "PYTHONPATH": str(Path(code).resolve()), "BCO_TORCH_THREADS": str(threads)}
     cmd = [sys.executable, "-c", _CHILD, domain, args.data, args.params, args.method,
-           str(args.timesteps), str(threads)]  # fmt: skip
+           str(args.timesteps), str(threads), str(args.demos)]  # fmt: skip
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if done.returncode:
         sys.exit(f"{code}: {done.stderr[-2000:]}")
@@ -83,6 +83,7 @@ def main() -> None:
     parser.add_argument("--code", action="append", default=[], help="LABEL=PATH (repeatable)")
     parser.add_argument("--threads", default="1", help="torch threads to try, e.g. 1,2")
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--demos", type=int, default=10, help="demo trajectories used")
     parser.add_argument("--data", default=str(REPO / "data"))
     parser.add_argument("--params", default=str(REPO / "params.yaml"))
     parser.add_argument("--json", type=Path, help="also write the figures here")

@@ -28,10 +28,11 @@ import numpy as np
 from bco import io
 from bco.envs import EnvInfo, random_actions
 from bco.io import config
-from bco.models import INPUT_STATE, Architecture, Model
+from bco.models import INPUT_STATE, Architecture, Model, hidden_sizes
 from bco.rollout import EPISODES_PER_TASK
 from bco.stages.evaluate import EvaluateSettings, evaluate
 from bco.stages.explore import ExploreSettings, explore
+from bco.threads import fixed_threads
 
 
 def raw_step_rate(info: EnvInfo, seconds: float) -> float:
@@ -95,11 +96,6 @@ def untrained_policy(info: EnvInfo, hidden: tuple[int, ...], seed: int = 0) -> M
     )
 
 
-def hidden_of(domain: dict) -> tuple[int, ...]:
-    text = str(domain["policy"]["hidden"])
-    return () if text == "linear" else tuple(int(h) for h in text.split(","))
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--domains", default="cartpole,mountaincar,reacher,ant")
@@ -127,7 +123,9 @@ def main(argv: list[str] | None = None) -> int:
 
         trained = Path("data") / name / "policy.safetensors"
         policy = (
-            io.read_model(trained) if trained.is_file() else untrained_policy(info, hidden_of(dom))
+            io.read_model(trained)
+            if trained.is_file()
+            else untrained_policy(info, hidden_sizes(dom.policy.hidden))
         )
         episode_len = info.max_episode_steps or 1000
         # Whole tasks of EPISODES_PER_TASK episodes, at least 10 per worker, so that the last
@@ -168,4 +166,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with fixed_threads():  # as the `bco` command computes
+        sys.exit(main())

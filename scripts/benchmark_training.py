@@ -64,7 +64,6 @@ def main() -> None:
         for threads, samples, batch in variants:
             cmd = [sys.executable, "-c", _CHILD, threads, samples, str(args.epochs),
                    args.data, args.domain, args.params, batch]  # fmt: skip
-            env["BCO_TORCH_THREADS"] = threads  # bco.training sets it on import
             done = subprocess.run(cmd, env=env, capture_output=True, text=True)
             if done.returncode:
                 sys.exit(done.stderr[-2000:])

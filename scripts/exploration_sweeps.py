@@ -48,9 +48,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--demos", type=int, default=10)
     parser.add_argument("--methods", default="bco0", help="bco0, or bco0,bc")
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "exploration")
+    parser.add_argument("--root", type=Path, default=REPO, help="the project: params, data")
     args = parser.parse_args(argv)
+    root = args.root
     domains = args.domains.split(",")
-    study = yaml.safe_load((REPO / "paper" / "params.yaml").read_text())
+    study = yaml.safe_load((root / "paper" / "params.yaml").read_text())
     study["sweep"] = {
         "seeds": args.seeds,
         "domains": {d: {m: [args.demos] for m in args.methods.split(",")} for d in domains},
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "study.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
         for name in args.variants.split(","):
-            params = yaml.safe_load((REPO / "params.yaml").read_text())
+            params = yaml.safe_load((root / "params.yaml").read_text())
             for domain in domains:
                 block = params["domains"][domain]
                 for section, values in VARIANTS[name].items():
@@ -74,7 +76,7 @@ def main(argv: list[str] | None = None) -> None:
                 "--study",
                 str(Path(tmp) / "study.yaml"),
                 "--data",
-                str(REPO / "data"),
+                str(root / "data"),
                 "--out",
                 str(sweep),
                 "--domains",

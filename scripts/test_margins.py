@@ -1,5 +1,5 @@
 """The spread over seeds of every learning claim the tests make, so each test's threshold can
-sit far outside it (design.md section 8). Each claim runs the test's own computation with every
+sit far outside it (docs/development.md). Each claim runs the test's own computation with every
 seed it draws set from one seed, for seeds 0..N-1, and records the statistic the test asserts.
 
     python scripts/test_margins.py --seeds 10 --out reports/test_margins.json

@@ -88,7 +88,7 @@ def test_two_nodes_give_the_serial_results_and_a_bad_setting_fails_alone(
     assert len([n for n in ray.nodes() if n["Alive"]]) == 2
     # Which node runs which cell is Ray's choice: with cells of a tenth of a second one node
     # sometimes runs them all (1 run in 4 here), so the spread over nodes is measured with
-    # seconds-long cells in scripts/benchmark_sweep.py, not asserted here.
+    # seconds-long cells by a benchmark (scripts/benchmark_sweep.py in commit 0e7a435), not here.
     broken = [f for f in outcome.failures if f.plan.cell.domain == "broken"]
     assert len(broken) == len(outcome.failures) == 2  # its two seeds, nothing else
     for failure in broken:

@@ -1,0 +1,162 @@
+"""Every script in scripts/ is a maintained tool: each answers --help and does one small real
+run here, on a tiny CartPole project (the mkdocs hook, which has no command line, renders each
+of its markers)."""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from bco import io
+from bco.envs import EnvSpec
+from bco.settings import DemosSettings
+from bco.stages.demos import record_demos
+from bco.stages.explore import ExploreSettings, explore
+
+from .conftest import CARTPOLE_EXPERT, REPO
+from .test_dvc import STUDY, TINY
+
+SCRIPTS = sorted((REPO / "scripts").glob("*.py"))
+COMMAND_LINE = [p for p in SCRIPTS if p.name != "docs_hooks.py"]
+
+
+def _run(script: str, *args: str, cwd: Path = REPO) -> str:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    done = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / script), *args],
+        cwd=cwd, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+    return done.stdout
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    """A tiny CartPole project (params, the expert) whose demos, exploration and inverse model
+    exist, made in-process by the cores and the `bco fit-inverse-model` command."""
+    from bco.cli import main
+
+    root = tmp_path_factory.mktemp("scripts")
+    params = {"domains": copy.deepcopy(TINY), "bco_alpha": {"alphas": [0.01]}}
+    (root / "paper").mkdir()
+    (root / "params.yaml").write_text(yaml.safe_dump(params))
+    (root / "paper" / "params.yaml").write_text(yaml.safe_dump(STUDY))
+    shutil.copytree(CARTPOLE_EXPERT, root / "data" / "experts" / "cartpole")
+    folder = root / "data" / "cartpole"
+    expert = io.read_model(CARTPOLE_EXPERT / "policy.safetensors", role="expert")
+    demos, actions = record_demos(expert, DemosSettings(episodes=2, seed=1, max_transitions=100))
+    io.write_demos(folder / "demos.parquet", demos)
+    io.write_demo_actions(folder / "demo_actions.withheld.parquet", actions)
+    exploration = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=400, seed=0))
+    io.write_transitions(folder / "exploration.parquet", exploration)
+    main(["fit-inverse-model", "--transitions", str(folder / "exploration.parquet"),
+          "--hidden", "linear", "--max-epochs", "30"])  # fmt: skip
+    assert (folder / "inverse_model.safetensors").is_file()
+    return root
+
+
+def test_every_script_is_exercised_here():
+    """A new script comes with its run below (this module's source names it)."""
+    source = Path(__file__).read_text()
+    assert [p.name for p in SCRIPTS if f'"{p.name}"' not in source] == []
+
+
+@pytest.mark.parametrize("script", COMMAND_LINE, ids=lambda p: p.name)
+def test_help(script):
+    out = _run(script.name, "--help")
+    assert out.startswith("usage: ") and "--" in out
+
+
+def test_benchmark_rollouts(project, tmp_path):
+    figures = tmp_path / "rollouts.json"
+    _run("benchmark_rollouts.py", "--domains", "cartpole", "--seconds", "0.05", "--workers", "1",
+         "--json", str(figures), cwd=project)  # fmt: skip
+    [row] = json.loads(figures.read_text())
+    assert row["domain"] == "cartpole" and row["raw_steps_per_s"] > 0
+    assert row["explore_ratio"] > 0 and row["evaluate_ratio"] > 0
+
+
+def test_benchmark_training(project):
+    data, params = str(project / "data"), str(project / "params.yaml")
+    out = _run("benchmark_training.py", "--domain", "cartpole", "--threads", "1", "--epochs", "1",
+               "--data", data, "--params", params)  # fmt: skip
+    assert "cartpole: 1 thread(s)" in out and "s/epoch" in out
+
+
+def test_benchmark_blas_threads(project):
+    out = _run("benchmark_blas_threads.py", "--domains", "cartpole", "--repeats", "1", cwd=project)
+    assert [line.split()[:2] for line in out.splitlines()[1:]] == [
+        ["cartpole", "infer"], ["cartpole", "coverage"]
+    ]  # fmt: skip
+
+
+def test_benchmark_adversarial(project, tmp_path):
+    figures = tmp_path / "adversarial.json"
+    _run("benchmark_adversarial.py", "--domains", "cartpole", "--timesteps", "128",
+         "--raw-steps", "500", "--demos", "2", "--data", str(project / "data"),
+         "--params", str(project / "params.yaml"), "--json", str(figures))  # fmt: skip
+    [row] = json.loads(figures.read_text())
+    assert row["steps_per_s"] > 0 and row["speedup"] == 1.0
+
+
+def test_compare_sweeps():
+    sweep = str(REPO / "data" / "sweeps" / "cartpole.json")
+    out = _run("compare_sweeps.py", sweep, sweep)
+    assert "|" in out and "bco0" in out.lower().replace("(", "").replace(")", "")
+
+
+def test_rekey_sweep_cells_lists_the_stored_versions():
+    out = _run("rekey_sweep_cells.py")
+    stored = len(list((REPO / "data" / "sweeps" / "cells").glob("*/*.json")))
+    assert sum(int(line.split()[1]) for line in out.splitlines()) == stored
+
+
+def test_stage_times_reads_a_stamped_log(tmp_path):
+    log = tmp_path / "repro.log"
+    stamp = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "stage_times.py"), "--stamp"],
+        input="Running stage 'explore@cartpole':\nRunning stage 'evaluate@cartpole':\ndone\n",
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    log.write_text(stamp.stdout)
+    figures = tmp_path / "times.json"
+    _run("stage_times.py", "--log", str(log), "--json", str(figures))
+    rows = json.loads(figures.read_text())["stages"]
+    assert [r["stage"] for r in rows] == ["explore@cartpole", "evaluate@cartpole"]
+
+
+def test_test_margins_measures_a_claim(tmp_path):
+    out = tmp_path / "margins.json"
+    _run("test_margins.py", "--seeds", "1", "--claims", "weighted_labels", "--out", str(out))
+    [(_capability, entry)] = json.loads(out.read_text())["weighted_labels"].items()
+    assert entry["seeds"] == 1 and len(entry["per_seed"]) == 1
+
+
+def test_exploration_sweeps_runs_a_variant_on_ray(project, tmp_path):
+    if shutil.which("unshare") is None or os.geteuid() != 0:
+        pytest.skip("needs root for `unshare -n` (Ray's servers on loopback only)")
+    _run("exploration_sweeps.py", "--root", str(project), "--domains", "cartpole",
+         "--variants", "pink", "--seeds", "1", "--demos", "1", "--out", str(tmp_path))  # fmt: skip
+    sweep = json.loads((tmp_path / "pink" / "cartpole.json").read_text())
+    assert sweep["domain"] == "cartpole" and len(sweep["runs"]) == 1
+
+
+def test_docs_hooks_render_every_marker():
+    spec = importlib.util.spec_from_file_location("docs_hooks", REPO / "scripts" / "docs_hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    for marker, expect in {
+        "cli": "bco explore", "params": "action_repeat", "study-params": "disc_lr",
+        "schemas": "properties", "results": "|",
+    }.items():  # fmt: skip
+        page = hooks.on_page_markdown(f"# Page\n\n<!-- generated: {marker} -->\n")
+        assert "<!-- generated" not in page and expect in page, marker
