@@ -87,8 +87,57 @@ def test_the_stand_alone_defaults_are_params_yaml_defaults():
 def test_no_choice_list_is_written_twice():
     """Each Literal's choices appear as a list in bco.settings only."""
     sources = {p: p.read_text() for p in (REPO / "pipeline" / "bco").rglob("*.py")}
+    registries = {S.Activation: [], S.SweptMethod: []}  # rows of bco.activations, bco.methods
     for kind in (S.Activation, S.StdHead, S.Weighting, S.Judge, S.RewardSign, S.SweptMethod):
         values = get_args(kind)
         pattern = r"\s*,\s*".join(rf"['\"]{re.escape(v)}['\"]" for v in values[:2])
         found = [p.name for p, text in sources.items() if re.search(pattern, text)]
-        assert found == ["settings.py"], (values, found)
+        assert found == registries.get(kind, ["settings.py"]), (values, found)
+
+
+def test_every_list_of_methods_is_the_registrys():
+    """bco.methods is the one list of methods: the settings' choices, the sweep grid's tables,
+    the CLI's --methods, the adversarial baselines and the study's DVC stages all read it."""
+    from bco import methods
+    from bco.baselines import adversarial
+    from bco.cli.sweep import SWEPT_METHODS
+    from bco.sweeps import grid
+
+    every = tuple(methods.SWEPT)
+    assert S.choices(S.SweptMethod) == SWEPT_METHODS == every
+    assert tuple(grid.SEED_KEYS) == tuple(grid.SECTIONS) == every
+    assert every[:3] == (grid.BCO0, grid.BC, grid.BCO_ALPHA)
+    assert list(methods.EVALUATED) == [m for m in ("bco0", "bc", "gail", "fem", "gaifo")]
+    assert set(methods.EVALUATED) == set(every) - {grid.BCO_ALPHA}
+    assert set(adversarial.METHODS) == set(grid.ADVERSARIAL) == set(methods.STUDIED)
+    assert set(methods.STUDIED) == {n for n in every if methods.SWEPT[n].adversarial}
+    stages = yaml.safe_load((REPO / "paper" / "dvc.yaml").read_text())["stages"]
+    assert [s for s in stages if s in every] == list(methods.STUDIED)
+    fields = set(S.AdversarialSettings.model_fields)
+    for method in methods.SWEPT.values():
+        assert set(method.unused_settings) <= fields, method.name
+        # a cell's settings: the domain's sections, the study's `adversarial` and the TRPO
+        # generator's hyperparameters (the expert's rl-zoo3 block)
+        known = {*S.DomainSettings.model_fields, "adversarial", "generator"}
+        assert set(method.sections) <= known, method.name
+        seeded = {key.split(".")[0] for key in method.seed_params}
+        assert seeded <= set(method.sections), method.name
+
+
+def test_every_activation_has_one_row_in_every_form():
+    """bco.activations' numpy function and torch module agree on a grid of inputs, and each
+    row names a real ONNX operator."""
+    import numpy as np
+    import torch
+    from onnx import defs
+
+    from bco import activations
+
+    assert S.choices(S.Activation) == tuple(activations.ACTIVATIONS)
+    x = np.linspace(-3, 3, 601, dtype=np.float32)
+    for name, kind in activations.ACTIVATIONS.items():
+        module = activations.torch_module(name)()
+        expected = module(torch.from_numpy(x)).numpy()
+        np.testing.assert_allclose(kind.numpy(x), expected, rtol=1e-6, atol=1e-7, err_msg=name)
+        assert activations.named(type(module)) == name
+        assert defs.has(kind.onnx_op), name

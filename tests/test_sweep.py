@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import shlex
+import sys
 from pathlib import Path
 
 import pytest
@@ -363,4 +364,16 @@ def test_an_address_without_a_cluster_is_refused_in_one_line(cli, project, tmp_p
             str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
             "--out", str(tmp_path / "out"), "--address", "127.0.0.1:1")  # fmt: skip
     assert r.code == 2 and "--address 127.0.0.1:1: no Ray cluster answers there" in r.err
+    assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_without_ray_the_sweep_says_how_to_install_it(cli, project, tmp_path, monkeypatch):
+    """Ray is the `sweep` extra: where it is missing, one line names it; a dry run needs none."""
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` fails, as where it is absent
+    common = ("sweep", "--params", str(project / "params.yaml"), "--study",
+              str(project / "paper" / "params.yaml"), "--data", str(project / "data"),
+              "--out", str(tmp_path / "out"))  # fmt: skip
+    assert cli(*common, "--dry-run").code == 0
+    r = cli(*common)
+    assert r.code == 2 and "pip install 'bco[sweep]'" in r.err
     assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

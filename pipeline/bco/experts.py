@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from bco import seeds
+from bco import activations, seeds
 from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
 from bco.models import INPUT_STATE, ROLE_EXPERT, Architecture, Model
@@ -160,11 +160,9 @@ def build_trpo(
 
 def _policy_kwargs(value: Any) -> dict[str, Any]:
     """rl-zoo3 writes policy_kwargs as a Python expression; accept a mapping instead."""
-    from torch import nn
-
     out = dict(value)
     if "activation_fn" in out:
-        out["activation_fn"] = {"relu": nn.ReLU, "tanh": nn.Tanh}[out["activation_fn"]]
+        out["activation_fn"] = activations.torch_module(out["activation_fn"])
     return out
 
 
@@ -174,7 +172,7 @@ def export_policy(algo: Any, vecnorm: Any, info: EnvInfo, role: str = ROLE_EXPER
 
     policy = algo.policy
     act_fn = policy.activation_fn
-    activation = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.LeakyReLU: "leaky_relu"}.get(act_fn)
+    activation = activations.named(act_fn)
     if activation is None:
         raise BcoError(f"cannot export an SB3 policy with activation {act_fn}")
     linears = [m for m in policy.mlp_extractor.policy_net if isinstance(m, nn.Linear)]

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from bco.activations import ACTIVATIONS as ACTIVATION_TABLE
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.settings import (
@@ -160,7 +161,7 @@ class Model:
         return _ForwardPlan(
             all_inputs=self.input_indices == tuple(range(self.env.obs_dim)),
             layers=[(w.T, b) for w, b in self.layers],
-            activation=_NUMPY_ACTIVATIONS[self.architecture.activation],
+            activation=ACTIVATION_TABLE[self.architecture.activation].numpy,
             low=None if bounds.is_discrete else np.asarray(bounds.low, dtype=np.float32),
             high=None if bounds.is_discrete else np.asarray(bounds.high, dtype=np.float32),
         )
@@ -258,19 +259,6 @@ def softmax(logits: np.ndarray) -> np.ndarray:
     z = logits - logits.max(axis=-1, keepdims=True)
     e = np.exp(z)
     return e / e.sum(axis=-1, keepdims=True)
-
-
-def _leaky_relu(x: np.ndarray) -> np.ndarray:
-    # max(x, 0.01 x) equals the leaky ReLU for a slope below 1, in two array operations, not three
-    return np.maximum(x, 0.01 * x)
-
-
-def _relu(x: np.ndarray) -> np.ndarray:
-    return np.maximum(x, 0)
-
-
-# Named functions, not lambdas: models (and their cached forward plan) travel to worker processes.
-_NUMPY_ACTIVATIONS = {"leaky_relu": _leaky_relu, "relu": _relu, "tanh": np.tanh}
 
 
 @dataclass(frozen=True)

@@ -291,16 +291,16 @@ def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
     """The method's training stage: its own settings flags only, true actions where it reads
     them."""
     template = t["study"]
-    own = template["methods"][method]
-    spec = _fill(template, method=method, what=own["what"])
+    own = methods.ADVERSARIAL[method]
+    spec = _fill(template, method=method, what=own.what)
     withheld = "../data/${key}/demo_actions.withheld.parquet"
-    if methods.ADVERSARIAL[method].uses_true_actions:
+    if own.uses_true_actions:
         spec["cmd"] = spec["cmd"].replace(TRUE_ACTIONS, f"--true-actions {withheld}")
         spec["deps"] = [withheld if d == TRUE_ACTIONS else d for d in spec["deps"]]
     else:
         spec["cmd"] = spec["cmd"].replace(TRUE_ACTIONS, "")
         spec["deps"] = [d for d in spec["deps"] if d != TRUE_ACTIONS]
-    spec["cmd"] = _command(t, spec["cmd"], skip=tuple(own["unused"]))
+    spec["cmd"] = _command(t, spec["cmd"], skip=own.unused_settings)
     return spec
 
 
@@ -355,7 +355,7 @@ def study_pipeline(
     domains = list(study["adversarial"]["domains"])
     stages: dict[str, Any] = {}
     comments: dict[str, str] = {}
-    for method in template["study"]["methods"] if domains else ():
+    for method in methods.STUDIED if domains else ():
         evaluate = f"evaluate-{method}"
         stages[method] = _foreach(method, _adversarial(template, method), domains, refs)
         stages[evaluate] = _foreach(
@@ -371,7 +371,7 @@ def study_pipeline(
             refs,
         )
         comments[method] = _fill(
-            template["study"]["comment"], what=template["study"]["methods"][method]["what"]
+            template["study"]["comment"], what=methods.ADVERSARIAL[method].what
         )
         comments[evaluate] = (
             f"The {methods.label(method)} policy, by the tool's evaluation protocol."

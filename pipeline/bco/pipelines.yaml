@@ -169,16 +169,6 @@ study:
   - "../data/${key}/metrics/{method}.curve.json"
   params:
   - domains.${key}.expert.hyperparams
-  methods:
-    gail:
-      what: "Baseline GAIL: a discriminator on (s, a), with the TRUE demo actions."
-      unused: [fem_decay]
-    gaifo:
-      what: "Baseline GAIfO: a discriminator on (s, s'), state-only like BCO."
-      unused: [fem_decay]
-    fem:
-      what: "Baseline FEM: a linear reward on features of (s, a), with the TRUE demo actions."
-      unused: [disc_hidden, disc_lr, disc_epochs]
 
 table1:
   comment: |-

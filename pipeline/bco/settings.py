@@ -23,8 +23,10 @@ from pydantic import (
 )
 
 from bco import zoo
+from bco.activations import ACTIVATIONS
 from bco.envs import EnvSpec
 from bco.errors import BcoError
+from bco.methods import SWEPT
 from bco.seeds import EVALUATION_SEED
 
 SEED_MAX = 2**31 - 1
@@ -51,14 +53,14 @@ Fraction = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
 Share = Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)]
 Alpha = Annotated[float, Field(gt=0, le=100.0, allow_inf_nan=False)]
 
-Activation = Literal["leaky_relu", "relu", "tanh"]
+Activation = Literal[tuple(ACTIVATIONS)]  # type: ignore[valid-type]
 StdHead = Literal["fixed", "input"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
 Against = Literal["auto", "expert", "demonstrator"]
 DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
-SweptMethod = Literal["bco0", "bc", "bco_alpha", "gail", "gaifo", "fem"]
+SweptMethod = Literal[tuple(SWEPT)]  # type: ignore[valid-type]
 
 
 def choices(kind: Any) -> tuple[str, ...]:

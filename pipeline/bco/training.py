@@ -10,7 +10,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from bco import seeds
+from bco import activations, seeds
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import LOG_STD_MAX, LOG_STD_MIN, STD_INPUT, Architecture, Model, TrainConfig
@@ -18,12 +18,6 @@ from bco.types import EpochFn
 
 # Adam without weight decay, as the paper; recorded in every model's training settings.
 ADAM_WEIGHT_DECAY = 0.0
-
-_ACTIVATIONS: dict[str, type[nn.Module]] = {
-    "leaky_relu": nn.LeakyReLU,
-    "relu": nn.ReLU,
-    "tanh": nn.Tanh,
-}
 
 
 @dataclass
@@ -45,7 +39,7 @@ class _TorchMlp(nn.Module):
         for i in range(len(sizes) - 1):
             mods.append(nn.Linear(sizes[i], sizes[i + 1]))
             if i < len(sizes) - 2:
-                mods.append(_ACTIVATIONS[arch.activation]())
+                mods.append(activations.torch_module(arch.activation)())
         self.net = nn.Sequential(*mods)
         fixed = gaussian and not self.std_from_input
         self.log_std = nn.Parameter(torch.zeros(out_dim)) if fixed else None

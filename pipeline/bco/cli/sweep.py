@@ -87,6 +87,8 @@ def sweep(
     store = CellStore(out, code)
     finished = store.finished([(p.cell.domain, p.key) for p in plans])
     todo = [p for p in plans if p.key not in finished]
+    if todo and not dry_run:
+        _require_ray()
     info(f"{len(plans)} cells: {len(finished)} finished, {len(todo)} to run")
     stale = store.stale({p.key for p in plans}) if prune else []
     if dry_run:
@@ -210,6 +212,16 @@ def _run(
             f"{len(outcome.failures)} of {len(todo)} cells failed (listed above); the others are "
             "stored: fix the settings and rerun to run only those"
         )
+
+
+def _require_ray() -> None:
+    """Ray is an extra (most users never sweep): its absence is one line, not a traceback."""
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        raise BcoError(
+            "bco sweep runs its cells on Ray, which is not installed: pip install 'bco[sweep]'"
+        ) from None
 
 
 def _nodes() -> list[object]:

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from bco import methods
 from bco.errors import BcoError, first_problem
 from bco.pipelines import TEMPLATE, has_key
 from bco.settings import DomainSettings, Params, StudyParams, SweepParams
@@ -210,7 +211,7 @@ def _check_sweep(
                     f"{where}.{method}: demo counts {too_many} exceed the {recorded} recorded "
                     f"(demos.episodes)"
                 )
-            if method in ("gail", "gaifo", "fem") and name not in adversarial:
+            if method in methods.ADVERSARIAL and name not in adversarial:
                 raise BcoError(f"{where}.{method}: no adversarial settings for {name}")
 
 

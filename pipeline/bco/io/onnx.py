@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from bco import __version__
+from bco.activations import ACTIVATIONS
 from bco.errors import BcoError
 from bco.io.files import atomic_path, file_sha256
 from bco.models import INPUT_STATE, ROLES_THAT_ACT, Model
@@ -27,7 +28,6 @@ INPUT = "state"
 ACTION = "action"
 PROBABILITIES = "probabilities"
 OPSET = 17
-_LEAKY_SLOPE = 0.01  # bco.models' leaky ReLU
 
 
 def _onnx() -> Any:
@@ -143,13 +143,10 @@ def _member(g: _Graph, model: Model, member: Model, x: str) -> str:
 
 
 def _activation(g: _Graph, name: str, x: str) -> str:
-    if name == "leaky_relu":
-        return g.op("LeakyRelu", [x], alpha=_LEAKY_SLOPE)
-    if name == "relu":
-        return g.op("Relu", [x])
-    if name == "tanh":
-        return g.op("Tanh", [x])
-    raise BcoError(f"activation {name!r} has no ONNX export")
+    kind = ACTIVATIONS.get(name)
+    if kind is None:
+        raise BcoError(f"activation {name!r} has no ONNX export")
+    return g.op(kind.onnx_op, [x], **kind.onnx_attributes)
 
 
 def _mean(g: _Graph, values: list[str], output: str | None) -> str:

@@ -10,29 +10,19 @@ import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from bco import methods
 from bco.errors import BcoError
-from bco.methods import EVALUATED
-from bco.settings import Params, StudyParams, SweptMethod, choices
+from bco.methods import PRE_DEMO_SECTIONS
+from bco.settings import Params, StudyParams
 
-BCO0, BC, BCO_ALPHA, *_ADVERSARIAL = choices(SweptMethod)
-ADVERSARIAL = tuple(_ADVERSARIAL)
+BCO0, BC, BCO_ALPHA = methods.BCO0.name, methods.BC.name, methods.BCO_ALPHA.name
+ADVERSARIAL = tuple(methods.ADVERSARIAL)
 
-SEED_KEYS: dict[str, tuple[str, ...]] = {
-    **{name: m.seed_params for name, m in EVALUATED.items()},
-    BCO_ALPHA: ("explore.seed", "inverse_model.seed", "bco_alpha.seed"),
-}
+SEED_KEYS: dict[str, tuple[str, ...]] = {n: m.seed_params for n, m in methods.SWEPT.items()}
 """What a cell's seed sets, as the pipeline's stages read them: seed 0 is the pipeline's run."""
 
-SECTIONS: dict[str, tuple[str, ...]] = {
-    BCO0: ("explore", "inverse_model", "policy", "evaluate"),
-    BC: ("policy", "evaluate"),
-    BCO_ALPHA: ("explore", "inverse_model", "policy", "evaluate", "bco_alpha"),
-    **{m: ("adversarial", "generator", "evaluate") for m in ADVERSARIAL},
-}
+SECTIONS: dict[str, tuple[str, ...]] = {n: m.sections for n, m in methods.SWEPT.items()}
 """The params sections each method's run reads (and so its key covers)."""
-
-PRE_DEMO_SECTIONS = ("explore", "inverse_model")
-"""What BCO(0) and BCO(alpha) cells of one domain and seed share: I_pre and the inverse model."""
 
 
 @dataclass(frozen=True)
