@@ -194,3 +194,20 @@ def test_an_imported_domain_in_the_repositorys_params(tmp_path):
     without_return = {"pole": Source(has_actions=False, has_return=False)}
     text = pipelines.generated(params, study, config.read_template(), without_return)["dvc.yaml"]
     assert "pole" not in yaml.safe_load(text)["stages"]["bco-alpha"]["foreach"]
+
+
+def test_a_command_template_names_each_settings_group_once():
+    """pipelines.yaml's `<settings:SLOT>` placeholders name the command's groups: a missing,
+    repeated or unknown slot stops the generator, instead of shifting every group after it."""
+    from bco import pipelines
+
+    t = {"unwritten": set()}
+    good = "bco bco-alpha <settings:alpha> <settings:loop> <settings:final> " \
+        "<settings:policy_refits> <settings:inverse_model_refits> <settings:refits> " \
+        "<settings:weighting>"  # fmt: skip
+    assert "--alpha ${item.bco_alpha.alpha}" in pipelines._command(t, good)
+    for bad in (good.replace(" <settings:final>", ""),
+                good.replace("<settings:final>", "<settings:loop>"),
+                good.replace("<settings:final>", "<settings:finale>")):  # fmt: skip
+        with pytest.raises(ValueError, match="do not match its groups"):
+            pipelines._command(t, bad)

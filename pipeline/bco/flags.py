@@ -38,6 +38,12 @@ class Flags:
     """False: the command line has them, dvc.yaml leaves them at their defaults."""
     label: str = ""
     """Put before each option's help, where the section is not the command's own."""
+    slot: str = ""
+    """Its placeholder in pipelines.yaml's commands, `<settings:SLOT>` (empty: the section)."""
+
+    @property
+    def placeholder(self) -> str:
+        return f"<settings:{self.slot or self.section}>"
 
     def names(self) -> tuple[str, ...]:
         return self.fields or tuple(n for n in self.model.model_fields if n not in self.skip)
@@ -67,19 +73,24 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
     "evaluate": (Flags("evaluate", EvaluateSettings), _REFERENCE),
     "bc": (Flags("policy", PolicySettings, skip=("weighting", "drop_fraction")),),
     "bco-alpha": (
-        Flags("bco_alpha", BcoAlphaSettings, ("alpha",)),
-        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_LOOP),
-        Flags("evaluate", EvaluateSettings, renames=_FINAL, label="Final evaluation: "),
-        Flags("policy", PolicySettings, _POLICY_REFITS, renames=_POLICY_RENAMES),
+        Flags("bco_alpha", BcoAlphaSettings, ("alpha",), slot="alpha"),
+        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_LOOP, slot="loop"),
+        Flags(
+            "evaluate", EvaluateSettings, renames=_FINAL, label="Final evaluation: ", slot="final"
+        ),
+        Flags(
+            "policy", PolicySettings, _POLICY_REFITS, renames=_POLICY_RENAMES, slot="policy_refits"
+        ),
         Flags(
             "inverse_model",
             InverseModelSettings,
             ("lr", "batch_size"),
             renames=_IDM_REFIT,
             label="Inverse model refits: ",
+            slot="inverse_model_refits",
         ),
-        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_REFITS),
-        Flags("policy", PolicySettings, ("weighting", "drop_fraction")),
+        Flags("bco_alpha", BcoAlphaSettings, _BCO_ALPHA_REFITS, slot="refits"),
+        Flags("policy", PolicySettings, ("weighting", "drop_fraction"), slot="weighting"),
         Flags(
             "bco_alpha",
             BcoAlphaSettings,

@@ -41,7 +41,8 @@ ROOT_FILE = "dvc.yaml"
 STUDY_FILE = "paper/dvc.yaml"
 ROOT_PARAMS = "params.yaml"
 STUDY_PARAMS = "paper/params.yaml"
-SETTINGS = "<settings>"
+SETTINGS = re.compile(r"<settings:([a-z_]+)>")
+"""A command's placeholder for one of its settings groups, by the group's slot (bco.flags)."""
 TRUE_ACTIONS = "<true-actions>"
 
 _HEADER = (
@@ -127,22 +128,26 @@ def _fill(value: Any, **words: str) -> Any:
 def _command(
     t: dict[str, Any], cmd: str, ref: str = "item", skip: tuple[str, ...] = (), **fixed: str
 ) -> str:
-    """The command with each SETTINGS replaced by the next group of its settings flags, as
+    """The command with each `<settings:SLOT>` replaced by that group of its settings flags, as
     interpolations `${<ref>.<section>.<field>}` (`fixed`: other values by field; `skip`: fields
-    this stage leaves at their defaults, as are those no params file writes)."""
+    this stage leaves at their defaults, as are those no params file writes). Each of the
+    command's pipeline groups must have its placeholder, once."""
     words, unwritten = cmd.split(), t["unwritten"]
     name = " ".join(words[1:3]) if " ".join(words[1:3]) in COMMAND_FLAGS else words[1]
-    groups = iter(g for g in COMMAND_FLAGS.get(name, ()) if g.in_pipeline)
+    groups = {g.slot or g.section: g for g in COMMAND_FLAGS.get(name, ()) if g.in_pipeline}
+    slots = SETTINGS.findall(cmd)
+    if sorted(slots) != sorted(groups):
+        raise ValueError(f"bco {name}: placeholders {slots} do not match its groups {[*groups]}")
 
-    def flags(_: re.Match[str]) -> str:
-        group = next(groups)
+    def flags(match: re.Match[str]) -> str:
+        group = groups[match.group(1)]
         return " ".join(
             f"{group.flag(n)} {fixed.get(n) or f'${{{ref}.{group.section}.{n}}}'}"
             for n in group.names()
             if n not in skip and f"{group.section}.{n}" not in unwritten
         )
 
-    return " ".join(re.sub(re.escape(SETTINGS), flags, cmd).split())
+    return " ".join(SETTINGS.sub(flags, cmd).split())
 
 
 def _body(spec: dict[str, Any], cmd: str) -> dict[str, Any]:

@@ -1,7 +1,8 @@
 # The stages of the two generated pipelines (bco.pipelines, `bco generate-dvc`), written as DVC
 # writes them. In each command, `${key}` is the domain; `${item.<section>.<key>}` a value of the
-# domain's params, which the generator points at where params.yaml writes it; `<settings>` the
-# command's next group of settings flags (bco.settings.COMMAND_FLAGS); `{data}` the data folder
+# domain's params, which the generator points at where params.yaml writes it; `<settings:SLOT>`
+# one group of the command's settings flags, by its slot (bco.flags.COMMAND_FLAGS; each group
+# once); `{data}` the data folder
 # as the stage's working folder sees it; `{scored}` and `{scored_file}` what scores are
 # normalised by (the expert summary, or the imported demos) and the file it is read from;
 # `{method}`, `{folder}` and `{metrics}` are filled in per stage.
@@ -21,7 +22,7 @@ check-params:
 tool:
   demos:
     comment: The expert's demonstrations; their actions are withheld in a file of their own.
-    cmd: bco demos --expert data/experts/${key}/policy.safetensors <settings>
+    cmd: bco demos --expert data/experts/${key}/policy.safetensors <settings:demos>
       --out data/${key}/demos.parquet --actions-out data/${key}/demo_actions.withheld.parquet
     deps:
     - data/params.checked
@@ -33,7 +34,7 @@ tool:
     comment: |-
       Demonstrations recorded elsewhere (demos.source), imported; their actions, where the file
       has them, are withheld in a file of their own.
-    cmd: bco demos import ${item.demos.source} --env ${item.env.env_id} <settings>
+    cmd: bco demos import ${item.demos.source} --env ${item.env.env_id} <settings:import_demos>
       --out data/${key}/demos.parquet --actions-out data/${key}/demo_actions.withheld.parquet
     deps:
     - data/params.checked
@@ -43,13 +44,13 @@ tool:
     - data/${key}/demo_actions.withheld.parquet
   explore:
     comment: "Pre-demonstration interaction: the random policy, |I_pre| steps."
-    cmd: bco explore --env ${item.env.env_id} <settings> --out data/${key}/exploration.parquet
+    cmd: bco explore --env ${item.env.env_id} <settings:explore> --out data/${key}/exploration.parquet
     deps: [data/params.checked]
     outs:
     - data/${key}/exploration.parquet
   fit-inverse-model:
     comment: The inverse dynamics model M(a | s, s') on the exploration data.
-    cmd: bco fit-inverse-model --transitions data/${key}/exploration.parquet <settings>
+    cmd: bco fit-inverse-model --transitions data/${key}/exploration.parquet <settings:inverse_model>
       --out data/${key}/inverse_model.safetensors
       --metrics-out data/${key}/metrics/inverse_model.json
     deps:
@@ -85,7 +86,7 @@ tool:
     - data/${key}/metrics/inference.json
   behavioral-clone:
     comment: BCO(0)'s policy, cloned from the demo states and inferred actions.
-    cmd: bco behavioral-clone --inferred data/${key}/inferred_actions.parquet <settings>
+    cmd: bco behavioral-clone --inferred data/${key}/inferred_actions.parquet <settings:policy>
       --out data/${key}/policy.safetensors --metrics-out data/${key}/metrics/policy.json
     deps:
     - data/${key}/inferred_actions.parquet
@@ -101,7 +102,7 @@ tool:
       Baseline BC: the same policy class cloned from the TRUE demo actions, on the same demos.
       Besides score-inference, the only stage that reads the withheld actions.
     cmd: bco bc --demos data/${key}/demos.parquet --episodes ${item.demos.used}
-      --true-actions data/${key}/demo_actions.withheld.parquet <settings>
+      --true-actions data/${key}/demo_actions.withheld.parquet <settings:policy>
       --out data/${key}/bc/policy.safetensors --metrics-out data/${key}/metrics/bc.json
     deps:
     - data/${key}/demos.parquet
@@ -126,7 +127,7 @@ tool:
     - data/${key}/metrics/bco_alpha.iterations.json
 
 evaluation:
-  cmd: bco evaluate --policy {data}/${key}/{folder}policy.safetensors <settings> {scored}
+  cmd: bco evaluate --policy {data}/${key}/{folder}policy.safetensors <settings:evaluate> {scored}
     --out {data}/${key}/{folder}returns.parquet --metrics-out {data}/${key}/metrics/{metrics}.json
   deps:
   - "{data}/${key}/{folder}policy.safetensors"
@@ -137,11 +138,11 @@ evaluation:
   - "{data}/${key}/metrics/{metrics}.json"
 
 bco_alpha:
-  cmd: bco bco-alpha <settings> --demo-episodes {demos}
+  cmd: bco bco-alpha <settings:alpha> --demo-episodes {demos}
     --exploration {data}/{domain}/exploration.parquet
     --inverse-model {data}/{domain}/inverse_model.safetensors --demos {data}/{domain}/demos.parquet
-    {scored} <settings> <settings> <settings>
-    <settings> <settings> <settings>
+    {scored} <settings:loop> <settings:final> <settings:policy_refits>
+    <settings:inverse_model_refits> <settings:refits> <settings:weighting>
     --out {data}/{domain}/{run} --metrics-out {data}/{domain}/metrics/{metrics}.json
   deps:
   - "{data}/{domain}/exploration.parquet"
@@ -154,7 +155,7 @@ study:
     {what}
     Generator: TRPO with the expert's rl-zoo3 block from params.yaml; budget and curve from paper/params.yaml.
   cmd: bco imitate {method} --demos ../data/${key}/demos.parquet --episodes ${item.demos.used}
-    <true-actions> --generator ../params.yaml:domains.${key}.expert.hyperparams <settings>
+    <true-actions> --generator ../params.yaml:domains.${key}.expert.hyperparams <settings:adversarial>
     --expert-summary ../data/experts/${key}/expert.json
     --out ../data/${key}/{method}/policy.safetensors --metrics-out ../data/${key}/metrics/{method}.json
   deps:
