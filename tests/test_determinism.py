@@ -60,14 +60,17 @@ shapes = [(256, 3), (256, 256), (1, 256)]
 layers = [(rng.standard_normal(s).astype(np.float32), np.zeros(s[0], np.float32)) for s in shapes]
 model = Model(ROLE_POLICY, env, Architecture((256, 256), "tanh"), INPUT_STATE, (0, 1, 2),
               np.zeros(3, np.float32), np.ones(3, np.float32), layers, np.zeros(1, np.float32))
-out = model.forward(rng.standard_normal((500, 3)).astype(np.float32))
+from bco.threads import fixed_threads
+with fixed_threads():  # as the bco command and its workers compute
+    out = model.forward(rng.standard_normal((500, 3)).astype(np.float32))
 print(hashlib.sha256(out.tobytes()).hexdigest())
 """
 
 
 def test_model_outputs_do_not_depend_on_the_blas_thread_count():
     """With one BLAS thread per core, products this size differ in their last bits between 1
-    and 4 threads on most CPUs; bco fixes the count, so the bits are the same."""
+    and 4 threads on most CPUs; bco fixes the count where it computes (bco.threads), so the
+    bits are the same."""
     digests = set()
     for threads in ("1", "4"):
         env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}

@@ -20,13 +20,15 @@ from bco import seeds
 from bco.envs import EnvInfo, EnvSpec, colored_actions, random_actions
 from bco.models import Model
 from bco.threads import limit_worker_threads
-from bco.types import Episode, ProgressFn, Transitions
+from bco.types import Episode, ProgressFn, RandomExploration, Transitions
 
 SHARD_STEPS = 2000
 EPISODES_PER_TASK = 10
 
 
 _ENV_CACHE: dict[str, list[gym.Env]] = {}
+
+PAPER_EXPLORATION = RandomExploration()
 
 # Random actions are drawn from each episode's generator in blocks: one call per block instead of
 # one per step. The block size is part of what makes a seed reproduce its actions, so it is fixed.
@@ -49,18 +51,14 @@ class _RandomActions:
     actions, byte for byte)."""
 
     def __init__(
-        self,
-        info: EnvInfo,
-        rng: np.random.Generator,
-        repeat: int = 1,
-        exponent: float = 0.0,
-        min_amplitude: float = 1.0,
+        self, info: EnvInfo, rng: np.random.Generator, exploration: RandomExploration
     ) -> None:
         self.space = info.action_space
         self.rng = rng
-        self.repeat = repeat
-        self.exponent = exponent
-        self.amplitude = 1.0 if min_amplitude >= 1 else float(rng.uniform(min_amplitude, 1.0))
+        self.repeat = exploration.action_repeat
+        self.exponent = exploration.noise_exponent
+        low = exploration.min_amplitude
+        self.amplitude = 1.0 if low >= 1 else float(rng.uniform(low, 1.0))
         # Colored noise is drawn for a whole episode at once, so its slow components span it.
         self.length = info.max_episode_steps or RANDOM_BLOCK
         self.block: np.ndarray | list = []
@@ -96,22 +94,17 @@ def _play(
     deterministic: bool,
     episode_seeds: list[int],
     max_steps: int | None,
-    action_repeat: int = 1,
-    noise_exponent: float = 0.0,
-    min_amplitude: float = 1.0,
+    exploration: RandomExploration = PAPER_EXPLORATION,
 ) -> list[Episode]:
     """One episode per seed, from reset(seed), cut after max_steps if given (then truncated);
-    without a model, uniformly random actions (colored noise of `noise_exponent` where it is
-    above 0), each held for `action_repeat` steps, scaled by the episode's amplitude.
+    without a model, random actions as `exploration` draws them.
 
     The episodes run in lock-step on one environment each, so a policy's forward pass is one
     batched numpy call per step for all of them rather than one call per episode and step.
     """
     envs = _envs_for(info.spec, len(episode_seeds))
     rngs = [seeds.episode_rng(seed) for seed in episode_seeds]
-    randoms = [
-        _RandomActions(info, rng, action_repeat, noise_exponent, min_amplitude) for rng in rngs
-    ]
+    randoms = [_RandomActions(info, rng, exploration) for rng in rngs]
     discrete = info.action_space.is_discrete
     states: list[list[np.ndarray]] = []
     for env, seed in zip(envs, episode_seeds, strict=True):
@@ -160,15 +153,15 @@ def _play(
 # --------------------------------------------------------------------------- tasks
 
 
-def _random_steps_task(args: tuple[EnvInfo, int, int, int, float, float]) -> list[Episode]:
-    info, shard_seed, steps, repeat, exponent, min_amplitude = args
+def _random_steps_task(args: tuple[EnvInfo, int, int, RandomExploration]) -> list[Episode]:
+    info, shard_seed, steps, exploration = args
     out: list[Episode] = []
     remaining = steps
     k = 0
     while remaining > 0:
         # Sequential: each episode may use only the steps that the previous ones left.
         episode_seed = seeds.shard_episode_seed(shard_seed, k)
-        [ep] = _play(info, None, False, [episode_seed], remaining, repeat, exponent, min_amplitude)
+        [ep] = _play(info, None, False, [episode_seed], remaining, exploration)
         out.append(ep)
         remaining -= ep.length
         k += 1
@@ -218,23 +211,17 @@ def random_steps(
     seed: int,
     *,
     label: str,
-    action_repeat: int = 1,
-    noise_exponent: float = 0.0,
-    min_amplitude: float = 1.0,
+    exploration: RandomExploration = PAPER_EXPLORATION,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> Transitions:
-    """Exactly `steps` interactions of a random policy with uniform marginals (independent
-    draws, or colored noise of `noise_exponent` > 0), each action held for `action_repeat`
-    steps, each episode's scaled by its amplitude from U(min_amplitude, 1), as transitions."""
+    """Exactly `steps` interactions of a random policy with uniform marginals, drawn as
+    `exploration` says (independent or colored, held, scaled per episode), as transitions."""
     shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
     if steps % SHARD_STEPS:
         shard_sizes.append(steps % SHARD_STEPS)
     shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
-    tasks = [
-        (info, s, n, action_repeat, noise_exponent, min_amplitude)
-        for s, n in zip(shard_seeds, shard_sizes, strict=True)
-    ]
+    tasks = [(info, s, n, exploration) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
     shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
     episodes = [ep for shard in shards for ep in shard]
     return episodes_to_transitions(info, episodes, label)

@@ -73,6 +73,31 @@ class Transitions:
         )
 
 
+@dataclass(frozen=True)
+class RandomExploration:
+    """How the random policy of `explore` draws its actions (bco.rollout.random_steps); the
+    defaults are the paper's: a new uniform draw every step over the full action range."""
+
+    action_repeat: int = 1
+    """Each action held for this many steps."""
+    noise_exponent: float = 0.0
+    """Colored noise of power spectrum 1/f^beta with uniform marginals (0: independent draws)."""
+    min_amplitude: float = 1.0
+    """Continuous actions: each episode's scaled about the range's middle by a draw from
+    U(min_amplitude, 1) (1: none drawn)."""
+
+    @classmethod
+    def of(cls, settings: Any) -> RandomExploration:
+        """The exploration an `explore` section (bco.settings.ExploreSettings) asks for."""
+        return cls(settings.action_repeat, settings.noise_exponent, settings.min_amplitude)
+
+    def changed(self) -> dict[str, float]:
+        """The fields not at the paper's value, in declared order (the file's metadata)."""
+        paper = RandomExploration()
+        names = ("action_repeat", "noise_exponent", "min_amplitude")
+        return {n: getattr(self, n) for n in names if getattr(self, n) != getattr(paper, n)}
+
+
 @dataclass
 class Demos:
     """State-only demonstrations: one row per visited state, episodes in order.

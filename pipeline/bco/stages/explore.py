@@ -6,7 +6,7 @@ from bco.envs import EnvSpec
 from bco.errors import BcoError
 from bco.rollout import random_steps
 from bco.settings import ExploreSettings
-from bco.types import ProgressFn, Transitions
+from bco.types import ProgressFn, RandomExploration, Transitions
 
 RANDOM_POLICY = "random"
 
@@ -27,23 +27,17 @@ def explore(
             f"explore.min_amplitude {settings.min_amplitude:g} scales continuous actions; "
             f"{spec.env_id}'s are discrete (leave it at 1)"
         )
+    exploration = RandomExploration.of(settings)
     t = random_steps(
         info,
         settings.steps,
         settings.seed,
         label=RANDOM_POLICY,
-        action_repeat=settings.action_repeat,
-        noise_exponent=settings.noise_exponent,
-        min_amplitude=settings.min_amplitude,
+        exploration=exploration,
         workers=workers,
         progress=progress,
     )
-    t.meta = {"seed": settings.seed, "steps": settings.steps, "policy": RANDOM_POLICY}
     # The paper's exploration (independent draws, no repeat) keeps the file it always had.
-    if settings.action_repeat != 1:
-        t.meta["action_repeat"] = settings.action_repeat
-    if settings.noise_exponent != 0:
-        t.meta["noise_exponent"] = settings.noise_exponent
-    if settings.min_amplitude != 1:
-        t.meta["min_amplitude"] = settings.min_amplitude
+    meta = {"seed": settings.seed, "steps": settings.steps, "policy": RANDOM_POLICY}
+    t.meta = {**meta, **exploration.changed()}
     return t
