@@ -80,11 +80,12 @@ def test_the_shared_judge_uses_the_same_start_states_every_iteration(cartpole_bc
 def test_a_shared_judge_replays_no_policy_it_has_judged(cartpole_bco0, monkeypatch):
     """A policy whose weights equal the last judged one's would replay the same episodes: it
     keeps that score and spends no judging interaction; every other policy is judged."""
+    from bco.stages import bco0
     from bco.stages import bco_alpha as module
 
     exploration, idm, demos, reference = cartpole_bco0
     cloned, judged = [], []
-    real_clone, real_evaluate = module.behavioral_clone, module.evaluate
+    real_clone, real_evaluate = bco0.clone, module.evaluate
 
     def clone(*args, **kwargs):
         cloned.append(real_clone(*args, **kwargs)[0])
@@ -98,7 +99,7 @@ def test_a_shared_judge_replays_no_policy_it_has_judged(cartpole_bco0, monkeypat
         judged.append(policy)
         return real_evaluate(policy, *args, **kwargs)
 
-    monkeypatch.setattr(module, "behavioral_clone", clone)
+    monkeypatch.setattr(bco0, "clone", clone)
     monkeypatch.setattr(module, "evaluate", evaluate)
     settings = bco_alpha_run(alpha=0.01, max_iterations=4, patience=100, eval_episodes=2)
     result = run_bco_alpha(

@@ -95,7 +95,7 @@ def bco_alpha_command(
         )
     summary = summarize(result, d, settings=settings, reference=normaliser, workers=workers)
     labels = normaliser.labels(summary.normalized_score)
-    written = _write_run(outputs, result, {**summary.to_dict(), **_labels(policy), **labels})
+    written = _write_run(outputs, result, {**summary.to_dict(), **labels})
     info(
         f"BCO({alpha:g}), {summary.demo_episodes} demos: best iteration {result.best_iteration} "
         f"of {summary.iterations} ({result.stop_reason}); {summary.post_demo_interactions} "
@@ -140,14 +140,6 @@ def _report(row: IterationRecord, advance: Callable[[int], None]) -> None:
         f"interactions, score {row.normalized_score:.3f}, "
         f"{row.changed_share:.1%} of inferred actions changed"
     )
-
-
-def _labels(policy: PolicySettings) -> dict[str, Any]:
-    """How the inferred labels counted in every iteration's cloning (as policy.json says)."""
-    labels: dict[str, Any] = {"weighting": policy.weighting}
-    if policy.weighting == "drop":
-        labels["drop_fraction"] = policy.drop_fraction
-    return labels
 
 
 def _write_run(outputs: io.Outputs, result: BcoAlphaResult, metrics: dict[str, Any]) -> list[Path]:

@@ -25,7 +25,7 @@ from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
 from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
-from bco.models import ROLE_INVERSE_MODEL, Architecture, TrainConfig, check_model_fits
+from bco.models import ROLE_INVERSE_MODEL, check_model_fits
 from bco.settings import (
     MANY,
     EvaluateSettings,
@@ -79,7 +79,7 @@ def fit_inverse_model(
     inverse_model: InverseModelSettings,
 ) -> None:
     """Fit the agent-specific inverse dynamics model M(a | s_t, s_t+1) on exploration data."""
-    from bco.stages.inverse_model import fit_inverse_model as fit
+    from bco.stages import bco0
 
     data = io.read_transitions(transitions)
     if data.env.action_space.is_discrete and inverse_model.std_head == "input":
@@ -88,24 +88,20 @@ def fit_inverse_model(
             "are discrete, and their softmax already gives each transition its uncertainty "
             "(use --std-head fixed)"
         )
-    indices = data.env.feature_indices(inverse_model.agent_features)
-    arch, cfg = Architecture.of(inverse_model), TrainConfig.of(inverse_model)
-    seed = inverse_model.seed
     outputs = io.Outputs(out, metrics_out)
-    with progress_bar("fit inverse model", cfg.max_epochs * arch.ensemble) as advance:
-        model, metrics = fit(
+    epochs = inverse_model.max_epochs * inverse_model.ensemble
+    with progress_bar("fit inverse model", epochs) as advance:
+        model, metrics = bco0.fit(
             data,
-            indices,
-            arch=arch,
-            config=cfg,
-            seed=seed,
+            inverse_model,
             data_sha256=io.file_sha256(transitions),
             progress=lambda *_: advance(1),
         )
     write_model_and_metrics(outputs, model, metrics)
     acc = metrics.get("val_accuracy")
     extra = f", validation accuracy {acc:.3f}" if acc is not None else ""
-    info(f"inverse model {arch.describe()}: validation loss {metrics['val_loss']:.4f}{extra}")
+    arch = model.architecture.describe()
+    info(f"inverse model {arch}: validation loss {metrics['val_loss']:.4f}{extra}")
     wrote(*outputs.paths)
 
 
@@ -166,32 +162,16 @@ def behavioral_clone(
     policy: PolicySettings,
 ) -> None:
     """Clone the policy pi(a | s) from the demo states and their inferred actions."""
-    from bco.stages.clone import behavioral_clone as clone
-    from bco.stages.clone import sample_weights
+    from bco.stages import bco0
 
     x = io.read_inferred(inferred)
-    weighting = policy.weighting
-    weights = sample_weights(x, weighting, policy.drop_fraction)
-    arch, cfg, seed = Architecture.of(policy), TrainConfig.of(policy), policy.seed
     outputs = io.Outputs(out, metrics_out)
-    with progress_bar("behavioral cloning", cfg.max_epochs * arch.ensemble) as advance:
-        model, metrics = clone(
-            x.env,
-            x.obs,
-            x.actions,
-            arch=arch,
-            config=cfg,
-            seed=seed,
-            data_sha256=io.file_sha256(inferred),
-            progress=lambda *_: advance(1),
-            weights=weights,
+    with progress_bar("behavioral cloning", policy.max_epochs * policy.ensemble) as advance:
+        model, metrics = bco0.clone(
+            x, policy, data_sha256=io.file_sha256(inferred), progress=lambda *_: advance(1)
         )
-    # How the inferred labels counted, for the audit: with `drop`, how many were left out.
-    metrics = {**metrics, "weighting": weighting}
-    if weights is not None and weighting == "drop":
-        metrics["dropped_transitions"] = int((weights == 0).sum())
     write_model_and_metrics(outputs, model, metrics)
-    info(f"policy {arch.describe()}: validation loss {metrics['val_loss']:.4f}")
+    info(f"policy {model.architecture.describe()}: validation loss {metrics['val_loss']:.4f}")
     wrote(*outputs.paths)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from bco import seeds
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig
+from bco.models import Model, TrainConfig
 from bco.rollout import ContinuingRollout
 from bco.settings import (
     BcoAlphaSettings,
@@ -27,7 +27,7 @@ from bco.settings import (
     InverseModelSettings,
     PolicySettings,
 )
-from bco.stages.clone import behavioral_clone, sample_weights
+from bco.stages import bco0
 from bco.stages.evaluate import evaluate
 from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
@@ -222,16 +222,13 @@ def _iterate(
     )
     changed = changed_share(loop.audits[-1], inferred) if loop.audits else 0.0
     loop.audits.append(inferred)
-    policy = settings.policy
-    loop.policy, _ = behavioral_clone(
-        demos.env,
-        inferred.obs,
-        inferred.actions,
-        arch=Architecture.of(policy),
-        config=TrainConfig.of(policy) if loop.policy is None else policy_refit,
+    # Iteration 0 clones from scratch with the policy section's training: BCO(0)'s step.
+    loop.policy, _ = bco0.clone(
+        inferred,
+        settings.policy,
         seed=seeds.refit_seed(settings.loop.seed, iteration),
+        config=None if loop.policy is None else policy_refit,
         init=loop.policy,
-        weights=sample_weights(inferred, policy.weighting, policy.drop_fraction),
     )
     mean_return, stderr_return, score = _judge(loop, settings, iteration, reference, workers)
     record = IterationRecord(
@@ -356,9 +353,11 @@ class BcoAlphaSummary:
     expert_return: float | None
     random_return: float | None
     normalized_score: float | None
+    cloning: dict[str, Any]
+    """How the inferred labels counted in every iteration's cloning (as policy.json says)."""
 
     def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+        return {**{k: v for k, v in self.__dict__.items() if k != "cloning"}, **self.cloning}
 
 
 def summarize(
@@ -403,4 +402,12 @@ def summarize(
         expert_return=best.expert_return,
         random_return=best.random_return,
         normalized_score=best.normalized_score,
+        cloning=_cloning(settings.policy),
     )
+
+
+def _cloning(policy: PolicySettings) -> dict[str, Any]:
+    labels: dict[str, Any] = {"weighting": policy.weighting}
+    if policy.weighting == "drop":
+        labels["drop_fraction"] = policy.drop_fraction
+    return labels

@@ -21,9 +21,11 @@ from bco.settings import (
     InverseModelSettings,
     PolicySettings,
 )
+from bco.stages import bco0
+from bco.stages.bco0 import PreDemo
 from bco.stages.evaluate import evaluate
 from bco.sweeps.grid import ADVERSARIAL, BC, BCO0, BCO_ALPHA, CellPlan
-from bco.types import DemoActions, Demos, ExpertReference, Transitions
+from bco.types import DemoActions, Demos, ExpertReference
 
 ModelHash = Any  # Callable[[Model], str]: bco.io.model_sha256, passed in by the driver
 INFERENCE_KEYS = (
@@ -48,28 +50,14 @@ class DomainInputs:
     reference: ExpertReference
 
 
-@dataclass(frozen=True)
-class PreDemo:
-    """BCO's pre-demonstration work for one domain and seed: I_pre and the inverse model."""
-
-    transitions: Transitions
-    inverse_model: Model
-    metrics: dict[str, Any]
-
-
 def pre_demo(settings: dict[str, Any]) -> PreDemo:
-    """`bco explore` then `bco fit-inverse-model`, with a cell's settings."""
-    from bco.stages.explore import explore
-    from bco.stages.inverse_model import fit_inverse_model
-
-    spec = EnvSpec(settings["env_id"], settings["env_kwargs"])
-    im = InverseModelSettings(**settings["inverse_model"])
-    transitions = explore(spec, ExploreSettings(**settings["explore"]), workers=1)
-    indices = transitions.env.feature_indices(im.agent_features)
-    model, metrics = fit_inverse_model(
-        transitions, indices, arch=Architecture.of(im), config=TrainConfig.of(im), seed=im.seed
+    """BCO(0)'s pre-demonstration steps (`bco explore`, `bco fit-inverse-model`) with a cell's
+    settings."""
+    return bco0.pre_demonstration(
+        EnvSpec(settings["env_id"], settings["env_kwargs"]),
+        ExploreSettings(**settings["explore"]),
+        InverseModelSettings(**settings["inverse_model"]),
     )
-    return PreDemo(transitions, model, metrics)
 
 
 def run_cell(
@@ -111,21 +99,9 @@ def _evaluated(policy: Model, s: dict[str, Any], reference: ExpertReference) -> 
 
 
 def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -> dict[str, Any]:
-    from bco.stages.clone import behavioral_clone, sample_weights
-    from bco.stages.infer import infer_demo_actions
-
-    inferred = infer_demo_actions(demos, pre.inverse_model, model_sha256="", iteration=0)
+    run = bco0.post_demonstration(pre, demos, PolicySettings(**s["policy"]))
+    inferred, policy = run.inferred, run.policy
     score = score_inferred_actions(inferred, inputs.true_actions)
-    p = PolicySettings(**s["policy"])
-    policy, _ = behavioral_clone(
-        demos.env,
-        inferred.obs,
-        inferred.actions,
-        arch=Architecture.of(p),
-        config=TrainConfig.of(p),
-        seed=p.seed,
-        weights=sample_weights(inferred, p.weighting, p.drop_fraction),
-    )
     quality = {k: score[k] for k in INFERENCE_KEYS if k in score}
     quality.update(
         exploration_coverage(pre.inverse_model, pre.transitions, inferred.obs, inferred.next_obs)

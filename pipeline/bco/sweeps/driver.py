@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bco.sweeps.cells import DomainInputs, ModelHash, PreDemo, pre_demo, run_cell
+from bco.stages.bco0 import PreDemo
+from bco.sweeps.cells import DomainInputs, ModelHash, pre_demo, run_cell
 from bco.sweeps.grid import CellPlan
 from bco.threads import fixed_threads
 
