@@ -95,7 +95,7 @@ def _section_tables(models: dict[str, Any]) -> str:
 def _params() -> str:
     from pydantic import BaseModel
 
-    from bco.settings import DomainSettings
+    from bco.params_files import DomainSettings
 
     sections = {}
     for name, field in DomainSettings.model_fields.items():

@@ -14,6 +14,7 @@ from bco import flags as F
 from bco import settings as S
 from bco.cli import app
 from bco.cli.experts import OVERRIDES
+from bco.params_files import DomainSettings
 
 from .conftest import REPO
 
@@ -118,7 +119,7 @@ def test_every_list_of_methods_is_the_registrys():
         assert set(method.unused_settings) <= fields, method.name
         # a cell's settings: the domain's sections, the study's `adversarial` and the TRPO
         # generator's hyperparameters (the expert's rl-zoo3 block)
-        known = {*S.DomainSettings.model_fields, "adversarial", "generator"}
+        known = {*DomainSettings.model_fields, "adversarial", "generator"}
         assert set(method.sections) <= known, method.name
         seeded = {key.split(".")[0] for key in method.seed_params}
         assert seeded <= set(method.sections), method.name

@@ -27,7 +27,7 @@ import yaml
 from bco import methods
 from bco.errors import BcoError
 from bco.flags import COMMAND_FLAGS
-from bco.settings import setting_default
+from bco.params_files import setting_default
 from bco.sources import (
     IMPORT_STATES,
     Scored,

@@ -13,7 +13,7 @@ from bco.cli.app import app
 from bco.cli.common import imported_demos, wrote
 from bco.cli.ui import info
 from bco.errors import BcoError
-from bco.settings import Params
+from bco.params_files import Params
 
 STAMP = "params.yaml checked: every key known, every value of its type and in range\n"
 StudyOpt = Annotated[

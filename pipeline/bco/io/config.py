@@ -16,8 +16,8 @@ from pydantic import ValidationError
 
 from bco import methods
 from bco.errors import BcoError, first_problem
+from bco.params_files import DomainSettings, Params, StudyParams, SweepParams
 from bco.pipelines import TEMPLATE, has_key
-from bco.settings import DomainSettings, Params, StudyParams, SweepParams
 
 
 class _Twice(yaml.YAMLError):

@@ -13,7 +13,7 @@ from typing import Any
 from bco import methods
 from bco.errors import BcoError
 from bco.methods import PRE_DEMO_SECTIONS
-from bco.settings import Params, StudyParams
+from bco.params_files import Params, StudyParams
 
 BCO0, BC, BCO_ALPHA = methods.BCO0.name, methods.BC.name, methods.BCO_ALPHA.name
 ADVERSARIAL = tuple(methods.ADVERSARIAL)
