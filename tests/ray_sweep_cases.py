@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from bco import io
+from bco.io.sweeps import Scratch
 from bco.sweeps import driver
 
 from .sweep_project import CELLS, computed, make_project, plans_and_inputs, serial_rows
@@ -72,8 +73,8 @@ def _sweep(project, scratch, **kwargs):
     plans, inputs = plans_and_inputs(project)
     saved = {}
     outcome = driver.run_sweep(
-        plans, inputs, save=lambda plan, row: saved.update({plan.key: row}), scratch=scratch,
-        model_hash=io.model_sha256, **kwargs,
+        plans, inputs, save=lambda plan, row: saved.update({plan.key: row}),
+        scratch=Scratch(str(scratch)), model_hash=io.model_sha256, **kwargs,
     )  # fmt: skip
     return plans, saved, outcome
 

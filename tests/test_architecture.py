@@ -77,6 +77,31 @@ def test_the_command_computes_on_fixed_threads_and_gives_them_back():
             torch.set_num_threads(threads)
 
 
+_TOUCHES_FILES = {"open", "write_text", "write_bytes", "read_text", "read_bytes", "mkdir",
+                  "unlink", "rmtree", "rename", "touch", "makedirs", "remove", "savefig"}  # fmt: skip
+
+
+def test_only_io_touches_files():
+    """No module outside bco.io opens, reads, writes or deletes a file itself (the commands go
+    through io's functions; the sweep driver is handed io's Scratch)."""
+    found = []
+    for path in MODULES:
+        rel = path.relative_to(PACKAGE).as_posix()
+        if rel.startswith("io/"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Call):
+                continue
+            func = node.func
+            if isinstance(func, ast.Attribute):
+                through_io = isinstance(func.value, ast.Name) and func.value.id == "io"
+                if func.attr in _TOUCHES_FILES and not through_io:
+                    found.append(f"{rel}:{node.lineno} .{func.attr}()")
+            elif isinstance(func, ast.Name) and func.id in _TOUCHES_FILES:
+                found.append(f"{rel}:{node.lineno} {func.id}()")
+    assert found == []
+
+
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_modules_and_functions_are_short(path):
     source = path.read_text()

@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from bco import methods
+from bco import layout, methods
 from bco.errors import BcoError
 from bco.flags import COMMAND_FLAGS
 from bco.params_files import setting_default
@@ -270,7 +270,7 @@ def tool_pipeline(
         comments[name] = spec["comment"]
     artifacts = {
         f"{d}-inverse-model": {
-            "path": f"data/{d}/inverse_model.safetensors",
+            "path": f"data/{d}/{layout.INVERSE_MODEL}",
             "type": "model",
             "desc": "BCO pre-demonstration inverse dynamics model for"
             f" {params['domains'][d]['env_id']} (agent-specific features)",
@@ -298,7 +298,7 @@ def _adversarial(t: dict[str, Any], method: str) -> dict[str, Any]:
     template = t["study"]
     own = methods.ADVERSARIAL[method]
     spec = _fill(template, method=method, what=own.what)
-    withheld = "../data/${key}/demo_actions.withheld.parquet"
+    withheld = f"../data/${{key}}/{layout.WITHHELD_ACTIONS}"
     if own.uses_true_actions:
         spec["cmd"] = spec["cmd"].replace(TRUE_ACTIONS, f"--true-actions {withheld}")
         spec["deps"] = [withheld if d == TRUE_ACTIONS else d for d in spec["deps"]]

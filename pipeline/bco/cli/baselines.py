@@ -18,12 +18,13 @@ from bco.cli.common import (
 )
 from bco.cli.options import beside, command_options, metrics_beside
 from bco.cli.ui import info, progress_bar
+from bco.envs import DEFAULT_ENV_ID
 from bco.io import config
 from bco.models import Architecture, TrainConfig
 from bco.settings import AdversarialSettings, PolicySettings
 
 DemosOpt = Annotated[Path, typer.Option(help="Demos (parquet).")]
-DEFAULT_DEMOS = layout.DATA / "cartpole" / layout.DEMOS
+DEFAULT_DEMOS = layout.domain_folder(DEFAULT_ENV_ID) / layout.DEMOS
 
 
 @app.command()

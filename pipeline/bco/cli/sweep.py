@@ -104,8 +104,7 @@ def sweep(
             _run(todo, inputs, store, rows, **ray, scratch=scratch)
     finally:
         wrote(*_write_sweeps(out, plans, rows))
-    for path in stale:  # reached only when every cell finished
-        path.unlink()
+    store.delete(stale)  # reached only when every cell finished
     if prune:
         info(f"deleted {len(stale)} stored cells the grid no longer has")
 
@@ -180,6 +179,7 @@ def _run(
     scratch: Path,
 ) -> None:
     """Connect to Ray, run the cells with a progress bar, store each as it finishes."""
+    from bco.io.sweeps import Scratch
     from bco.sweeps import driver
 
     resources = driver.connect(address, num_cpus)
@@ -195,7 +195,7 @@ def _run(
             todo,
             inputs,
             save=save,
-            scratch=scratch,
+            scratch=Scratch(str(scratch)),
             model_hash=io.model_sha256,
             retries=retries,
             progress=lambda p: update(p.done, p.failed, p.running),

@@ -8,6 +8,9 @@ import ast
 import hashlib
 import importlib.metadata
 import json
+import os
+import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -114,6 +117,9 @@ def read_domain_inputs(
     return read_demos(demos), read_demo_actions(withheld), read_reference(summary), hashes
 
 
+ATTEMPTS = "attempts"
+
+
 class CellStore:
     """Finished cells, one JSON file each, written atomically as each cell finishes."""
 
@@ -144,6 +150,31 @@ class CellStore:
         """Stored cells whose key is none of `keys` (another code version, settings or
         inputs, or a cell the grid no longer has): they can never be read again."""
         return sorted(p for p in self.folder.glob("*/*.json") if p.stem not in keys)
+
+    def delete(self, paths: list[Path]) -> None:
+        """Remove stored cells (`stale`'s, once the grid is complete)."""
+        for path in paths:
+            path.unlink()
+
+
+@dataclass(frozen=True)
+class Scratch:
+    """Each running cell's scratch folder on its node, `<root>/<key>/`: one line per attempt
+    (the process that ran it), removed when the cell finishes; a folder left behind is a cell
+    whose worker died. Passed to the sweep driver's Ray tasks, which run it on their node."""
+
+    root: str
+
+    def start(self, key: str) -> int:
+        """Record an attempt at the cell; how many there have been, this one included."""
+        folder = Path(self.root) / key
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / ATTEMPTS, "a") as f:
+            f.write(f"{os.getpid()}\n")
+        return len((folder / ATTEMPTS).read_text().split())
+
+    def finish(self, key: str) -> None:
+        shutil.rmtree(Path(self.root) / key, ignore_errors=True)
 
 
 def domain_sweep_file(sweeps: Path, domain: str) -> Path:

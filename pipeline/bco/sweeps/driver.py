@@ -9,19 +9,22 @@ Ray recomputes it from its lineage if the node holding it is lost.
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from bco.stages.bco0 import PreDemo
 from bco.sweeps.cells import DomainInputs, ModelHash, pre_demo, run_cell
 from bco.sweeps.grid import CellPlan
 from bco.threads import fixed_threads
 
-ATTEMPTS = "attempts"
+
+class Scratch(Protocol):
+    """Where a running cell records its attempts on its node (bco.io.sweeps.Scratch)."""
+
+    def start(self, key: str) -> int: ...
+
+    def finish(self, key: str) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -90,30 +93,25 @@ def check_address(address: str) -> None:
         raise BcoError(f"--address {address}: no Ray cluster answers there ({exc})") from None
 
 
-def _start_attempt(scratch: str, name: str) -> tuple[Path, int]:
-    """The cell's scratch folder with one line per attempt (the process that ran it)."""
-    folder = Path(scratch) / name
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / ATTEMPTS, "a") as f:
-        f.write(f"{os.getpid()}\n")
-    return folder, len((folder / ATTEMPTS).read_text().split())
-
-
 def _pre_demo_task(settings: dict[str, Any]) -> PreDemo:
     with fixed_threads():  # one CPU per task, as Ray schedules them
         return pre_demo(settings)
 
 
 def _cell_task(
-    plan: CellPlan, inputs: DomainInputs, pre: PreDemo | None, scratch: str, model_hash: ModelHash
+    plan: CellPlan,
+    inputs: DomainInputs,
+    pre: PreDemo | None,
+    scratch: Scratch,
+    model_hash: ModelHash,
 ) -> dict[str, Any]:
     import ray
 
-    folder, attempt = _start_attempt(scratch, plan.key)
+    attempt = scratch.start(plan.key)
     with fixed_threads():
         row = run_cell(plan, inputs, pre, model_hash)
     row.update(attempts=attempt, node=ray.get_runtime_context().get_node_id())
-    shutil.rmtree(folder, ignore_errors=True)
+    scratch.finish(plan.key)
     return row
 
 
@@ -122,14 +120,16 @@ def run_sweep(
     inputs: dict[str, DomainInputs],
     *,
     save: Callable[[CellPlan, dict[str, Any]], None],
-    scratch: Path,
+    scratch: Scratch,
     model_hash: ModelHash,
     retries: int = 3,
     progress: Callable[[Progress], None] | None = None,
 ) -> Outcome:
     """Run every cell of `plans` on the connected Ray cluster (see `connect`).
 
-    `model_hash` names in-memory models in BCO(alpha)'s iteration rows (`bco.io.model_sha256`).
+    `scratch` records each cell's attempts on its node (`bco.io.sweeps.Scratch`, passed in: the
+    driver touches no file itself); `model_hash` names in-memory models in BCO(alpha)'s
+    iteration rows (`bco.io.model_sha256`).
     A worker that dies mid-cell has its task rerun by Ray, up to `retries` times; a cell that
     raises (a bad setting) is not retried, and is reported in the outcome, not raised.
     """
@@ -149,7 +149,7 @@ def run_sweep(
             if plan.pre_demo_key not in pre_refs:
                 pre_refs[plan.pre_demo_key] = pre_task.remote(plan.settings)
             pre = pre_refs[plan.pre_demo_key]
-        ref = cell_task.remote(plan, shared[plan.cell.domain], pre, str(scratch), model_hash)
+        ref = cell_task.remote(plan, shared[plan.cell.domain], pre, scratch, model_hash)
         pending[ref] = plan
     outcome = Outcome()
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
