@@ -77,8 +77,10 @@ def test_the_command_computes_on_fixed_threads_and_gives_them_back():
             torch.set_num_threads(threads)
 
 
-_TOUCHES_FILES = {"open", "write_text", "write_bytes", "read_text", "read_bytes", "mkdir",
-                  "unlink", "rmtree", "rename", "touch", "makedirs", "remove", "savefig"}  # fmt: skip
+_TOUCHES_FILES = {
+    "open", "write_text", "write_bytes", "read_text", "read_bytes", "mkdir", "unlink", "rmtree",
+    "rename", "touch", "makedirs", "remove", "savefig",
+}  # fmt: skip
 
 
 def test_only_io_touches_files():

@@ -159,3 +159,21 @@ def test_a_domain_without_an_expert_is_reported_against_its_demonstrator():
     text = results_markdown(results)
     assert "| CartPole-v1 | 500.00 (demonstrator) | 20.00 |" in text
     assert "| 0.583 ± 0.002 |" in text and "share of the demonstrator's return" in text
+
+
+def test_compare_fits_80_columns_and_keeps_every_number_whole(cli, monkeypatch, tmp_path):
+    """The committed runs against their sweeps in an 80-column terminal: the text wraps, no
+    number, name or column is cut."""
+    monkeypatch.setenv("COLUMNS", "80")
+    out = tmp_path / "compare.json"
+    r = cli("compare", "--out", str(out))
+    assert r.code == 0, r.err
+    lines = [line for line in r.out.splitlines() if line != str(out)]  # the table, not the path
+    assert max(len(line) for line in lines) <= 80 and "…" not in r.out
+    assert "verdict" in lines[1]
+    rows = json.loads(out.read_text())
+    assert len(rows) > 10
+    for row in rows:
+        [line] = [x for x in lines if x.split()[:2] == [row["domain"], row["method"]]]
+        assert f" {row['run']:.3f} " in line
+        assert f"{row['seed_min']:.3f}-{row['seed_max']:.3f}" in line

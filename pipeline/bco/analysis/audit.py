@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from bco.analysis.tables import terminal_table
 from bco.errors import BcoError
 from bco.types import DemoActions, InferredActions
 
@@ -211,11 +212,7 @@ def _plain(action: Any) -> Any:
 
 def audit_tables(report: dict[str, Any], title: str) -> list[Any]:
     """The audit report as rich tables: summary, least confident transitions, per episode."""
-    from rich.table import Table
-
-    summary = Table(title=title)
-    for column in ("transitions", "mean confidence", "5% quantile", "median", "score"):
-        summary.add_column(column)
+    figures = ("transitions", "mean confidence", "5% quantile", "median")
     conf = report["confidence"]
     score = report.get("score", {})
     if "accuracy" in score:
@@ -224,23 +221,21 @@ def audit_tables(report: dict[str, Any], title: str) -> list[Any]:
         shown = "MAE per dim " + ", ".join(f"{v:.4f}" for v in score["mae_per_dim"])
     else:
         shown = "no true actions"
-    summary.add_row(
-        str(report["transitions"]),
-        f"{conf['mean']:.3f}",
-        f"{conf['quantiles']['0.05']:.3f}",
-        f"{conf['quantiles']['0.5']:.3f}",
-        shown,
-    )
-    lows = Table(title=f"{len(report['least_confident'])} least confident transitions")
+    quantiles = conf["quantiles"]
+    overall = (str(report["transitions"]), f"{conf['mean']:.3f}", f"{quantiles['0.05']:.3f}",
+               f"{quantiles['0.5']:.3f}", shown)  # fmt: skip
+    summary = terminal_table(title, (*figures, "score"), [overall], figures)
     keys = ["episode_index", "frame_index", "inferred_action", "confidence"]
     keys += ["true_action"] if report["true_actions"] else []
-    for k in keys:
-        lows.add_column(k)
-    for row in report["least_confident"]:
-        lows.add_row(*(f"{row[k]:.3f}" if k == "confidence" else str(row[k]) for k in keys))
-    per_episode = Table(title="per episode")
-    for k in list(report["episodes"][0]) if report["episodes"] else []:
-        per_episode.add_column(k)
-    for row in report["episodes"]:
-        per_episode.add_row(*(f"{v:.3f}" if isinstance(v, float) else str(v) for v in row.values()))
+    lows = terminal_table(
+        f"{len(report['least_confident'])} least confident transitions",
+        keys,
+        [[f"{r[k]:.3f}" if k == "confidence" else str(r[k]) for k in keys]
+         for r in report["least_confident"]],
+        ("episode_index", "frame_index", "confidence"),
+    )  # fmt: skip
+    columns = list(report["episodes"][0]) if report["episodes"] else []
+    rows = [[f"{v:.3f}" if isinstance(v, float) else str(v) for v in row.values()]
+            for row in report["episodes"]]  # fmt: skip
+    per_episode = terminal_table("per episode", columns, rows, columns)
     return [summary, lows, per_episode]

@@ -10,6 +10,7 @@ from typing import Any
 
 from bco import methods
 from bco.analysis.report import DomainResults
+from bco.analysis.tables import terminal_table
 
 WITHIN, BELOW, ABOVE = "within", "below all seeds", "above all seeds"
 
@@ -85,16 +86,22 @@ def compare_with_sweeps(results: dict[str, DomainResults]) -> list[Comparison]:
 
 def comparison_table(rows: list[Comparison], title: str) -> Any:
     """The comparison as a rich table (the command prints it)."""
-    from rich.table import Table
-
-    table = Table(title=title)
-    columns = ("domain", "method", "demos", "this run", "seeds", "seeds' range", "s.d.", "verdict")
-    for column in columns:
-        table.add_column(column)
+    columns = ("domain", "method", "demos", "run", "seeds", "seed range", "s.d.", "verdict")
+    numbers = ("demos", "run", "seeds", "seed range", "s.d.")
+    cells = []
     for c in rows:
         away = "-" if c.sds_from_mean is None else f"{c.sds_from_mean:+.1f}"
         range_ = f"{c.seed_min:.3f}-{c.seed_max:.3f}"
-        table.add_row(
-            c.domain, c.method, str(c.demos), f"{c.run:.3f}", str(c.seeds), range_, away, c.verdict
+        cells.append(
+            (
+                c.domain,
+                c.method,
+                str(c.demos),
+                f"{c.run:.3f}",
+                str(c.seeds),
+                range_,
+                away,
+                c.verdict,
+            )
         )
-    return table
+    return terminal_table(title, columns, cells, numbers, whole=("domain", "method"))
