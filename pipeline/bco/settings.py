@@ -57,6 +57,7 @@ Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
 Against = Literal["auto", "expert", "demonstrator"]
+ExpertActions = Literal["mode", "sampled"]
 DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
 SweptMethod = Literal[tuple(SWEPT)]  # type: ignore[valid-type]
 
@@ -131,6 +132,9 @@ class DemosSettings(Section):
     """Keep only the first N transitions of each trajectory (default: all)."""
     seed: Seed = 100
     """Episode i starts from reset(seed + i)."""
+    actions: ExpertActions = "mode"
+    """How the expert acts while recorded: its policy's mode (the paper's demonstrations), or
+    `sampled` from its policy, for a noisier demonstrator (each episode's draws from its seed)."""
     source: str | None = None
     """A demo file or folder recorded elsewhere (any format of `bco demos import`): the
     pipeline imports it instead of recording demos from an expert (params.yaml only)."""

@@ -27,10 +27,20 @@ def record_demos(
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> tuple[Demos, DemoActions]:
-    """Roll out the expert deterministically; keep at most `max_transitions` per episode."""
+    """Roll out the expert, acting by its mode or by samples (`actions`); keep at most
+    `max_transitions` per episode."""
     episodes, seed, max_transitions = settings.episodes, settings.seed, settings.max_transitions
     info = expert.env
-    eps = run_episodes(info, expert, episodes, seed, workers=workers, progress=progress)
+    deterministic = settings.actions == "mode"
+    eps = run_episodes(
+        info,
+        expert,
+        episodes,
+        seed,
+        deterministic=deterministic,
+        workers=workers,
+        progress=progress,
+    )
     returns = [ep.total_return for ep in eps]  # of the whole episode, before any cut
     ep_idx, frames, states, term, trunc = [], [], [], [], []
     a_ep, a_frame, acts = [], [], []
@@ -56,6 +66,8 @@ def record_demos(
         "expert_episode_returns": returns,
         "expert_mean_return": float(np.mean(returns)),
     }
+    if not deterministic:  # the paper's demonstrations keep the file they always had
+        meta["expert_actions"] = settings.actions
     demos = Demos(
         env=info,
         episode_index=np.concatenate(ep_idx),
