@@ -25,7 +25,8 @@ import numpy as np
 
 _FISHER_TRPO: type | None = None
 UPDATE_THREADS = 2
-"""torch threads of each TRPO update (rollouts keep one)."""
+"""torch threads of each TRPO update with the closed-form product (rollouts keep
+bco.threads' count): fixed, so the bytes do not depend on the machine."""
 
 
 def fisher_trpo() -> type:
@@ -47,10 +48,10 @@ def fisher_trpo() -> type:
 
             def train(self) -> None:
                 # The closed-form products' full-rollout matmuls gain from a second core
-                # (measured on 2 cores: 1.13x on Reacher), the rollouts' batch-of-2 forwards
-                # do not. A fixed count, so a machine's core count does not change the bytes;
-                # where sb3-contrib's product stays (discrete actions) so does its one thread,
-                # and with it every earlier result.
+                # (scripts/benchmark_adversarial.py --threads 1,2 measures it), the rollouts'
+                # batch-of-2 forwards do not. A fixed count, as bco.threads' rule asks, so a
+                # machine's core count does not change the bytes; where sb3-contrib's product
+                # stays (discrete actions) so does its one thread, and every earlier result.
                 import torch
 
                 if not self._fisher.applies():

@@ -25,8 +25,9 @@ CELLS = "cells"
 
 # Modules that present, store or schedule results but do not change a cell's numbers: editing
 # them keeps finished cells valid. Everything else in the package is part of the code version.
-# (settings.py, config.py and sweeps/grid.py shape the settings, which are in the key
-# themselves: a cell's settings hold every value its run reads, so no default decides one.)
+# (settings.py, params_files.py, io/config.py and sweeps/grid.py shape the settings, which are
+# in the key themselves: a cell's settings hold every value its run reads, so no default
+# decides one.)
 _NOT_COMPUTING = (
     "cli/",
     "io/",
@@ -36,8 +37,9 @@ _NOT_COMPUTING = (
     "analysis/compare.py",
     "pipelines.py",
     "sources.py",
-    "config.py",
     "settings.py",
+    "params_files.py",
+    "analysis/tables.py",
     "flags.py",
     "errors.py",
     "layout.py",
