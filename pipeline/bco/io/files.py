@@ -206,14 +206,21 @@ def write_text(path: Path | str, text: str) -> None:
         tmp.write_text(text)
 
 
-def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
-    """A text file's content; `what` names it in the refusal when it is missing. `rewritten`:
-    the command reads it to write it back (the README's report section), not as an input."""
+def _to_read(path: Path | str, what: str, rewritten: bool) -> Path:
+    """The path, refused in one line where it is missing (an input's fuller check where it is
+    an input, not a file the command writes back)."""
     path = Path(path)
     if rewritten and not path.is_file():
         raise BcoError(f"{path}: {what} file not found")
     if not rewritten:
         require_file(path, what)
+    return path
+
+
+def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
+    """A text file's content; `what` names it in the refusal when it is missing. `rewritten`:
+    the command reads it to write it back (the README's report section), not as an input."""
+    path = _to_read(path, what, rewritten)
     try:
         return path.read_text()
     except UnicodeDecodeError:
@@ -223,11 +230,7 @@ def read_text(path: Path | str, what: str, *, rewritten: bool = False) -> str:
 def read_json(path: Path | str, what: str = "JSON", *, rewritten: bool = False) -> dict[str, Any]:
     """A JSON object from a file; anything else is refused naming `what` was expected.
     `rewritten`: the command reads it to write it back (a sweep's file), not as an input."""
-    path = Path(path)
-    if rewritten and not path.is_file():
-        raise BcoError(f"{path}: {what} file not found")
-    if not rewritten:
-        require_file(path, what)
+    path = _to_read(path, what, rewritten)
     try:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
