@@ -4,6 +4,7 @@ of its markers)."""
 
 from __future__ import annotations
 
+import ast
 import copy
 import importlib.util
 import json
@@ -68,6 +69,24 @@ def test_every_script_is_exercised_here():
     """A new script comes with its run below (this module's source names it)."""
     source = Path(__file__).read_text()
     assert [p.name for p in SCRIPTS if f'"{p.name}"' not in source] == []
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_no_script_uses_a_private_name_of_bco(script):
+    """Scripts are bco's users: its public names only, so they keep working as it changes."""
+    tree = ast.parse(script.read_text())
+    bound = set()  # names that refer to bco's modules or objects in this script
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "bco":
+            for alias in node.names:
+                assert not alias.name.startswith("_"), f"{node.module}.{alias.name}"
+                bound.add(alias.asname or alias.name)
+        elif isinstance(node, ast.Import):
+            bound |= {a.asname or a.name for a in node.names if a.name.split(".")[0] == "bco"}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+            private = node.attr.startswith("_") and not node.attr.startswith("__")
+            assert not (private and node.value.id in bound), f"{node.value.id}.{node.attr}"
 
 
 @pytest.mark.parametrize("script", COMMAND_LINE, ids=lambda p: p.name)
