@@ -170,10 +170,26 @@ def test_compare_fits_80_columns_and_keeps_every_number_whole(cli, monkeypatch, 
     assert r.code == 0, r.err
     lines = [line for line in r.out.splitlines() if line != str(out)]  # the table, not the path
     assert max(len(line) for line in lines) <= 80 and "…" not in r.out
-    assert "verdict" in lines[1]
+    assert sum("verdict" in line for line in lines) == 2  # the tool's table and the study's
     rows = json.loads(out.read_text())
     assert len(rows) > 10
     for row in rows:
         [line] = [x for x in lines if x.split()[:2] == [row["domain"], row["method"]]]
         assert f" {row['run']:.3f} " in line
         assert f"{row['seed_min']:.3f}-{row['seed_max']:.3f}" in line
+
+
+def test_strict_compare_judges_the_tools_runs_and_shows_the_studys_apart(cli, tmp_path):
+    """The committed runs: the tool's (dvc repro) all lie within their seeds; the study's GAIL
+    CartPole run (dvc repro -P, which a plain repro does not rerun) does not, and is shown in
+    its own table without failing --strict."""
+    out = tmp_path / "compare.json"
+    r = cli("compare", "--strict", "--out", str(out))
+    assert r.code == 0, r.err
+    tool, study = r.out.split("the study's runs (dvc repro -P)")
+    assert "the tool's runs (dvc repro)" in tool and "GAIL" not in tool and "GAIL" in study
+    rows = json.loads(out.read_text())
+    gail = next(x for x in rows if x["domain"] == "cartpole" and x["method"] == "GAIL")
+    assert gail["pipeline"] == "study" and gail["verdict"] == "below all seeds"
+    assert {x["pipeline"] for x in rows if x["method"].startswith(("BCO", "BC"))} == {"tool"}
+    assert "tool: " in r.err and "study: " in r.err

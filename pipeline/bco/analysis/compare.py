@@ -13,6 +13,9 @@ from bco.analysis.report import DomainResults
 from bco.analysis.tables import terminal_table
 
 WITHIN, BELOW, ABOVE = "within", "below all seeds", "above all seeds"
+TOOL, STUDY = "tool", "study"
+"""Which pipeline produced a run's score: the tool's (`dvc repro`: BCO(0), BC, BCO(alpha)) or
+the paper's study (`dvc repro -P`: the adversarial baselines)."""
 
 
 @dataclass(frozen=True)
@@ -29,6 +32,7 @@ class Comparison:
     seed_mean: float
     seed_sd: float
     verdict: str
+    pipeline: str = TOOL
 
     @property
     def sds_from_mean(self) -> float | None:
@@ -79,6 +83,7 @@ def compare_with_sweeps(results: dict[str, DomainResults]) -> list[Comparison]:
                     seed_mean=statistics.fmean(scores),
                     seed_sd=statistics.stdev(scores) if len(scores) > 1 else 0.0,
                     verdict=_verdict(float(score), scores),
+                    pipeline=STUDY if name in methods.ADVERSARIAL else TOOL,
                 )
             )
     return out

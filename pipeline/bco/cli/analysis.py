@@ -169,20 +169,31 @@ def compare(
     params: Path = typer.Option(layout.PARAMS, help="Params file, for each domain's demo count."),
     out: Path | None = typer.Option(None, help="Also write the comparison as JSON."),
     strict: bool = typer.Option(
-        False, help="Exit with status 1 when a score lies outside its seeds' range."
+        False,
+        help="Exit with status 1 when a score of the tool's pipeline (dvc repro: BCO(0), BC, "
+        "BCO(alpha)) lies outside its seeds' range; the study's (dvc repro -P) are shown apart.",
     ),
 ) -> None:
     """A run's scores against the committed seed sweeps, per domain and method: whether each
     lies within the range of the sweep's seeds.
 
     Run it after `dvc repro` on your machine. Results differ across CPUs in the last float
-    digits, so a rerun is judged by the spread of the seeds, not by equality."""
+    digits, so a rerun is judged by the spread of the seeds, not by equality. The study's
+    baselines (GAIL, GAIfO, FEM) come from `dvc repro -P`, which a plain `dvc repro` does not
+    rerun: their rows are a table of their own, and --strict does not judge them."""
     import dataclasses
 
     from rich.console import Console
 
     from bco.analysis import report as rep
-    from bco.analysis.compare import WITHIN, compare_with_sweeps, comparison_table
+    from bco.analysis.compare import (
+        STUDY,
+        TOOL,
+        WITHIN,
+        Comparison,
+        compare_with_sweeps,
+        comparison_table,
+    )
     from bco.io.results import read_metrics_tree
 
     sweeps = sweeps if sweeps is not None else data / "sweeps"
@@ -192,16 +203,26 @@ def compare(
     rows = compare_with_sweeps(rep.collect(read_metrics_tree(data, sweeps), demos_used))
     if not rows:
         raise BcoError(f"{data}: no run metrics that {sweeps} has seeds for (run `dvc repro`)")
-    table = comparison_table(rows, f"this run against the seed sweeps ({sweeps})")
-    Console().print(table)  # the command's result: on stdout, like `bco report`'s tables
-    outside = [c for c in rows if c.verdict != WITHIN]
-    info(f"{len(rows) - len(outside)} of {len(rows)} scores lie within their seeds' range")
+    titles = {
+        TOOL: f"the tool's runs (dvc repro) against the seed sweeps ({sweeps})",
+        STUDY: f"the study's runs (dvc repro -P) against the seed sweeps ({sweeps})",
+    }
+    outside: dict[str, list[Comparison]] = {}
+    for pipeline, title in titles.items():
+        shown = [c for c in rows if c.pipeline == pipeline]
+        if not shown:
+            continue
+        # the command's result: on stdout, like `bco report`'s tables
+        Console().print(comparison_table(shown, title))
+        outside[pipeline] = [c for c in shown if c.verdict != WITHIN]
+        within = len(shown) - len(outside[pipeline])
+        info(f"{pipeline}: {within} of {len(shown)} scores lie within their seeds' range")
     if out is not None:
         outputs = io.Outputs(out)
         with outputs.staged() as (tmp,):
             io.write_json(tmp, [dataclasses.asdict(c) for c in rows])
         wrote(*outputs.paths)
-    if strict and outside:
+    if strict and outside.get(TOOL):
         raise typer.Exit(1)
 
 
