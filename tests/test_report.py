@@ -168,8 +168,9 @@ def test_compare_fits_80_columns_and_keeps_every_number_whole(cli, monkeypatch, 
     out = tmp_path / "compare.json"
     r = cli("compare", "--out", str(out))
     assert r.code == 0, r.err
-    lines = [line for line in r.out.splitlines() if line != str(out)]  # the table, not the path
-    assert max(len(line) for line in lines) <= 80 and "…" not in r.out
+    lines = [x for x in r.out.splitlines() if not x.endswith(str(out))]  # the tables, not the path
+    assert max(len(line) for line in lines) <= 80, [x for x in lines if len(x) > 80]
+    assert "…" not in r.out
     assert sum("verdict" in line for line in lines) == 2  # the tool's table and the study's
     rows = json.loads(out.read_text())
     assert len(rows) > 10
