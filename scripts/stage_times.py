@@ -4,6 +4,12 @@
     python scripts/stage_times.py --only 'cartpole' --skip 'gail,gaifo,fem,report'
     python scripts/stage_times.py --json times.json    # also the figures, for a later comparison
     python scripts/stage_times.py --log repro.log      # times of a run that already happened
+    python scripts/stage_times.py --run 'dvc repro'    # run it, time each stage and its CPU
+
+`--run` runs the command in this checkout (a fresh clone: the whole pipeline) and reports each
+stage's wall time, its CPU utilization where the command is dvc itself (stages one after
+another), and the whole run's wall time and average CPU utilization over all its processes
+(also for `make repro`, whose stages may overlap).
 
 `--log` reads the output of a real `dvc repro` whose every line starts with the epoch seconds
 it was printed at (`dvc repro 2>&1 | python scripts/stage_times.py --stamp > repro.log`): a
@@ -20,7 +26,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
+import resource
+import shlex
 import subprocess
 import sys
 import time
@@ -37,21 +46,32 @@ def _stages() -> list[str]:
     return listed
 
 
-def _timed(args: list[str]) -> tuple[float, int]:
+def _timed(args: list[str]) -> tuple[float, float, int]:
+    """Wall seconds, CPU seconds (user + system, of the command and its children) and exit
+    status of a command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(args, cwd=REPO, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if done.returncode:
         sys.stderr.write(done.stdout[-2000:] + done.stderr[-2000:])
-    return time.perf_counter() - start, done.returncode
+    return wall, cpu, done.returncode
 
 
 def table(rows: list[dict[str, float | str]]) -> str:
-    """A markdown table of stage times with each stage's share of the total."""
+    """A markdown table of stage times with each stage's share of the total and, where it was
+    measured, its CPU utilization (CPU seconds over wall seconds: 100% is one core busy)."""
     total = sum(float(r["seconds"]) for r in rows) or 1.0
-    out = ["| stage | seconds | share |", "|---|---|---|"]
-    out += [f"| {r['stage']} | {float(r['seconds']):.1f} | {float(r['seconds']) / total:.1%} |"
-            for r in rows]  # fmt: skip
-    out.append(f"| **total** | **{total:.1f}** | |")
+    out = ["| stage | seconds | share | CPU |", "|---|---|---|---|"]
+    for r in rows:
+        seconds = float(r["seconds"])
+        cpu = f"{float(r['cpu_seconds']) / seconds:.0%}" if "cpu_seconds" in r and seconds else "-"
+        out.append(f"| {r['stage']} | {seconds:.1f} | {seconds / total:.1%} | {cpu} |")
+    cpu_total = sum(float(r.get("cpu_seconds", 0)) for r in rows)
+    shown = f"{cpu_total / total:.0%}" if all("cpu_seconds" in r for r in rows) else "-"
+    out.append(f"| **total** | **{total:.1f}** | | {shown} |")
     return "\n".join(out)
 
 
@@ -60,6 +80,48 @@ def stamp() -> None:
     for line in sys.stdin:
         sys.stdout.write(f"{time.time():.2f} {line}")
         sys.stdout.flush()
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU seconds of a running process and of the children it has waited for (/proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    ticks = sum(int(fields[i]) for i in (11, 12, 13, 14))  # utime stime cutime cstime
+    return ticks / os.sysconf("SC_CLK_TCK")
+
+
+def run_and_time(command: list[str]) -> tuple[list[dict[str, float | str]], dict[str, float]]:
+    """Run a `dvc repro` (or `make repro`) and time it: each stage from its "Running stage"
+    line to the next, with its CPU seconds where the command is dvc itself (the stages run one
+    after another, so the process's waited-for children are that stage's command); the whole
+    run's wall and CPU seconds (all descendants) and so its average CPU utilization."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)  # fmt: skip
+    per_stage = Path(command[0]).name == "dvc"
+    starts: list[tuple[str, float, float]] = []
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        sys.stdout.write(line)
+        match = re.search(r"Running stage '([^']+)'", line)
+        if match:
+            cpu = _cpu_seconds(proc.pid) if per_stage else float("nan")
+            starts.append((match.group(1), time.perf_counter(), cpu))
+    code = proc.wait()
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if code:
+        sys.exit(f"error: {' '.join(command)} failed (exit status {code})")
+    ends = [(t, c) for _, t, c in starts[1:]] + [(start + wall, cpu)]
+    rows: list[dict[str, float | str]] = []
+    for (name, t, c), (end, c_end) in zip(starts, ends, strict=True):
+        row: dict[str, float | str] = {"stage": name, "seconds": round(end - t, 1)}
+        if per_stage:
+            row["cpu_seconds"] = round(c_end - c, 1)
+        rows.append(row)
+    return rows, {"wall_seconds": round(wall, 1), "cpu_seconds": round(cpu, 1),
+                  "cpu_utilization": round(cpu / wall, 3)}  # fmt: skip
 
 
 def from_log(path: Path) -> list[dict[str, float | str]]:
@@ -87,9 +149,18 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("--log", type=Path, help="read the times off a stamped dvc repro log")
     parser.add_argument("--stamp", action="store_true", help="stamp stdin's lines (for --log)")
+    parser.add_argument("--run", help="run and time this command, e.g. 'dvc repro' or 'make repro'")
     args = parser.parse_args()
     if args.stamp:
         return stamp()
+    if args.run:
+        rows, whole = run_and_time(shlex.split(args.run))
+        print(table(rows))
+        print(f"\n{args.run}: {whole['wall_seconds']:.1f} s wall, {whole['cpu_seconds']:.1f} s "
+              f"CPU, {whole['cpu_utilization']:.0%} average CPU utilization")  # fmt: skip
+        if args.json:
+            args.json.write_text(json.dumps({"stages": rows, "run": whole}, indent=2))
+        return
     if args.log:
         rows = from_log(args.log)
         print(table(rows))
@@ -104,12 +175,13 @@ def main() -> None:
     ]  # fmt: skip
     rows: list[dict[str, float | str]] = []
     for stage in stages:
-        seconds, code = _timed(["dvc", "repro", "--force", "--single-item", stage])
-        rows.append({"stage": stage, "seconds": round(seconds, 1)})
-        print(f"{stage:<45} {seconds:8.1f} s{'  FAILED' if code else ''}", flush=True)
+        seconds, cpu, code = _timed(["dvc", "repro", "--force", "--single-item", stage])
+        rows.append({"stage": stage, "seconds": round(seconds, 1), "cpu_seconds": round(cpu, 1)})
+        print(f"{stage:<45} {seconds:8.1f} s {cpu / seconds:5.0%} CPU"
+              f"{'  FAILED' if code else ''}", flush=True)  # fmt: skip
         if code:
             sys.exit(f"error: {stage} failed; the times above are complete")
-    overhead, _ = _timed(["dvc", "repro", "--single-item", stages[0]])
+    overhead, _, _ = _timed(["dvc", "repro", "--single-item", stages[0]])
     print(table(rows))
     print(f"\nDVC's own time per call (a stage with nothing to do): {overhead:.1f} s, "
           f"included in every row above")  # fmt: skip

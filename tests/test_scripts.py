@@ -9,6 +9,7 @@ import copy
 import importlib.util
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -151,6 +152,19 @@ def test_stage_times_reads_a_stamped_log(tmp_path):
     _run("stage_times.py", "--log", str(log), "--json", str(figures))
     rows = json.loads(figures.read_text())["stages"]
     assert [r["stage"] for r in rows] == ["explore@cartpole", "evaluate@cartpole"]
+
+
+def test_stage_times_runs_and_times_a_command(tmp_path):
+    """--run: each "Running stage" line starts a stage; the whole run's CPU is measured."""
+    busy = ("import time\nprint(\"Running stage 'a':\", flush=True)\nt = time.process_time()\n"
+            "while time.process_time() - t < 0.3: pass\nprint(\"Running stage 'b':\")")  # fmt: skip
+    figures = tmp_path / "times.json"
+    command = f"{sys.executable} -c {shlex.quote(busy)}"
+    _run("stage_times.py", "--run", command, "--json", str(figures))
+    done = json.loads(figures.read_text())
+    assert [r["stage"] for r in done["stages"]] == ["a", "b"]
+    assert done["stages"][0]["seconds"] >= 0.2 and done["run"]["cpu_seconds"] >= 0.3
+    assert 0 < done["run"]["cpu_utilization"] <= 1.5
 
 
 def test_test_margins_measures_a_claim(tmp_path):
