@@ -1,5 +1,6 @@
 # Set-up and the two everyday commands. Every target installs what it needs first.
-#   make repro   run the tool's pipeline (dvc repro: BCO(0), BC, BCO(alpha) on params.yaml)
+#   make repro   run the tool's pipeline (dvc repro: BCO(0), BC, BCO(alpha) on params.yaml),
+#                two dvc repro processes side by side
 #   make test    run the test suite
 #   make study   also the paper's study (dvc repro -P: GAIL, GAIfO, FEM, the report)
 #   make sweep   the study's seed sweeps on Ray (bco sweep)
@@ -17,7 +18,25 @@ $(STAMP): pyproject.toml requirements.lock requirements-torch.txt scripts/setup.
 	bash scripts/setup.sh $(VENV)
 	touch $@
 
+# DVC runs one stage at a time in a process, and its stages compute on fixed threads, so one
+# `dvc repro` keeps one core busy. make repro runs two, side by side, as DVC supports (per-output
+# locks; --wait-for-lock for the repository lock each takes while it plans and records a stage):
+# first the params check and the demos, which both halves read; then the stages of one domain
+# (REPRO_APART, the longest) in one process, every other stage in the other; then a plain
+# `dvc repro`, which runs whatever is left (nothing, normally). Same stages, same commands,
+# same bytes as a plain `dvc repro`; REPRO_APART= (empty) runs them one process alone.
+REPRO_APART ?= ant
+repro: SHELL := /bin/bash
 repro: $(STAMP)
+	set -euo pipefail; stages=$$(dvc stage list --names-only); \
+	dvc repro $$(grep -E '^(check-params|demos@|import-demos@|import-state-demos@)' <<< "$$stages"); \
+	apart=$$(grep -E '@$(REPRO_APART)$$' <<< "$$stages" | grep -vE '^(bc|evaluate-bc)@' || true); \
+	if [ -n "$(REPRO_APART)" ] && [ -n "$$apart" ]; then \
+	  rest=$$(grep -vxF -f <(printf '%s\n' $$apart) <<< "$$stages"); \
+	  dvc --wait-for-lock repro $$apart & first=$$!; \
+	  status=0; dvc --wait-for-lock repro $$rest || status=$$?; \
+	  wait $$first || status=$$?; exit $$status; \
+	fi
 	dvc repro
 
 study: $(STAMP)

@@ -7,13 +7,15 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from bco import io
 from bco.envs import EnvSpec
 from bco.rollout import run_episodes
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.inverse_model import fit_inverse_model
 
-from .conftest import FAST_TRAIN, LINEAR
+from .conftest import CARTPOLE_EXPERT, FAST_TRAIN, LINEAR
 
 
 def test_exploration_bytes_repeat(tmp_path):
@@ -81,3 +83,44 @@ def test_model_outputs_do_not_depend_on_the_blas_thread_count():
         digests.add(run.stdout.strip())
     assert len(digests) == 1
     assert len(hashlib.sha256().hexdigest()) == len(digests.pop())
+
+
+def _bco0_files(folder, demos, cpus: set[int], workers: str) -> dict[str, str]:
+    """BCO(0) on CartPole through the commands (in-process, as the console script runs them),
+    on `cpus` only: the sha256 of its inverse model, policy, returns and evaluation metrics."""
+    from bco.cli import main
+
+    f = folder
+    steps = [
+        ["explore", "--steps", "3000", "--workers", workers, "--out", f / "exploration.parquet"],
+        ["fit-inverse-model", "--transitions", f / "exploration.parquet", "--hidden", "64,64",
+         "--batch-size", "256", "--max-epochs", "15", "--patience", "15"],
+        ["infer-demo-actions", "--demos", demos, "--model", f / "inverse_model.safetensors",
+         "--out", f / "inferred_actions.parquet"],
+        ["behavioral-clone", "--inferred", f / "inferred_actions.parquet", "--hidden", "64,64",
+         "--batch-size", "256", "--max-epochs", "15", "--patience", "15"],
+        ["evaluate", "--policy", f / "policy.safetensors", "--episodes", "20",
+         "--workers", workers, "--expert-summary", CARTPOLE_EXPERT / "expert.json"],
+    ]  # fmt: skip
+    available = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cpus)  # the commands' worker processes inherit it
+    try:
+        for args in steps:
+            main([str(a) for a in args])
+    finally:
+        os.sched_setaffinity(0, available)
+    outputs = ["inverse_model.safetensors", "policy.safetensors", "returns.parquet",
+               "metrics/evaluate.json"]  # fmt: skip
+    return {name: hashlib.sha256((f / name).read_bytes()).hexdigest() for name in outputs}
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs 2 cores")
+def test_one_or_two_cores_and_workers_give_the_same_bytes(cartpole_run, tmp_path):
+    """The inverse model, policy and evaluation of one domain on one core with one worker, and
+    on two cores with two: the commands compute on fixed threads, and rollouts in shards whose
+    seeds do not depend on the worker count."""
+    (tmp_path / "one").mkdir(), (tmp_path / "two").mkdir()
+    first, second = sorted(os.sched_getaffinity(0))[:2]
+    one = _bco0_files(tmp_path / "one", cartpole_run.demos, {first}, "1")
+    two = _bco0_files(tmp_path / "two", cartpole_run.demos, {first, second}, "2")
+    assert one == two
