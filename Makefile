@@ -22,19 +22,23 @@ $(STAMP): pyproject.toml requirements.lock requirements-torch.txt scripts/setup.
 # `dvc repro` keeps one core busy. make repro runs two, side by side, as DVC supports (per-output
 # locks; --wait-for-lock for the repository lock each takes while it plans and records a stage):
 # first the params check and the demos, which both halves read; then the stages of one domain
-# (REPRO_APART, the longest) in one process, every other stage in the other; then a plain
+# (REPRO_APART, the longest) in one process, every other stage in the other, each stage on its
+# own (--single-item, in dvc.yaml's order, which is topological: DVC would otherwise take a
+# write lock on the shared stages' outputs that the other process reads); then a plain
 # `dvc repro`, which runs whatever is left (nothing, normally). Same stages, same commands,
 # same bytes as a plain `dvc repro`; REPRO_APART= (empty) runs them one process alone.
 REPRO_APART ?= ant
 repro: SHELL := /bin/bash
 repro: $(STAMP)
 	set -euo pipefail; stages=$$(dvc stage list --names-only); \
-	dvc repro $$(grep -E '^(check-params|demos@|import-demos@|import-state-demos@)' <<< "$$stages"); \
-	apart=$$(grep -E '@$(REPRO_APART)$$' <<< "$$stages" | grep -vE '^(bc|evaluate-bc)@' || true); \
+	shared=$$(grep -E '^(check-params|demos@|import-demos@|import-state-demos@)' <<< "$$stages"); \
+	dvc repro $$shared; \
+	apart=$$(grep -E '@$(REPRO_APART)$$' <<< "$$stages" | grep -vxF -f <(echo "$$shared") \
+	  | grep -vE '^(bc|evaluate-bc)@' || true); \
 	if [ -n "$(REPRO_APART)" ] && [ -n "$$apart" ]; then \
-	  rest=$$(grep -vxF -f <(printf '%s\n' $$apart) <<< "$$stages"); \
-	  dvc --wait-for-lock repro $$apart & first=$$!; \
-	  status=0; dvc --wait-for-lock repro $$rest || status=$$?; \
+	  rest=$$(grep -vxF -f <(printf '%s\n' $$shared $$apart) <<< "$$stages"); \
+	  dvc --wait-for-lock repro --single-item $$apart & first=$$!; \
+	  status=0; dvc --wait-for-lock repro --single-item $$rest || status=$$?; \
 	  wait $$first || status=$$?; exit $$status; \
 	fi
 	dvc repro
