@@ -4,6 +4,7 @@ contracts), and modules and functions stay short enough to read."""
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -102,6 +103,26 @@ def test_only_io_touches_files():
             elif isinstance(func, ast.Name) and func.id in _TOUCHES_FILES:
                 found.append(f"{rel}:{node.lineno} {func.id}()")
     assert found == []
+
+
+_LAZY_TORCH = """
+import sys
+from bco.threads import fixed_threads
+with fixed_threads():
+    loaded = "torch" in sys.modules
+    import torch
+    print(loaded, torch.get_num_threads())
+"""
+
+
+def test_a_command_that_only_acts_loads_no_torch_and_a_training_one_gets_fixed_threads():
+    """fixed_threads does not import torch (seconds per command); a torch first imported
+    inside it, as a training core does, computes on the fixed count whatever the cores."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "BCO_TORCH_THREADS")}
+    done = subprocess.run(
+        [sys.executable, "-c", _LAZY_TORCH], capture_output=True, text=True, check=True, env=env
+    )
+    assert done.stdout.split() == ["False", "1"]
 
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))

@@ -19,6 +19,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 TORCH_THREADS_VARIABLE = "BCO_TORCH_THREADS"
+_OMP = "OMP_NUM_THREADS"  # what torch sizes its thread pool by when it is first imported
 
 
 def torch_threads() -> int:
@@ -28,18 +29,31 @@ def torch_threads() -> int:
 
 @contextmanager
 def fixed_threads() -> Iterator[None]:
-    """One BLAS thread and `torch_threads()` torch threads inside; the caller's limits after."""
+    """One BLAS thread and `torch_threads()` torch threads inside; the caller's limits after.
+
+    torch is not imported for it: commands that only act never load torch, and its import
+    costs seconds. Where torch is not loaded yet, OMP_NUM_THREADS is set inside instead, which
+    torch reads when a training core imports it (after the block such a torch keeps that count).
+    """
     import numpy  # noqa: F401  (loads the BLAS library that the limit applies to)
-    import torch
     from threadpoolctl import threadpool_limits
 
-    before = torch.get_num_threads()
-    torch.set_num_threads(torch_threads())
+    torch = sys.modules.get("torch")
+    before = torch.get_num_threads() if torch is not None else None
+    if torch is not None:
+        torch.set_num_threads(torch_threads())
+    saved = os.environ.get(_OMP)
+    os.environ[_OMP] = str(torch_threads())
     try:
         with threadpool_limits(limits=1, user_api="blas"):
             yield
     finally:
-        torch.set_num_threads(before)
+        if saved is None:
+            os.environ.pop(_OMP, None)
+        else:
+            os.environ[_OMP] = saved
+        if torch is not None and before is not None:
+            torch.set_num_threads(before)
 
 
 def limit_worker_threads() -> None:
