@@ -476,6 +476,8 @@ CASES = [
          "cannot import 'nomodule.x'", ("out.file",)),
     Case("out-under-proc", ("explore", "--steps", "10", "--out", "/proc/bco-x.parquet"),
          "cannot create the output file in /proc"),
+    Case("demos-actions-choice", ("demos", "--actions", "sometimes", "--out", "{o}/d.parquet"),
+         "Input should be 'mode' or 'sampled'", ("d.parquet",)),
     Case("sweep-port-range", ("sweep", "--address", "127.0.0.1:99999"),
          "port 99999 is outside 1..65535"),
     Case("params-use-sde", ("check-params", "{f}/p_sde.yaml"), "use_sde: true cannot be exported"),
