@@ -138,6 +138,7 @@ stages:
           hidden: ${domains.cartpole.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${domains.cartpole.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
           max_epochs: ${domains.cartpole.inverse_model.max_epochs}
           patience: ${domains.cartpole.inverse_model.patience}
@@ -151,6 +152,7 @@ stages:
           hidden: ${domains.mountaincar.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${domains.mountaincar.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
           max_epochs: ${defaults.inverse_model.max_epochs}
           patience: ${defaults.inverse_model.patience}
@@ -164,6 +166,7 @@ stages:
           hidden: ${defaults.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${defaults.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
           max_epochs: ${defaults.inverse_model.max_epochs}
           patience: ${defaults.inverse_model.patience}
@@ -176,7 +179,8 @@ stages:
           agent_features: ${defaults.inverse_model.agent_features}
           hidden: ${defaults.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
-          lr: ${defaults.inverse_model.lr}
+          lr: ${domains.ant.inverse_model.lr}
+          lr_schedule: ${domains.ant.inverse_model.lr_schedule}
           batch_size: ${domains.ant.inverse_model.batch_size}
           max_epochs: ${domains.ant.inverse_model.max_epochs}
           patience: ${domains.ant.inverse_model.patience}
@@ -188,10 +192,11 @@ stages:
       cmd: >-
         bco fit-inverse-model --transitions data/${key}/exploration.parquet --agent-features ${item.inverse_model.agent_features}
         --hidden ${item.inverse_model.hidden} --activation ${item.inverse_model.activation} --lr ${item.inverse_model.lr}
-        --batch-size ${item.inverse_model.batch_size} --max-epochs ${item.inverse_model.max_epochs}
-        --patience ${item.inverse_model.patience} --val-fraction ${item.inverse_model.val_fraction}
-        --seed ${item.inverse_model.seed} --ensemble ${item.inverse_model.ensemble} --std-head ${item.inverse_model.std_head}
-        --out data/${key}/inverse_model.safetensors --metrics-out data/${key}/metrics/inverse_model.json
+        --lr-schedule ${item.inverse_model.lr_schedule} --batch-size ${item.inverse_model.batch_size}
+        --max-epochs ${item.inverse_model.max_epochs} --patience ${item.inverse_model.patience} --val-fraction
+        ${item.inverse_model.val_fraction} --seed ${item.inverse_model.seed} --ensemble ${item.inverse_model.ensemble}
+        --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors --metrics-out
+        data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:
@@ -490,6 +495,7 @@ stages:
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${domains.cartpole.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
       mountaincar:
         bco_alpha:
@@ -520,6 +526,7 @@ stages:
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${domains.mountaincar.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
       reacher:
         bco_alpha:
@@ -550,6 +557,7 @@ stages:
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}
+          lr_schedule: constant
           batch_size: ${defaults.inverse_model.batch_size}
       ant:
         bco_alpha:
@@ -579,7 +587,8 @@ stages:
           weighting: ${domains.ant.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
-          lr: ${defaults.inverse_model.lr}
+          lr: ${domains.ant.inverse_model.lr}
+          lr_schedule: ${domains.ant.inverse_model.lr_schedule}
           batch_size: ${domains.ant.inverse_model.batch_size}
     do:
       cmd: >-
@@ -591,11 +600,11 @@ stages:
         --hidden ${item.policy.hidden} --activation ${item.policy.activation} --lr ${item.policy.lr}
         --batch-size ${item.policy.batch_size} --max-epochs ${item.policy.max_epochs} --policy-patience
         ${item.policy.patience} --val-fraction ${item.policy.val_fraction} --policy-ensemble ${item.policy.ensemble}
-        --idm-lr ${item.inverse_model.lr} --idm-batch-size ${item.inverse_model.batch_size} --refit-max-epochs
-        ${item.bco_alpha.refit_max_epochs} --refit-patience ${item.bco_alpha.refit_patience} --refit-samples
-        ${item.bco_alpha.refit_samples} --seed ${item.bco_alpha.seed} --weighting ${item.policy.weighting}
-        --drop-fraction ${item.policy.drop_fraction} --out data/${key}/bco_alpha/tool --metrics-out
-        data/${key}/metrics/bco_alpha.json
+        --idm-lr ${item.inverse_model.lr} --idm-lr-schedule ${item.inverse_model.lr_schedule} --idm-batch-size
+        ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs} --refit-patience
+        ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples} --seed ${item.bco_alpha.seed}
+        --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction} --out data/${key}/bco_alpha/tool
+        --metrics-out data/${key}/metrics/bco_alpha.json
       deps:
       - data/${key}/exploration.parquet
       - data/${key}/inverse_model.safetensors

@@ -359,11 +359,11 @@ stages:
       ${defaults.evaluate.seed} --hidden ${domains.cartpole.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${domains.cartpole.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs ${domains.cartpole.policy.max_epochs}
       --policy-patience ${domains.cartpole.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --policy-ensemble 1 --idm-lr ${domains.cartpole.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
-      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
-      ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out ../data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      --policy-ensemble 1 --idm-lr ${domains.cartpole.inverse_model.lr} --idm-lr-schedule constant --idm-batch-size
+      ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
+      --seed ${defaults.bco_alpha.seed} --weighting ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction}
+      --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out ../data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/cartpole/exploration.parquet
     - ../data/cartpole/inverse_model.safetensors
@@ -395,11 +395,12 @@ stages:
       ${defaults.evaluate.seed} --hidden ${domains.mountaincar.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${domains.mountaincar.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs
       ${defaults.policy.max_epochs} --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --policy-ensemble 1 --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-batch-size ${defaults.inverse_model.batch_size}
-      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
-      ${domains.mountaincar.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out
-      ../data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out ../data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      --policy-ensemble 1 --idm-lr ${domains.mountaincar.inverse_model.lr} --idm-lr-schedule constant
+      --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
+      --seed ${defaults.bco_alpha.seed} --weighting ${domains.mountaincar.policy.weighting} --drop-fraction
+      ${defaults.policy.drop_fraction} --out ../data/mountaincar/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out ../data/mountaincar/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/mountaincar/exploration.parquet
     - ../data/mountaincar/inverse_model.safetensors
@@ -431,8 +432,8 @@ stages:
       ${defaults.evaluate.seed} --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${defaults.policy.lr} --batch-size ${domains.reacher.policy.batch_size} --max-epochs ${domains.reacher.policy.max_epochs}
       --policy-patience ${domains.reacher.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --policy-ensemble ${domains.reacher.policy.ensemble} --idm-lr ${defaults.inverse_model.lr} --idm-batch-size
-      ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
+      --policy-ensemble ${domains.reacher.policy.ensemble} --idm-lr ${defaults.inverse_model.lr} --idm-lr-schedule
+      constant --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
       --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
       --seed ${defaults.bco_alpha.seed} --weighting ${domains.reacher.policy.weighting} --drop-fraction
       ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
@@ -468,11 +469,12 @@ stages:
       --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation} --lr ${defaults.policy.lr}
       --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs} --policy-patience
       ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --policy-ensemble 1
-      --idm-lr ${defaults.inverse_model.lr} --idm-batch-size ${domains.ant.inverse_model.batch_size}
-      --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${domains.ant.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
-      ${domains.ant.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out ../data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      --idm-lr ${domains.ant.inverse_model.lr} --idm-lr-schedule ${domains.ant.inverse_model.lr_schedule}
+      --idm-batch-size ${domains.ant.inverse_model.batch_size} --refit-max-epochs ${domains.ant.bco_alpha.refit_max_epochs}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${domains.ant.bco_alpha.refit_samples}
+      --seed ${defaults.bco_alpha.seed} --weighting ${domains.ant.policy.weighting} --drop-fraction
+      ${defaults.policy.drop_fraction} --out ../data/ant/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out
+      ../data/ant/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/ant/exploration.parquet
     - ../data/ant/inverse_model.safetensors

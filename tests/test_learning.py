@@ -8,15 +8,16 @@ import json
 import numpy as np
 import pytest
 
-from bco import io
+from bco import io, training
 from bco.analysis.audit import score_inferred_actions
-from bco.envs import EnvSpec
-from bco.models import Architecture
+from bco.envs import ActionSpace, EnvSpec
+from bco.models import Architecture, TrainConfig
 from bco.stages.clone import behavioral_clone
 from bco.stages.evaluate import EvaluateSettings, evaluate
 from bco.stages.explore import ExploreSettings, explore
 from bco.stages.infer import infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
+from bco.training import _split, train_max_likelihood
 
 from .conftest import FAST_TRAIN, LINEAR
 
@@ -150,3 +151,34 @@ def test_bc_baseline_clones_the_true_actions(cli, cartpole_run, tmp_path):
     reference = io.read_reference(cartpole_run.expert_summary)
     _, scores = evaluate(policy, EvaluateSettings(episodes=20, seed=5), reference)
     assert scores.normalized_score >= 0.75
+
+
+def test_cosine_schedule_anneals_away_the_noise_of_a_high_learning_rate():
+    """A known answer: a linear-Gaussian problem, whose maximum-likelihood fit has a closed form
+    (least squares, residual variance). At a learning rate too high to settle, a constant rate
+    stays above that optimum's validation loss by its gradient noise; cosine annealing reaches
+    it. Three seeds (AVX2): cosine within 0.0043 of the optimum, constant 0.035 to 0.064
+    above it. The model header records a cosine schedule, and leaves the constant one out (models
+    trained before the setting keep their bytes)."""
+    space = ActionSpace(kind="continuous", low=(-10.0, -10.0), high=(10.0, 10.0))
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        x = rng.normal(size=(2000, 4)).astype(np.float32)
+        y = x @ rng.normal(size=(4, 2)) + 0.1 * rng.normal(size=(2000, 2))
+        train, val = _split(len(x), 0.3, seed)
+        weights, *_ = np.linalg.lstsq(np.c_[x[train], np.ones(len(train))], y[train], rcond=None)
+        variance = (y[train] - np.c_[x[train], np.ones(len(train))] @ weights).var(axis=0)
+        residual = y[val] - np.c_[x[val], np.ones(len(val))] @ weights
+        optimum = (0.5 * (residual**2 / variance + np.log(2 * np.pi * variance))).sum(1).mean()
+        excess = {}
+        for schedule in ("constant", "cosine"):
+            config = TrainConfig(0.05, 32, 30, 30, 0.3, lr_schedule=schedule)
+            result = train_max_likelihood(
+                x, y, action_space=space, arch=Architecture(), config=config, seed=seed
+            )
+            excess[schedule] = result.metrics["val_loss"] - optimum
+        assert abs(excess["cosine"]) < 0.02, (seed, excess)
+        assert excess["constant"] > excess["cosine"] + 0.01, (seed, excess)
+    for schedule, recorded in (("constant", False), ("cosine", True)):
+        config = TrainConfig(0.01, 32, 2, 2, 0.3, lr_schedule=schedule)
+        assert ("lr_schedule" in training._recorded(config)) is recorded

@@ -56,7 +56,11 @@ _TRAINING = tuple(TrainSettings.model_fields)
 _BCO_ALPHA_LOOP = ("max_iterations", "patience", "eval_episodes", "judge")
 _BCO_ALPHA_REFITS = ("refit_max_epochs", "refit_patience", "refit_samples", "seed")
 _FINAL = (("episodes", "final-episodes"), ("seed", "final-seed"))
-_IDM_REFIT = (("lr", "idm-lr"), ("batch_size", "idm-batch-size"))
+_IDM_REFIT = (
+    ("lr", "idm-lr"),
+    ("lr_schedule", "idm-lr-schedule"),
+    ("batch_size", "idm-batch-size"),
+)
 _POLICY_REFITS = tuple(n for n in _TRAINING if n != "seed")  # the loop's own seed: refits
 _POLICY_RENAMES = (("patience", "policy-patience"), ("ensemble", "policy-ensemble"))
 
@@ -84,7 +88,7 @@ COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
         Flags(
             "inverse_model",
             InverseModelSettings,
-            ("lr", "batch_size"),
+            tuple(name for name, _ in _IDM_REFIT),
             renames=_IDM_REFIT,
             label="Inverse model refits: ",
             slot="inverse_model_refits",

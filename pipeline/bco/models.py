@@ -24,6 +24,7 @@ from bco.settings import (
     ENSEMBLE_MAX,
     HIDDEN_MAX,
     Activation,
+    LrSchedule,
     StdHead,
     TrainSettings,
     choices,
@@ -32,6 +33,8 @@ from bco.settings import (
 
 ACTIVATIONS = choices(Activation)
 STD_HEADS = choices(StdHead)
+LR_SCHEDULES = choices(LrSchedule)
+LR_CONSTANT = LR_SCHEDULES[0]
 STD_FIXED, STD_INPUT = STD_HEADS
 # An input-dependent log std is kept in this range (nats), in training and in use: a model
 # cannot claim certainty (or ignorance) without bound on inputs it saw few of.
@@ -271,6 +274,8 @@ class TrainConfig:
     patience: int
     val_fraction: float
     """The settings' meanings: bco.settings.TrainSettings."""
+    lr_schedule: str = LR_CONSTANT
+    """constant, or cosine: from learning_rate down to 0 over max_epochs' steps."""
     epoch_samples: int | None = None
     """Train on a fresh random draw of at most this many training samples per epoch
     (None: all of them). BCO(alpha)'s refits use it: M new samples barely move a model fit on
@@ -283,6 +288,8 @@ class TrainConfig:
             raise BcoError(f"val fraction must be in (0, 1), got {self.val_fraction}")
         if self.batch_size <= 0 or self.max_epochs <= 0 or self.patience <= 0:
             raise BcoError("batch size, max epochs and patience must be positive")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise BcoError(f"lr schedule must be one of {', '.join(LR_SCHEDULES)}")
         if self.learning_rate <= 0:
             raise BcoError(f"learning rate must be positive, got {self.learning_rate}")
 
@@ -291,6 +298,7 @@ class TrainConfig:
         """The training a section asks for, with `changes` (a refit's epochs) laid over it."""
         values = {
             "learning_rate": settings.lr,
+            "lr_schedule": settings.lr_schedule,
             "batch_size": settings.batch_size,
             "max_epochs": settings.max_epochs,
             "patience": settings.patience,

@@ -58,6 +58,7 @@ Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
 Against = Literal["auto", "expert", "demonstrator"]
 ExpertActions = Literal["mode", "sampled"]
+LrSchedule = Literal["constant", "cosine"]
 DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
 SweptMethod = Literal[tuple(SWEPT)]  # type: ignore[valid-type]
 
@@ -210,6 +211,9 @@ class TrainSettings(Section):
     """Activation of the hidden layers."""
     lr: LearningRate = 1e-3
     """Adam's learning rate."""
+    lr_schedule: LrSchedule = "constant"
+    """constant (the paper's), or cosine: from lr down to 0 over max_epochs, step by step; a
+    large dataset then learns in fewer epochs than at a constant rate."""
     batch_size: Batch = 64
     """Minibatch size."""
     max_epochs: Count = 1000

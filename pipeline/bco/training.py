@@ -13,7 +13,15 @@ from torch import nn
 from bco import activations, seeds
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
-from bco.models import LOG_STD_MAX, LOG_STD_MIN, STD_INPUT, Architecture, Model, TrainConfig
+from bco.models import (
+    LOG_STD_MAX,
+    LOG_STD_MIN,
+    LR_CONSTANT,
+    STD_INPUT,
+    Architecture,
+    Model,
+    TrainConfig,
+)
 from bco.types import EpochFn
 
 # Adam without weight decay, as the paper; recorded in every model's training settings.
@@ -191,6 +199,12 @@ def _fit(
         model.parameters(), lr=config.learning_rate, weight_decay=ADAM_WEIGHT_DECAY
     )
     gen = torch.Generator().manual_seed(seed)
+    steps_per_epoch = -(-min(len(x_tr), config.epoch_samples or len(x_tr)) // config.batch_size)
+    schedule = (
+        None
+        if config.lr_schedule == LR_CONSTANT
+        else torch.optim.lr_scheduler.CosineAnnealingLR(opt, config.max_epochs * steps_per_epoch)
+    )
     best_loss, best_epoch, best_state = math.inf, -1, None
     if start_from_model:
         with torch.no_grad():
@@ -206,6 +220,8 @@ def _fit(
             opt.zero_grad()
             loss.backward()
             opt.step()
+            if schedule is not None:
+                schedule.step()
         model.eval()
         with torch.no_grad():
             val_loss = float(loss_of(x_va, y_va, w_va))
@@ -380,9 +396,11 @@ def fit_members(
 
 
 def _recorded(config: TrainConfig) -> dict[str, Any]:
-    """The training settings a model's header records. An unset epoch_samples is left out, so
-    models trained before the setting existed keep their bytes."""
+    """The training settings a model's header records. An unset epoch_samples and a constant
+    lr_schedule are left out, so models trained before the settings existed keep their bytes."""
     settings = {**asdict(config), "weight_decay": ADAM_WEIGHT_DECAY}
     if settings["epoch_samples"] is None:
         del settings["epoch_samples"]
+    if settings["lr_schedule"] == LR_CONSTANT:
+        del settings["lr_schedule"]
     return settings

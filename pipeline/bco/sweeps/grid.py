@@ -13,6 +13,7 @@ from typing import Any
 from bco import methods
 from bco.errors import BcoError
 from bco.methods import PRE_DEMO_SECTIONS
+from bco.models import LR_CONSTANT
 from bco.params_files import Params, StudyParams
 
 BCO0, BC, BCO_ALPHA = methods.BCO0.name, methods.BC.name, methods.BCO_ALPHA.name
@@ -89,9 +90,14 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     """Remove options that do not change what the cell computes, so changing them reruns no
     cell: the drop fraction of a cloning that drops nothing, and the inferred labels' weighting
     where no labels are inferred (BC clones the true actions). A BCO(alpha) cell runs at its
-    own alpha, not at the tool's `bco_alpha.alpha`."""
+    own alpha, not at the tool's `bco_alpha.alpha`. A constant learning rate, what every
+    training ran before `lr_schedule` existed, is left out too, so those cells keep their keys."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
+    for section in ("inverse_model", "policy"):
+        trained = settings.get(section)
+        if trained is not None and trained.get("lr_schedule") == LR_CONSTANT:
+            del trained["lr_schedule"]
     policy = settings.get("policy")
     if policy is not None:
         if method not in (BCO0, BCO_ALPHA):
