@@ -14,7 +14,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 .PHONY: setup repro study sweep test lint docs bench lock
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml requirements.lock requirements-torch.txt scripts/setup.sh
+$(STAMP): pyproject.toml requirements.lock requirements-torch.txt requirements-uv.txt scripts/setup.sh
 	bash scripts/setup.sh $(VENV)
 	touch $@
 
