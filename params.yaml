@@ -184,11 +184,11 @@ domains:
     explore:
       steps: 500000            # paper: 5e5
     inverse_model:             # 105-dim Ant-v5 observation, every feature is the agent's
-      batch_size: 1024         # 350k samples: larger steps, annealed, learn them in 30 epochs
+      batch_size: 1024         # 350k samples: larger steps, annealed, learn them in 40 epochs
       lr: 0.003
       lr_schedule: cosine
       std_head: input          # per-input std: the audit ranks by it, and cloning drops by it
-      max_epochs: 30
+      max_epochs: 40
       patience: 10
     policy:
       weighting: drop          # 5 seeds: 1.054 +/- 0.030 against the paper's 1.023 +/- 0.015
