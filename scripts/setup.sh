@@ -24,7 +24,9 @@ if [ "$installer" = uv ]; then
   if [ -n "${PIP_EXTRA_INDEX_URL:-}" ]; then
     export UV_EXTRA_INDEX_URL="${UV_EXTRA_INDEX_URL:-$PIP_EXTRA_INDEX_URL}"
   fi
-  install=("$venv/bin/uv" pip install --quiet --python "$py")
+  # --compile-bytecode: what pip does by default; without it, where PYTHONDONTWRITEBYTECODE is
+  # set, every process compiles torch's sources again on import (seconds per stage).
+  install=("$venv/bin/uv" pip install --quiet --compile-bytecode --python "$py")
 else
   install=("$py" -m pip install -q)
 fi
