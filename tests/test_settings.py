@@ -4,6 +4,8 @@ every option comes from a settings field, and no choice list is written twice.""
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from typing import Any, get_args
 
 import pytest
@@ -142,3 +144,24 @@ def test_every_activation_has_one_row_in_every_form():
         np.testing.assert_allclose(kind.numpy(x), expected, rtol=1e-6, atol=1e-7, err_msg=name)
         assert activations.named(type(module)) == name
         assert defs.has(kind.onnx_op), name
+
+
+def test_the_trpo_arguments_table_is_sb3_contribs_signature():
+    """The params check reads TRPO's arguments from a table, not from sb3-contrib (whose import
+    loads torch): the table must be the locked release's constructor, and the check must
+    stay free of torch."""
+    import inspect
+
+    from sb3_contrib import TRPO
+
+    from bco import zoo
+
+    signature = set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"}
+    assert set(zoo.TRPO_ARGUMENTS) == signature
+    code = (
+        "import sys\nfrom bco.io import config\n"
+        f"config.check_params({str(REPO / 'params.yaml')!r})\n"
+        "assert 'torch' not in sys.modules and 'sb3_contrib' not in sys.modules, 'loaded'"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

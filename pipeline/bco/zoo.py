@@ -17,6 +17,18 @@ EXPORTABLE_POLICIES = ("MlpPolicy",)
 ACTIVATIONS = ("relu", "tanh")
 """policy_kwargs activation_fn values an exported expert can use."""
 
+TRPO_ARGUMENTS = (
+    "_init_setup_model", "batch_size", "cg_damping", "cg_max_steps", "device", "gae_lambda",
+    "gamma", "learning_rate", "line_search_max_iter", "line_search_shrinking_factor",
+    "n_critic_updates", "n_steps", "normalize_advantage", "policy", "policy_kwargs",
+    "rollout_buffer_class", "rollout_buffer_kwargs", "sde_sample_freq", "seed",
+    "stats_window_size", "sub_sampling_factor", "target_kl", "tensorboard_log", "use_sde",
+    "verbose",
+)  # fmt: skip
+"""sb3-contrib TRPO's constructor arguments but `env`, at the locked release (a test compares
+them with its signature). Written out because importing sb3-contrib loads torch: seconds that
+every params check, the first stage of each `dvc repro`, would spend to read 25 names."""
+
 
 def check_block(value: dict[str, Any]) -> dict[str, Any]:
     """Refuse, in one line, a block TRPO would not take or bco could not export."""
@@ -45,9 +57,5 @@ def check_block(value: dict[str, Any]) -> dict[str, Any]:
 
 
 def _trpo_keys() -> set[str]:
-    """rl-zoo3's own keys and TRPO's constructor arguments (sb3-contrib, imported lazily)."""
-    import inspect
-
-    from sb3_contrib import TRPO
-
-    return set(inspect.signature(TRPO.__init__).parameters) - {"self", "env"} | ZOO_KEYS
+    """rl-zoo3's own keys and TRPO's constructor arguments."""
+    return set(TRPO_ARGUMENTS) | ZOO_KEYS
