@@ -27,6 +27,28 @@ from bco.threads import limit_worker_threads
 limit_worker_threads()
 
 REPO = Path(__file__).resolve().parents[1]
+
+RUN_FIRST = (
+    "test_dvc.py::test_repro_and_selective_rerun",
+    "test_sweep_ray.py",
+    "test_dvc_imported.py",
+    "test_own_env.py",
+    "test_sweep.py",  # the whole module: its tests share a module fixture
+    "test_share.py",
+    "test_adversarial.py",
+)
+"""The suite's longest tests (`pytest --durations`), which start first: pytest-xdist's workers
+then share the short ones around them instead of one waiting on a long one at the end. Order
+only: a name that matches nothing just loses its place."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    def rank(item: pytest.Item) -> int:
+        return next((i for i, n in enumerate(RUN_FIRST) if n in item.nodeid), len(RUN_FIRST))
+
+    items.sort(key=rank)  # stable: every other test keeps its order
+
+
 CARTPOLE_EXPERT = REPO / "data" / "experts" / "cartpole"
 FAST_TRAIN = TrainConfig(
     learning_rate=1e-2, batch_size=64, max_epochs=200, patience=10, val_fraction=0.3
