@@ -39,7 +39,7 @@ def fixed_threads() -> Iterator[None]:
     from threadpoolctl import threadpool_limits
 
     torch = sys.modules.get("torch")
-    before = torch.get_num_threads() if torch is not None else None
+    before = None if torch is None else torch.get_num_threads()
     if torch is not None:
         torch.set_num_threads(torch_threads())
     saved = os.environ.get(_OMP)
@@ -52,7 +52,7 @@ def fixed_threads() -> Iterator[None]:
             os.environ.pop(_OMP, None)
         else:
             os.environ[_OMP] = saved
-        if torch is not None and before is not None:
+        if torch is not None:
             torch.set_num_threads(before)
 
 

@@ -199,7 +199,8 @@ def _fit(
         model.parameters(), lr=config.learning_rate, weight_decay=ADAM_WEIGHT_DECAY
     )
     gen = torch.Generator().manual_seed(seed)
-    steps_per_epoch = -(-min(len(x_tr), config.epoch_samples or len(x_tr)) // config.batch_size)
+    epoch_samples = min(len(x_tr), config.epoch_samples or len(x_tr))
+    steps_per_epoch = math.ceil(epoch_samples / config.batch_size)
     schedule = (
         None
         if config.lr_schedule == LR_CONSTANT

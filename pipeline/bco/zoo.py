@@ -29,12 +29,15 @@ TRPO_ARGUMENTS = (
 them with its signature). Written out because importing sb3-contrib loads torch: seconds that
 every params check, the first stage of each `dvc repro`, would spend to read 25 names."""
 
+TRPO_KEYS = frozenset(TRPO_ARGUMENTS) | ZOO_KEYS
+"""What an rl-zoo3 block for TRPO may hold."""
+
 
 def check_block(value: dict[str, Any]) -> dict[str, Any]:
     """Refuse, in one line, a block TRPO would not take or bco could not export."""
     if "n_timesteps" not in value:
         raise ValueError("an rl-zoo3 block needs n_timesteps")
-    unknown = sorted(set(value) - _trpo_keys())
+    unknown = sorted(set(value) - TRPO_KEYS)
     if unknown:
         raise ValueError(f"not TRPO settings: {unknown}")
     if value.get("use_sde"):
@@ -54,8 +57,3 @@ def check_block(value: dict[str, Any]) -> dict[str, Any]:
     if kwargs.get("squash_output") or kwargs.get("full_std") is False:
         raise ValueError("policy_kwargs squash_output and full_std: false cannot be exported")
     return value
-
-
-def _trpo_keys() -> set[str]:
-    """rl-zoo3's own keys and TRPO's constructor arguments."""
-    return set(TRPO_ARGUMENTS) | ZOO_KEYS
