@@ -15,6 +15,10 @@
 set -euo pipefail
 venv="${1:-.venv}"
 installer="${BCO_INSTALLER:-uv}"
+if [ "$installer" != uv ] && [ "$installer" != pip ]; then
+  echo "error: BCO_INSTALLER=$installer: use uv (the default) or pip" >&2
+  exit 2
+fi
 python3 -m venv "$venv"
 py="$venv/bin/python"
 if [ "$installer" = uv ]; then

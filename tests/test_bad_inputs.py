@@ -289,6 +289,9 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_boolean.yaml").write_text(params.replace("episodes: 100 ", "episodes: true ", 1))
     (f / "p_no_domains.yaml").write_text("bco_alpha: {alphas: [0.01]}\n")
     (f / "p_sde.yaml").write_text(params.replace("n_critic_updates: 20", "use_sde: true", 1))
+    (f / "p_schedule.yaml").write_text(
+        params.replace("      lr_schedule: cosine\n", "      lr_schedule: warm\n", 1)
+    )
     (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
     (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
     cartpole_demos = "    demos:\n      episodes: 10             # recorded; the largest"
@@ -476,6 +479,12 @@ CASES = [
          "cannot import 'nomodule.x'", ("out.file",)),
     Case("out-under-proc", ("explore", "--steps", "10", "--out", "/proc/bco-x.parquet"),
          "cannot create the output file in /proc"),
+    Case("lr-schedule-choice", (*FIT, "--lr-schedule", "warm"),
+         "Input should be 'constant' or 'cosine'", ("out.file", "m.json")),
+    Case("idm-lr-schedule-choice", ("bco-alpha", "--idm-lr-schedule", "warm", "--out", "{o}/run"),
+         "Input should be 'constant' or 'cosine'", ("run",)),
+    Case("params-lr-schedule", ("check-params", "{f}/p_schedule.yaml"),
+         "lr_schedule: Input should be 'constant' or 'cosine'"),
     Case("demos-actions-choice", ("demos", "--actions", "sometimes", "--out", "{o}/d.parquet"),
          "Input should be 'mode' or 'sampled'", ("d.parquet",)),
     Case("sweep-port-range", ("sweep", "--address", "127.0.0.1:99999"),

@@ -193,3 +193,18 @@ def test_docs_hooks_render_every_marker():
     }.items():  # fmt: skip
         page = hooks.on_page_markdown(f"# Page\n\n<!-- generated: {marker} -->\n")
         assert "<!-- generated" not in page and expect in page, marker
+
+
+def test_setup_refuses_an_unknown_installer_before_any_work(tmp_path):
+    """setup.sh (make's set-up, run for real by CI) takes BCO_INSTALLER=uv or pip; another
+    value is one error line and exit 2, and no venv is made."""
+    venv = tmp_path / "venv"
+    done = subprocess.run(
+        ["bash", str(REPO / "scripts" / "setup.sh"), str(venv)],
+        cwd=REPO, env={**os.environ, "BCO_INSTALLER": "conda"}, capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "error: BCO_INSTALLER=conda: use uv (the default) or pip"
+    ]
+    assert not venv.exists()
