@@ -22,6 +22,13 @@ artifacts:
     labels:
     - inverse-model
     - reacher
+  acrobot-inverse-model:
+    path: data/acrobot/inverse_model.safetensors
+    type: model
+    desc: BCO pre-demonstration inverse dynamics model for Acrobot-v1 (agent-specific features)
+    labels:
+    - inverse-model
+    - acrobot
   ant-inverse-model:
     path: data/ant/inverse_model.safetensors
     type: model
@@ -63,6 +70,11 @@ stages:
           episodes: ${domains.reacher.demos.episodes}
           max_transitions: ${domains.reacher.demos.max_transitions}
           seed: ${defaults.demos.seed}
+      acrobot:
+        demos:
+          episodes: ${domains.acrobot.demos.episodes}
+          max_transitions: ${domains.acrobot.demos.max_transitions}
+          seed: ${defaults.demos.seed}
       ant:
         demos:
           episodes: ${domains.ant.demos.episodes}
@@ -80,7 +92,8 @@ stages:
       - data/${key}/demos.parquet
       - data/${key}/demo_actions.withheld.parquet
 
-  # Pre-demonstration interaction: the random policy, |I_pre| steps.
+  # Pre-demonstration interaction: the random policy, |I_pre| steps (with strategy auto,
+  # chosen by how its candidates cover the demo states).
   explore:
     foreach:
       cartpole:
@@ -92,6 +105,12 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
+          probe_share: ${defaults.explore.probe_share}
+        inverse_model:
+          agent_features: ${defaults.inverse_model.agent_features}
+        demos:
+          used: ${defaults.demos.used}
       mountaincar:
         env:
           env_id: ${domains.mountaincar.env_id}
@@ -101,6 +120,12 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${domains.mountaincar.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
+          probe_share: ${defaults.explore.probe_share}
+        inverse_model:
+          agent_features: ${defaults.inverse_model.agent_features}
+        demos:
+          used: ${defaults.demos.used}
       reacher:
         env:
           env_id: ${domains.reacher.env_id}
@@ -110,6 +135,27 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${domains.reacher.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
+          probe_share: ${defaults.explore.probe_share}
+        inverse_model:
+          agent_features: ${domains.reacher.inverse_model.agent_features}
+        demos:
+          used: ${defaults.demos.used}
+      acrobot:
+        env:
+          env_id: ${domains.acrobot.env_id}
+        explore:
+          steps: ${domains.acrobot.explore.steps}
+          seed: ${defaults.explore.seed}
+          action_repeat: ${defaults.explore.action_repeat}
+          noise_exponent: ${defaults.explore.noise_exponent}
+          min_amplitude: ${defaults.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
+          probe_share: ${defaults.explore.probe_share}
+        inverse_model:
+          agent_features: ${defaults.inverse_model.agent_features}
+        demos:
+          used: ${defaults.demos.used}
       ant:
         env:
           env_id: ${domains.ant.env_id}
@@ -119,13 +165,22 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
+          probe_share: ${defaults.explore.probe_share}
+        inverse_model:
+          agent_features: ${defaults.inverse_model.agent_features}
+        demos:
+          used: ${defaults.demos.used}
     do:
       cmd: >-
         bco explore --env ${item.env.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
         --action-repeat ${item.explore.action_repeat} --noise-exponent ${item.explore.noise_exponent}
-        --min-amplitude ${item.explore.min_amplitude} --out data/${key}/exploration.parquet
+        --min-amplitude ${item.explore.min_amplitude} --strategy ${item.explore.strategy} --probe-share
+        ${item.explore.probe_share} --agent-features ${item.inverse_model.agent_features} --demos data/${key}/demos.parquet
+        --demo-episodes ${item.demos.used} --out data/${key}/exploration.parquet
       deps:
       - data/params.checked
+      - data/${key}/demos.parquet
       outs:
       - data/${key}/exploration.parquet
 
@@ -174,6 +229,20 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: ${domains.reacher.inverse_model.ensemble}
           std_head: ${domains.reacher.inverse_model.std_head}
+      acrobot:
+        inverse_model:
+          agent_features: ${defaults.inverse_model.agent_features}
+          hidden: ${defaults.inverse_model.hidden}
+          activation: ${defaults.inverse_model.activation}
+          lr: ${defaults.inverse_model.lr}
+          lr_schedule: constant
+          batch_size: ${defaults.inverse_model.batch_size}
+          max_epochs: ${defaults.inverse_model.max_epochs}
+          patience: ${defaults.inverse_model.patience}
+          val_fraction: ${defaults.inverse_model.val_fraction}
+          seed: ${defaults.inverse_model.seed}
+          ensemble: 1
+          std_head: ${defaults.inverse_model.std_head}
       ant:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
@@ -217,6 +286,9 @@ stages:
       reacher:
         demos:
           used: ${defaults.demos.used}
+      acrobot:
+        demos:
+          used: ${defaults.demos.used}
       ant:
         demos:
           used: ${defaults.demos.used}
@@ -238,6 +310,7 @@ stages:
       cartpole: {}
       mountaincar: {}
       reacher: {}
+      acrobot: {}
       ant: {}
     do:
       cmd: >-
@@ -295,6 +368,19 @@ stages:
           ensemble: ${domains.reacher.policy.ensemble}
           weighting: ${domains.reacher.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
+      acrobot:
+        policy:
+          hidden: ${defaults.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${defaults.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${defaults.policy.max_epochs}
+          patience: ${defaults.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+          seed: ${defaults.policy.seed}
+          ensemble: 1
+          weighting: ${defaults.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
       ant:
         policy:
           hidden: ${defaults.policy.hidden}
@@ -338,6 +424,10 @@ stages:
       reacher:
         evaluate:
           episodes: ${domains.reacher.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+      acrobot:
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
           seed: ${defaults.evaluate.seed}
       ant:
         evaluate:
@@ -400,6 +490,19 @@ stages:
           val_fraction: ${defaults.policy.val_fraction}
           seed: ${defaults.policy.seed}
           ensemble: ${domains.reacher.policy.ensemble}
+      acrobot:
+        demos:
+          used: ${defaults.demos.used}
+        policy:
+          hidden: ${defaults.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${defaults.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${defaults.policy.max_epochs}
+          patience: ${defaults.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+          seed: ${defaults.policy.seed}
+          ensemble: 1
       ant:
         demos:
           used: ${defaults.demos.used}
@@ -443,6 +546,10 @@ stages:
       reacher:
         evaluate:
           episodes: ${domains.reacher.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+      acrobot:
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
           seed: ${defaults.evaluate.seed}
       ant:
         evaluate:
@@ -554,6 +661,37 @@ stages:
           val_fraction: ${defaults.policy.val_fraction}
           ensemble: ${domains.reacher.policy.ensemble}
           weighting: ${domains.reacher.policy.weighting}
+          drop_fraction: ${defaults.policy.drop_fraction}
+        inverse_model:
+          lr: ${defaults.inverse_model.lr}
+          lr_schedule: constant
+          batch_size: ${defaults.inverse_model.batch_size}
+      acrobot:
+        bco_alpha:
+          alpha: ${defaults.bco_alpha.alpha}
+          max_iterations: ${defaults.bco_alpha.max_iterations}
+          patience: ${defaults.bco_alpha.patience}
+          eval_episodes: ${defaults.bco_alpha.eval_episodes}
+          judge: ${defaults.bco_alpha.judge}
+          refit_max_epochs: ${defaults.bco_alpha.refit_max_epochs}
+          refit_patience: ${defaults.bco_alpha.refit_patience}
+          refit_samples: ${defaults.bco_alpha.refit_samples}
+          seed: ${defaults.bco_alpha.seed}
+        demos:
+          used: ${defaults.demos.used}
+        evaluate:
+          episodes: ${defaults.evaluate.episodes}
+          seed: ${defaults.evaluate.seed}
+        policy:
+          hidden: ${defaults.policy.hidden}
+          activation: ${defaults.policy.activation}
+          lr: ${defaults.policy.lr}
+          batch_size: ${defaults.policy.batch_size}
+          max_epochs: ${defaults.policy.max_epochs}
+          patience: ${defaults.policy.patience}
+          val_fraction: ${defaults.policy.val_fraction}
+          ensemble: 1
+          weighting: ${defaults.policy.weighting}
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}

@@ -16,6 +16,8 @@ defaults:
     action_repeat: 1           # each random action held this many steps (1: the paper's)
     noise_exponent: 0          # colored noise 1/f^beta: 0 uniform white (the paper's), 1 pink
     min_amplitude: 1           # continuous: each episode's scale from U(min, 1); 1: the paper's
+    strategy: fixed            # fixed: the three settings above; auto: chosen by the demos' coverage
+    probe_share: 0.5           # auto: the share of steps spread over the candidate explorations
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
@@ -158,6 +160,21 @@ domains:
       demo_counts: [1, 5, 10, 15]
       patience: 10
       eval_episodes: 100
+
+  acrobot:
+    env_id: Acrobot-v1
+    expert:
+      hyperparams:               # rl-zoo3 hyperparams/trpo.yml, Acrobot-v1
+        policy: MlpPolicy
+        normalize: true
+        n_envs: 2
+        n_timesteps: 100000
+        n_steps: 1024
+    demos:
+      episodes: 10
+      max_transitions: 500     # an Acrobot episode is at most 500 steps
+    explore:
+      steps: 5000
 
   ant:
     env_id: Ant-v5

@@ -454,6 +454,42 @@ stages:
         x: post_demo_interactions
         y: normalized_score
 
+  # Table 1's BCO(alpha) for acrobot: one run per alpha x demo count, named bco-alpha-acrobot@<alpha>-<demos>.
+  # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
+  bco-alpha-acrobot:
+    matrix:
+      alpha: ${bco_alpha.alphas}
+      demos: ${defaults.bco_alpha.demo_counts}
+    cmd: >-
+      bco bco-alpha --alpha ${item.alpha} --demo-episodes ${item.demos} --exploration ../data/acrobot/exploration.parquet
+      --inverse-model ../data/acrobot/inverse_model.safetensors --demos ../data/acrobot/demos.parquet
+      --expert-summary ../data/experts/acrobot/expert.json --max-iterations ${defaults.bco_alpha.max_iterations}
+      --patience ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes}
+      --judge ${defaults.bco_alpha.judge} --final-episodes ${defaults.evaluate.episodes} --final-seed
+      ${defaults.evaluate.seed} --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation}
+      --lr ${defaults.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs}
+      --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --policy-ensemble
+      1 --idm-lr ${defaults.inverse_model.lr} --idm-lr-schedule constant --idm-batch-size ${defaults.inverse_model.batch_size}
+      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
+      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
+      ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/acrobot/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out ../data/acrobot/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+    deps:
+    - ../data/acrobot/exploration.parquet
+    - ../data/acrobot/inverse_model.safetensors
+    - ../data/acrobot/demos.parquet
+    - ../data/experts/acrobot/expert.json
+    outs:
+    - ../data/acrobot/bco_alpha/a${item.alpha}-d${item.demos}
+    metrics:
+    - ../data/acrobot/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json:
+        cache: false
+    plots:
+    - ../data/acrobot/metrics/bco_alpha/a${item.alpha}-d${item.demos}.iterations.json:
+        cache: false
+        x: post_demo_interactions
+        y: normalized_score
+
   # Table 1's BCO(alpha) for ant: one run per alpha x demo count, named bco-alpha-ant@<alpha>-<demos>.
   # It reads BCO(0)'s artifacts, so changing alpha reruns only these runs.
   bco-alpha-ant:
@@ -499,6 +535,7 @@ stages:
     - ../data/cartpole/metrics
     - ../data/mountaincar/metrics
     - ../data/reacher/metrics
+    - ../data/acrobot/metrics
     - ../data/ant/metrics
     - ../data/sweeps
     params:

@@ -30,6 +30,7 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
     "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
     "amplitude": {"explore": {"min_amplitude": 0.0}},  # each episode's amplitude from U(0, 1)
+    "auto": {"explore": {"strategy": "auto"}},  # chosen by the demos' coverage
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
     "ensemble10": {"inverse_model": {"ensemble": 10}},
     # Cloning variants (the domain's own exploration): less held out, a wider policy.

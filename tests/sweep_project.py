@@ -91,7 +91,7 @@ def serial_rows(
         shared = None
         if plan.pre_demo_key is not None:
             if plan.pre_demo_key not in pre:
-                pre[plan.pre_demo_key] = cells.pre_demo(plan.settings)
+                pre[plan.pre_demo_key] = cells.pre_demo(plan.settings, inputs[plan.cell.domain])
             shared = pre[plan.pre_demo_key]
         row = cells.run_cell(plan, inputs[plan.cell.domain], shared, io.model_sha256)
         out[plan.key] = computed(row)

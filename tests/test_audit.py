@@ -57,6 +57,35 @@ def test_audit_reports_confidence_episodes_and_accuracy(cli, cartpole_run, tmp_p
     assert 0 <= covered["exploration_coverage"] <= 1 and covered["exploration_demo_distance"] > 0
 
 
+def test_audit_explains_an_auto_explorations_choice(cli, cartpole_run, tmp_path):
+    """`bco audit --exploration` on an auto exploration lists every candidate with its probe's
+    steps and scores and marks the chosen ones: the figures the file's metadata holds."""
+    explored = tmp_path / "exploration.parquet"
+    r = cli("explore", "--steps", "1000", "--strategy", "auto", "--demos", str(cartpole_run.demos),
+            "--out", str(explored))  # fmt: skip
+    assert r.code == 0, r.err
+    meta = io.read_transitions(explored).meta
+    said = " ".join(r.err.split())  # the terminal wraps long lines
+    assert f"chosen by coverage of the demos: {', '.join(meta['chosen'])}" in said
+    t = io.read_transitions(explored)
+    idm, _ = fit_inverse_model(t, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=0)
+    io.write_model(tmp_path / "idm.safetensors", idm)
+    inferred = tmp_path / "inferred.parquet"
+    r = cli("infer-demo-actions", "--demos", str(cartpole_run.demos),
+            "--model", str(tmp_path / "idm.safetensors"), "--out", str(inferred))  # fmt: skip
+    assert r.code == 0, r.err
+    r = cli("audit", str(inferred), "--true-actions", str(cartpole_run.withheld), "--exploration",
+            str(explored), "--model", str(tmp_path / "idm.safetensors"),
+            "--out", str(tmp_path / "a.json"), "--no-plot")  # fmt: skip
+    assert r.code == 0, r.err
+    report = json.loads((tmp_path / "a.json").read_text())
+    assert report["exploration_candidates"] == meta["candidates"]
+    assert report["exploration_chosen"] == meta["chosen"]
+    assert "exploration candidates (strategy auto)" in r.out
+    for c in meta["candidates"]:
+        assert c["label"] in r.out and f"{c['demo_distance']:.3f}" in r.out
+
+
 def test_audit_refuses_a_file_that_is_not_an_audit_file(cli, cartpole_run, tmp_path):
     r = cli("audit", str(cartpole_run.demos), "--out", str(tmp_path / "x.json"))
     assert r.code == 2 and "expected a inferred actions file" in r.err

@@ -8,7 +8,8 @@ import numpy as np
 from bco import io
 from bco.envs import ActionSpace, EnvSpec, colored_actions
 from bco.settings import ExploreSettings
-from bco.stages.explore import explore
+from bco.stages.explore import candidate_label, candidates, explore, score_candidates
+from bco.types import Demos, RandomExploration, Transitions
 
 
 def _explore(env: str, steps: int, seed: int, repeat: int, workers: int = 1, exponent: float = 0.0):
@@ -133,3 +134,99 @@ def test_amplitude_of_discrete_actions_is_refused(cli, tmp_path):
     r = cli("explore", "--steps", "10", "--min-amplitude", "0.5", "--out", str(out))
     assert r.code == 2 and r.err.count("\n") == 1
     assert "explore.min_amplitude 0.5 scales continuous actions" in r.err and not out.exists()
+
+
+def _as_demos(t: Transitions) -> Demos:
+    """An exploration's visited states as state-only demos (one trajectory per episode)."""
+    frames = []
+    for e in np.unique(t.episode_index):
+        rows = t.episode_index == e
+        frames.append(np.concatenate([t.obs[rows], t.next_obs[rows][-1:]]))
+    n = sum(map(len, frames))
+    return Demos(
+        env=t.env,
+        episode_index=np.concatenate([np.full(len(f), i) for i, f in enumerate(frames)]),
+        frame_index=np.concatenate([np.arange(len(f)) for f in frames]),
+        obs=np.concatenate(frames),
+        terminated=np.zeros(n, bool),
+        truncated=np.zeros(n, bool),
+    )
+
+
+def _cloud(centre: float, n: int, seed: int) -> Transitions:
+    """n transitions whose states lie about `centre` in every Pendulum observation dimension."""
+    rng = np.random.default_rng(seed)
+    obs = (centre + rng.normal(size=(n, 3))).astype(np.float32)
+    nxt = (obs + 0.1 * rng.normal(size=(n, 3))).astype(np.float32)
+    zeros = np.zeros(n, bool)
+    return Transitions(
+        env=EnvSpec("Pendulum-v1").describe(),
+        episode_index=np.zeros(n, np.int64),
+        frame_index=np.arange(n),
+        obs=obs,
+        actions=np.zeros((n, 1), np.float32),
+        next_obs=nxt,
+        rewards=np.zeros(n, np.float32),
+        terminated=zeros,
+        truncated=zeros,
+        policy=["random"] * n,
+    )
+
+
+def test_candidates_are_scored_by_how_close_the_demo_transitions_are():
+    """The known answer: demos drawn where one candidate explored are covered by it and by no
+    other; demos drawn half where each of two explored are covered best by the two mixed."""
+    pool = [RandomExploration(), RandomExploration(action_repeat=4), RandomExploration(2, 1.0)]
+    probes = [_cloud(0.0, 400, 1), _cloud(6.0, 400, 2), _cloud(-6.0, 400, 3)]
+    demo = _cloud(6.0, 300, 4)
+    scores, mixture = score_candidates(pool, probes, demo.obs, demo.next_obs, [0, 1, 2])
+    coverage = [s.coverage for s in scores]
+    assert coverage[1] > 0.95 and coverage[0] < 0.05 and coverage[2] < 0.05
+    assert scores[1].demo_distance < scores[0].demo_distance and mixture is None
+    assert [s.steps for s in scores] == [400, 400, 400]
+
+    half = [_cloud(0.0, 150, 5), _cloud(-6.0, 150, 6)]
+    obs = np.concatenate([h.obs for h in half])
+    nxt = np.concatenate([h.next_obs for h in half])
+    scores, mixture = score_candidates(pool, probes, obs, nxt, [0, 1, 2])
+    assert mixture is not None and mixture[1] in (0, 2)
+    assert mixture[0] < 0.7 * min(s.demo_distance for s in scores)
+
+
+def _auto(demos: Demos, steps: int, seed: int, workers: int = 1, share: float = 0.5):
+    settings = ExploreSettings(steps=steps, seed=seed, strategy="auto", probe_share=share)
+    return explore(EnvSpec(demos.env.env_id), settings, demos=demos, workers=workers)
+
+
+def test_auto_counts_every_candidate_and_records_its_choice(tmp_path):
+    demos = _as_demos(_explore("Pendulum-v1", 1000, 50, 10))
+    t = _auto(demos, 6000, 3)
+    pool = candidates(t.env)
+    assert len(pool) == 10 and len(t) == 6000  # |I_pre| holds the candidates' steps too
+    meta = t.meta
+    assert meta["strategy"] == "auto" and meta["steps"] == 6000
+    assert [c["label"] for c in meta["candidates"]] == [candidate_label(c) for c in pool]
+    assert all(c["steps"] == 300 for c in meta["candidates"])
+    best = min(meta["candidates"], key=lambda c: c["demo_distance"])
+    assert meta["chosen"][0] == best["label"] and 1 <= len(meta["chosen"]) <= 2
+    labels, counts = np.unique(t.policy, return_counts=True)
+    rows = dict(zip(labels.tolist(), counts.tolist(), strict=True))
+    assert sum(rows.values()) == 6000 and set(rows) == {c["label"] for c in meta["candidates"]}
+    assert sum(rows[c] - 300 for c in meta["chosen"]) == 3000  # the rest went to the choice
+    io.write_transitions(tmp_path / "t.parquet", t)
+    assert io.read_transitions(tmp_path / "t.parquet").meta["chosen"] == meta["chosen"]
+
+
+def test_auto_is_independent_of_workers(tmp_path):
+    demos = _as_demos(_explore("MountainCar-v0", 1000, 50, 10))
+    for workers in (1, 2):
+        io.write_transitions(tmp_path / f"w{workers}.parquet", _auto(demos, 5000, 7, workers))
+    assert (tmp_path / "w1.parquet").read_bytes() == (tmp_path / "w2.parquet").read_bytes()
+
+
+def test_auto_without_demos_is_refused(cli, tmp_path):
+    out = tmp_path / "e.parquet"
+    r = cli("explore", "--steps", "100", "--strategy", "auto", "--out", str(out))
+    assert r.code == 2 and r.err.count("\n") == 1
+    assert "explore.strategy auto chooses the exploration by the demo states" in r.err
+    assert not out.exists()

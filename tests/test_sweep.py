@@ -108,6 +108,28 @@ def test_keys_cover_the_uncertainty_options_only_where_they_change_the_run(proje
         assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
 
 
+def test_an_auto_exploration_reads_its_cells_demos_and_a_fixed_one_keeps_its_keys(project):
+    """A fixed exploration's cells keep the keys they had before `strategy` existed (its probe
+    share changes nothing); an auto exploration chooses by the cell's demos, so cells at other
+    demo counts no longer share one pre-demonstration run, and BCO(alpha) still shares BCO(0)'s."""
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+
+    def plans(p):
+        return {x.cell: x for x in grid.expand(p, study, inputs={"cartpole": "i"}, code="c")}
+
+    base = plans(params)
+    assert all("strategy" not in x.settings.get("explore", {}) for x in base.values())
+    same = plans(_changed(params, "explore", probe_share=0.3))
+    assert {c: x.key for c, x in same.items()} == {c: x.key for c, x in base.items()}
+    auto = plans(_changed(params, "explore", strategy="auto"))
+    for cell, plan in auto.items():
+        assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
+    by = {(c.method, c.demos, c.seed): x for c, x in auto.items()}
+    assert by["bco0", 1, 0].pre_demo_key != by["bco0", 2, 0].pre_demo_key
+    assert by["bco0", 1, 0].pre_demo_key == by["bco_alpha", 1, 0].pre_demo_key
+
+
 def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypatch):
     import bco
 

@@ -51,7 +51,18 @@ def test_bco_stages_never_open_withheld_actions(cli, cartpole_run, tmp_path, ope
     assert (folder / "demo_actions.withheld.parquet").exists()
     fast = ["--max-epochs", "50", "--patience", "5"]
     steps = [
-        ["explore", "--steps", "300", "--out", str(folder / "exploration.parquet")],
+        # strategy auto reads the demo states, and only them
+        [
+            "explore",
+            "--steps",
+            "300",
+            "--strategy",
+            "auto",
+            "--demos",
+            str(folder / "demos.parquet"),
+            "--out",
+            str(folder / "exploration.parquet"),
+        ],
         ["fit-inverse-model", "--transitions", str(folder / "exploration.parquet"), *fast],
         ["infer-demo-actions", "--demos", str(folder / "demos.parquet")],
         ["behavioral-clone", "--inferred", str(folder / "inferred_actions.parquet"), *fast],

@@ -71,7 +71,16 @@ _REFERENCE = Flags("reference", ReferenceSettings, in_pipeline=False)
 COMMAND_FLAGS: dict[str, tuple[Flags, ...]] = {
     "demos": (Flags("demos", DemosSettings, skip=("used", "source")),),
     "demos import": (Flags("import_demos", ImportDemosSettings),),
-    "explore": (Flags("explore", ExploreSettings),),
+    "explore": (
+        Flags("explore", ExploreSettings),
+        Flags(
+            "inverse_model",
+            InverseModelSettings,
+            ("agent_features",),
+            label="With --strategy auto, the coverage's: ",
+            slot="coverage",
+        ),
+    ),
     "fit-inverse-model": (Flags("inverse_model", InverseModelSettings),),
     "behavioral-clone": (Flags("policy", PolicySettings),),
     "evaluate": (Flags("evaluate", EvaluateSettings), _REFERENCE),

@@ -43,9 +43,15 @@ tool:
     - data/${key}/demos.parquet
     - data/${key}/demo_actions.withheld.parquet
   explore:
-    comment: "Pre-demonstration interaction: the random policy, |I_pre| steps."
-    cmd: bco explore --env ${item.env.env_id} <settings:explore> --out data/${key}/exploration.parquet
-    deps: [data/params.checked]
+    comment: |-
+      Pre-demonstration interaction: the random policy, |I_pre| steps (with strategy auto,
+      chosen by how its candidates cover the demo states).
+    cmd: bco explore --env ${item.env.env_id} <settings:explore> <settings:coverage>
+      --demos data/${key}/demos.parquet --demo-episodes ${item.demos.used}
+      --out data/${key}/exploration.parquet
+    deps:
+    - data/params.checked
+    - data/${key}/demos.parquet
     outs:
     - data/${key}/exploration.parquet
   fit-inverse-model:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -217,14 +218,47 @@ def random_steps(
 ) -> Transitions:
     """Exactly `steps` interactions of a random policy with uniform marginals, drawn as
     `exploration` says (independent or colored, held, scaled per episode), as transitions."""
-    shard_sizes = [SHARD_STEPS] * (steps // SHARD_STEPS)
-    if steps % SHARD_STEPS:
-        shard_sizes.append(steps % SHARD_STEPS)
-    shard_seeds = seeds.shard_seeds(seed, len(shard_sizes))
-    tasks = [(info, s, n, exploration) for s, n in zip(shard_seeds, shard_sizes, strict=True)]
-    shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, shard_sizes)
-    episodes = [ep for shard in shards for ep in shard]
-    return episodes_to_transitions(info, episodes, label)
+    part = RandomPart(exploration, steps, seed, label)
+    [t] = random_parts(info, [part], workers=workers, progress=progress)
+    return t
+
+
+@dataclass(frozen=True)
+class RandomPart:
+    """One exploration of `random_parts`: `steps` interactions drawn as `exploration` says."""
+
+    exploration: RandomExploration
+    steps: int
+    seed: int
+    label: str
+
+
+def random_parts(
+    info: EnvInfo,
+    parts: list[RandomPart],
+    *,
+    workers: int = 1,
+    progress: ProgressFn | None = None,
+) -> list[Transitions]:
+    """Each part's transitions, as `random_steps` would give it alone, with the shards of every
+    part shared out over one pool of workers."""
+    tasks, units, owners = [], [], []
+    for i, part in enumerate(parts):
+        sizes = [SHARD_STEPS] * (part.steps // SHARD_STEPS)
+        if part.steps % SHARD_STEPS:
+            sizes.append(part.steps % SHARD_STEPS)
+        for s, n in zip(seeds.shard_seeds(part.seed, len(sizes)), sizes, strict=True):
+            tasks.append((info, s, n, part.exploration))
+            units.append(n)
+            owners.append(i)
+    shards = _map(_random_steps_task, tasks, resolve_workers(workers), progress, units)
+    episodes: list[list[Episode]] = [[] for _ in parts]
+    for owner, shard in zip(owners, shards, strict=True):
+        episodes[owner].extend(shard)
+    return [
+        episodes_to_transitions(info, eps, part.label)
+        for eps, part in zip(episodes, parts, strict=True)
+    ]
 
 
 def run_episodes(

@@ -62,6 +62,17 @@ def shard_episode_seed(shard_seed: int, k: int) -> int:
     return shard_seed * SHARD_STRIDE + k
 
 
+AUTO_EXPLORATION_SALT = 0xA070
+"""Mixed into the seeds of `explore.strategy: auto`'s parts, apart from the fixed strategy's."""
+
+
+def auto_exploration_seed(seed: int, phase: int, k: int) -> int:
+    """The seed of part k of phase `phase` (0: the candidates' probes, 1: the rest) of an
+    auto exploration with seed `seed`."""
+    state = np.random.SeedSequence([seed, AUTO_EXPLORATION_SALT, phase, k]).generate_state(1)
+    return int(state[0])
+
+
 def bco_alpha_evaluation_seed(seed: int, iteration: int) -> int:
     """First reset seed of the episodes judging iteration `iteration` of the BCO(alpha) run
     with training seed `seed` (seed 0: the offsets above alone)."""

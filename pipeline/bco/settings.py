@@ -59,6 +59,8 @@ RewardSign = Literal["positive", "negative"]
 Against = Literal["auto", "expert", "demonstrator"]
 ExpertActions = Literal["mode", "sampled"]
 LrSchedule = Literal["constant", "cosine"]
+ExploreStrategy = Literal["fixed", "auto"]
+EXPLORE_FIXED, EXPLORE_AUTO = get_args(ExploreStrategy)
 DemoFormat = Literal["auto", "mcap", "lerobot", "minari", "d4rl", "imitation", "sb3", "table"]
 SweptMethod = Literal[tuple(SWEPT)]  # type: ignore[valid-type]
 
@@ -200,6 +202,14 @@ class ExploreSettings(Section):
     """Continuous actions: each episode's random actions are scaled about the middle of the
     action range by the episode's own draw from U(min_amplitude, 1) (1: the full range in
     every episode, the paper's); below 1, slow and near-still motion is explored too."""
+    strategy: ExploreStrategy = "fixed"
+    """fixed: the random policy the three settings above describe (the paper's by default);
+    auto: a share of the steps (probe_share) on candidate explorations, each scored by how
+    it covers the demonstrated transitions, the rest on the best one (or the best two mixed,
+    where mixing covers more). Auto reads the demo states, never their actions."""
+    probe_share: Annotated[float, Field(ge=0.05, le=0.95, allow_inf_nan=False)] = 0.5
+    """With strategy auto: the share of the steps spread over the candidates (counted in
+    |I_pre|, and kept in the exploration data)."""
 
 
 class TrainSettings(Section):

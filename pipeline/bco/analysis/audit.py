@@ -238,4 +238,22 @@ def audit_tables(report: dict[str, Any], title: str) -> list[Any]:
     rows = [[f"{v:.3f}" if isinstance(v, float) else str(v) for v in row.values()]
             for row in report["episodes"]]  # fmt: skip
     per_episode = terminal_table("per episode", columns, rows, columns)
-    return [summary, lows, per_episode]
+    candidates = report.get("exploration_candidates")
+    if not candidates:
+        return [summary, lows, per_episode]
+    return [summary, lows, per_episode, candidates_table(candidates, report["exploration_chosen"])]
+
+
+def candidates_table(candidates: list[dict[str, Any]], chosen: list[str]) -> Any:
+    """An auto exploration's candidates: each probe's steps, the mean distance of a demo
+    transition to its nearest explored one (the score, in the probes' spacing), the share
+    within two spacings, and which the rest of the steps went to."""
+    columns = ("candidate", "steps", "demo distance", "coverage", "chosen")
+    rows = [
+        (c["label"], str(c["steps"]), f"{c['demo_distance']:.3f}", f"{c['coverage']:.3f}",
+         "yes" if c["label"] in chosen else "")
+        for c in candidates
+    ]  # fmt: skip
+    return terminal_table(
+        "exploration candidates (strategy auto)", columns, rows, columns[1:4], ("candidate",)
+    )

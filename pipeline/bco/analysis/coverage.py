@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from bco.models import Model
+from bco.neighbours import nearest_distances
 from bco.types import Transitions
 
 EXPLORED_SAMPLE = 20_000
@@ -33,9 +34,9 @@ def exploration_coverage(
     demo = _subset(_inputs(model, obs, next_obs), DEMO_SAMPLE, rng)
     explored = _subset(_inputs(model, exploration.obs, exploration.next_obs), EXPLORED_SAMPLE, rng)
     probe = np.sort(rng.choice(len(explored), min(2_000, len(explored) - 1), replace=False))
-    spacing = float(np.median(_nearest(explored[probe], explored, skip=probe)))
+    spacing = float(np.median(nearest_distances(explored[probe], explored, skip=probe)))
     spacing = max(spacing, 1e-12)
-    distance = _nearest(demo, explored) / spacing
+    distance = nearest_distances(demo, explored) / spacing
     return {
         "coverage": float(np.mean(distance <= RADIUS)),
         "demo_distance": float(np.median(distance)),
@@ -49,21 +50,3 @@ def _inputs(model: Model, obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
 
 def _subset(x: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return x if len(x) <= n else x[np.sort(rng.choice(len(x), n, replace=False))]
-
-
-def _nearest(queries: np.ndarray, points: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
-    """Each query's Euclidean distance to its nearest point (brute force in chunks: numpy has
-    no spatial index, and these sizes take seconds); `skip[i]` is the index of a point query i
-    must not be matched with (itself). Skipped by index, not by a zero distance: the expansion
-    |q|^2 + |p|^2 - 2 q.p leaves a rounding error that grows with the features' norms, so a
-    point's distance to itself comes out above zero in many dimensions."""
-    squared = np.einsum("ij,ij->i", points, points)
-    out = np.empty(len(queries))
-    for start in range(0, len(queries), 512):
-        q = queries[start : start + 512]
-        d2 = np.einsum("ij,ij->i", q, q)[:, None] + squared[None, :] - 2.0 * q @ points.T
-        d2 = np.maximum(d2, 0.0)
-        if skip is not None:
-            d2[np.arange(len(q)), skip[start : start + len(q)]] = np.inf
-        out[start : start + len(q)] = np.sqrt(d2.min(axis=1))
-    return out

@@ -36,7 +36,8 @@ def score_inference(
 
     With --exploration, also the share of demo transitions the exploration covers, in the
     inverse model's input space (coverage) and the median demo transition's distance to the
-    nearest explored one (demo_distance, in the exploration's own spacing)."""
+    nearest explored one (demo_distance, in the exploration's own spacing); for an exploration
+    of strategy auto also each candidate's coverage and the choice."""
     from bco.analysis.audit import score_inferred_actions
 
     x, truth = io.read_inferred(inferred), io.read_demo_actions(true_actions)
@@ -53,14 +54,20 @@ def score_inference(
     wrote(*outputs.paths)
 
 
-def _coverage(x: InferredActions, exploration: Path, model: Path) -> dict[str, float]:
-    """`exploration_coverage` and `exploration_demo_distance` of an audit file's transitions."""
+def _coverage(x: InferredActions, exploration: Path, model: Path) -> dict[str, Any]:
+    """`exploration_coverage` and `exploration_demo_distance` of an audit file's transitions;
+    for an auto exploration also its candidates' coverage and the choice it made."""
     from bco.analysis.coverage import exploration_coverage
 
     idm = io.read_model(model, role=ROLE_INVERSE_MODEL)
-    covered = exploration_coverage(idm, io.read_transitions(exploration), x.obs, x.next_obs)
+    explored = io.read_transitions(exploration)
+    covered = exploration_coverage(idm, explored, x.obs, x.next_obs)
     info(f"exploration covers {covered['coverage']:.1%} of the demo transitions")
-    return {f"exploration_{k}": v for k, v in covered.items()}
+    out: dict[str, Any] = {f"exploration_{k}": v for k, v in covered.items()}
+    if "candidates" in explored.meta:
+        out["exploration_candidates"] = explored.meta["candidates"]
+        out["exploration_chosen"] = explored.meta["chosen"]
+    return out
 
 
 @app.command()

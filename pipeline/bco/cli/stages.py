@@ -44,14 +44,22 @@ def explore(
     env: EnvOpt = DEFAULT_ENV_ID,
     env_kwargs: EnvKwargsOpt = "",
     workers: WorkersOpt = 0,
+    demos: Path | None = typer.Option(
+        None,
+        help="State-only demos (parquet) whose transitions --strategy auto scores its "
+        "candidates by (their actions are never read).",
+    ),
+    demo_episodes: DemoEpisodesOpt = 0,
     out: Path | None = typer.Option(
         None, help="Output parquet [default: data/<domain>/exploration.parquet]"
     ),
     *,
     explore: ExploreSettings,
+    inverse_model: InverseModelSettings,
 ) -> None:
     """Run a random policy for --steps interactions (the pre-demonstration data): uniform
-    actions drawn each step (the paper's), or held (--action-repeat) or colored (--noise-exponent).
+    actions drawn each step (the paper's), held (--action-repeat) or colored
+    (--noise-exponent); or, with --strategy auto, the candidate that covers the --demos best.
 
     Example: bco explore --steps 5000
     """
@@ -59,11 +67,23 @@ def explore(
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
     outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
+    d = io.read_demos(demos, demo_episodes) if demos is not None else None
+    if d is not None and d.env.env_id != env:
+        raise BcoError(f"{demos}: demos of {d.env.env_id}, not of --env {env}")
     with progress_bar(f"explore {env}", explore.steps) as advance:
-        transitions = run(spec, explore, workers=workers, progress=advance)
+        transitions = run(
+            spec,
+            explore,
+            demos=d,
+            agent_features=inverse_model.agent_features,
+            workers=workers,
+            progress=advance,
+        )
     with outputs.staged() as (tmp,):
         io.write_transitions(tmp, transitions)
     info(f"{len(transitions)} transitions in {transitions.n_episodes} episodes of {env}")
+    if "chosen" in transitions.meta:
+        info(f"chosen by coverage of the demos: {', '.join(transitions.meta['chosen'])}")
     wrote(*outputs.paths)
 
 

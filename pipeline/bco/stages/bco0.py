@@ -93,11 +93,20 @@ def pre_demonstration(
     exploration: ExploreSettings,
     inverse_model: InverseModelSettings,
     *,
+    demos: Demos | None = None,
     workers: int = 1,
     progress: ProgressFn | None = None,
 ) -> PreDemo:
-    """`explore` then `fit-inverse-model`."""
-    transitions = explore(spec, exploration, workers=workers, progress=progress)
+    """`explore` (an auto exploration chooses itself by the `demos`' states) then
+    `fit-inverse-model`."""
+    transitions = explore(
+        spec,
+        exploration,
+        demos=demos,
+        agent_features=inverse_model.agent_features,
+        workers=workers,
+        progress=progress,
+    )
     model, metrics = fit(transitions, inverse_model)
     return PreDemo(transitions, model, metrics)
 

@@ -50,13 +50,15 @@ class DomainInputs:
     reference: ExpertReference
 
 
-def pre_demo(settings: dict[str, Any]) -> PreDemo:
+def pre_demo(settings: dict[str, Any], inputs: DomainInputs) -> PreDemo:
     """BCO(0)'s pre-demonstration steps (`bco explore`, `bco fit-inverse-model`) with a cell's
-    settings."""
+    settings (an auto exploration chooses itself by the cell's demos)."""
+    inverse_model = InverseModelSettings(**settings["inverse_model"])
     return bco0.pre_demonstration(
         EnvSpec(settings["env_id"], settings["env_kwargs"]),
         ExploreSettings(**settings["explore"]),
-        InverseModelSettings(**settings["inverse_model"]),
+        inverse_model,
+        demos=inputs.demos.first_episodes(settings["demos_used"]),
     )
 
 
@@ -106,12 +108,15 @@ def _bco0(s: dict[str, Any], demos: Demos, inputs: DomainInputs, pre: PreDemo) -
     quality.update(
         exploration_coverage(pre.inverse_model, pre.transitions, inferred.obs, inferred.next_obs)
     )
-    return {
+    row = {
         **_evaluated(policy, s, inputs.reference),
         "pre_demo_interactions": len(pre.transitions),
         "post_demo_interactions": 0,
         **{f"inference_{k}": v for k, v in quality.items()},
     }
+    if "chosen" in pre.transitions.meta:  # an auto exploration: what it chose
+        row["exploration_chosen"] = pre.transitions.meta["chosen"]
+    return row
 
 
 def _bc(s: dict[str, Any], demos: Demos, inputs: DomainInputs) -> dict[str, Any]:

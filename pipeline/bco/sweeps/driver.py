@@ -93,9 +93,9 @@ def check_address(address: str) -> None:
         raise BcoError(f"--address {address}: no Ray cluster answers there ({exc})") from None
 
 
-def _pre_demo_task(settings: dict[str, Any]) -> PreDemo:
+def _pre_demo_task(settings: dict[str, Any], inputs: DomainInputs) -> PreDemo:
     with fixed_threads():  # one CPU per task, as Ray schedules them
-        return pre_demo(settings)
+        return pre_demo(settings, inputs)
 
 
 def _cell_task(
@@ -147,7 +147,9 @@ def run_sweep(
         pre = None
         if plan.pre_demo_key is not None:
             if plan.pre_demo_key not in pre_refs:
-                pre_refs[plan.pre_demo_key] = pre_task.remote(plan.settings)
+                pre_refs[plan.pre_demo_key] = pre_task.remote(
+                    plan.settings, shared[plan.cell.domain]
+                )
             pre = pre_refs[plan.pre_demo_key]
         ref = cell_task.remote(plan, shared[plan.cell.domain], pre, scratch, model_hash)
         pending[ref] = plan

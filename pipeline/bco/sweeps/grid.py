@@ -15,6 +15,7 @@ from bco.errors import BcoError
 from bco.methods import PRE_DEMO_SECTIONS
 from bco.models import LR_CONSTANT
 from bco.params_files import Params, StudyParams
+from bco.settings import EXPLORE_FIXED
 
 BCO0, BC, BCO_ALPHA = methods.BCO0.name, methods.BC.name, methods.BCO_ALPHA.name
 ADVERSARIAL = tuple(methods.ADVERSARIAL)
@@ -90,10 +91,15 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     """Remove options that do not change what the cell computes, so changing them reruns no
     cell: the drop fraction of a cloning that drops nothing, and the inferred labels' weighting
     where no labels are inferred (BC clones the true actions). A BCO(alpha) cell runs at its
-    own alpha, not at the tool's `bco_alpha.alpha`. A constant learning rate, what every
-    training ran before `lr_schedule` existed, is left out too, so those cells keep their keys."""
+    own alpha, not at the tool's `bco_alpha.alpha`. A fixed exploration strategy, what every
+    exploration ran before `strategy` existed, is left out with its probe share; a constant
+    learning rate, what every training ran before `lr_schedule` existed, too: so those cells
+    keep their keys."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
+    explore = settings.get("explore")
+    if explore is not None and explore.get("strategy") == EXPLORE_FIXED:
+        del explore["strategy"], explore["probe_share"]
     for section in ("inverse_model", "policy"):
         trained = settings.get(section)
         if trained is not None and trained.get("lr_schedule") == LR_CONSTANT:
@@ -156,5 +162,7 @@ def plan_cell(cell: Cell, base: dict[str, Any], inputs: str, code: str) -> CellP
     pre = None
     if cell.method in (BCO0, BCO_ALPHA):
         shared = {s: settings[s] for s in ("env_id", "env_kwargs", *PRE_DEMO_SECTIONS)}
+        if "strategy" in settings["explore"]:  # an auto exploration reads the cell's demos
+            shared["demos_used"] = settings["demos_used"]
         pre = digest({"pre_demo": shared, "code": code})
     return CellPlan(cell, settings, key, pre, code)
