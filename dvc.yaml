@@ -107,6 +107,7 @@ stages:
           min_amplitude: ${defaults.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
+          probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
         demos:
@@ -122,6 +123,7 @@ stages:
           min_amplitude: ${defaults.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
+          probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
         demos:
@@ -137,6 +139,7 @@ stages:
           min_amplitude: ${domains.reacher.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
+          probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
           agent_features: ${domains.reacher.inverse_model.agent_features}
         demos:
@@ -152,6 +155,7 @@ stages:
           min_amplitude: ${defaults.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
+          probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
         demos:
@@ -167,6 +171,7 @@ stages:
           min_amplitude: ${defaults.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
+          probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
         demos:
@@ -176,8 +181,9 @@ stages:
         bco explore --env ${item.env.env_id} --steps ${item.explore.steps} --seed ${item.explore.seed}
         --action-repeat ${item.explore.action_repeat} --noise-exponent ${item.explore.noise_exponent}
         --min-amplitude ${item.explore.min_amplitude} --strategy ${item.explore.strategy} --probe-share
-        ${item.explore.probe_share} --agent-features ${item.inverse_model.agent_features} --demos data/${key}/demos.parquet
-        --demo-episodes ${item.demos.used} --out data/${key}/exploration.parquet
+        ${item.explore.probe_share} --probe-episodes ${item.explore.probe_episodes} --agent-features
+        ${item.inverse_model.agent_features} --demos data/${key}/demos.parquet --demo-episodes ${item.demos.used}
+        --out data/${key}/exploration.parquet
       deps:
       - data/params.checked
       - data/${key}/demos.parquet

@@ -17,7 +17,8 @@ defaults:
     noise_exponent: 0          # colored noise 1/f^beta: 0 uniform white (the paper's), 1 pink
     min_amplitude: 1           # continuous: each episode's scale from U(min, 1); 1: the paper's
     strategy: fixed            # fixed: the three settings above; auto: chosen by the demos' coverage
-    probe_share: 0.5           # auto: the share of steps spread over the candidate explorations
+    probe_share: 0.5           # auto: probes of probe_share x steps more, over the candidates
+    probe_episodes: 10         # auto: at most this many episodes in each candidate's probe
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)

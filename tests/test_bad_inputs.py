@@ -495,7 +495,7 @@ CASES = [
     Case("explore-auto-other-env", ("explore", "--env", "MountainCar-v0", "--strategy", "auto",
                                     "--demos", D, *OUT),
          "not of --env MountainCar-v0", ("out.file",)),
-    Case("explore-probe-share-range", ("explore", "--probe-share", "1", *OUT),
+    Case("explore-probe-share-range", ("explore", "--probe-share", "1.5", *OUT),
          "'--probe-share'", ("out.file",)),
     Case("demos-actions-choice", ("demos", "--actions", "sometimes", "--out", "{o}/d.parquet"),
          "Input should be 'mode' or 'sampled'", ("d.parquet",)),

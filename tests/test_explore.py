@@ -8,7 +8,13 @@ import numpy as np
 from bco import io
 from bco.envs import ActionSpace, EnvSpec, colored_actions
 from bco.settings import ExploreSettings
-from bco.stages.explore import candidate_label, candidates, explore, score_candidates
+from bco.stages.explore import (
+    candidate_label,
+    candidates,
+    explore,
+    planned_steps,
+    score_candidates,
+)
 from bco.types import Demos, RandomExploration, Transitions
 
 
@@ -193,8 +199,8 @@ def test_candidates_are_scored_by_how_close_the_demo_transitions_are():
     assert mixture[0] < 0.7 * min(s.demo_distance for s in scores)
 
 
-def _auto(demos: Demos, steps: int, seed: int, workers: int = 1, share: float = 0.5):
-    settings = ExploreSettings(steps=steps, seed=seed, strategy="auto", probe_share=share)
+def _auto(demos: Demos, steps: int, seed: int, workers: int = 1, **probes):
+    settings = ExploreSettings(steps=steps, seed=seed, strategy="auto", **probes)
     return explore(EnvSpec(demos.env.env_id), settings, demos=demos, workers=workers)
 
 
@@ -202,7 +208,9 @@ def test_auto_counts_every_candidate_and_records_its_choice(tmp_path):
     demos = _as_demos(_explore("Pendulum-v1", 1000, 50, 10))
     t = _auto(demos, 6000, 3)
     pool = candidates(t.env)
-    assert len(pool) == 10 and len(t) == 6000  # |I_pre| holds the candidates' steps too
+    # Ten candidates probed with 0.5 x 6000 steps in all, then the 6000 steps: |I_pre| holds both
+    assert len(pool) == 10 and len(t) == 9000
+    assert planned_steps(t.env, ExploreSettings(steps=6000, strategy="auto")) == 9000
     meta = t.meta
     assert meta["strategy"] == "auto" and meta["steps"] == 6000
     assert [c["label"] for c in meta["candidates"]] == [candidate_label(c) for c in pool]
@@ -211,10 +219,18 @@ def test_auto_counts_every_candidate_and_records_its_choice(tmp_path):
     assert meta["chosen"][0] == best["label"] and 1 <= len(meta["chosen"]) <= 2
     labels, counts = np.unique(t.policy, return_counts=True)
     rows = dict(zip(labels.tolist(), counts.tolist(), strict=True))
-    assert sum(rows.values()) == 6000 and set(rows) == {c["label"] for c in meta["candidates"]}
-    assert sum(rows[c] - 300 for c in meta["chosen"]) == 3000  # the rest went to the choice
+    assert sum(rows.values()) == 9000 and set(rows) == {c["label"] for c in meta["candidates"]}
+    assert sum(rows[c] - 300 for c in meta["chosen"]) == 6000  # the steps went to the choice
     io.write_transitions(tmp_path / "t.parquet", t)
     assert io.read_transitions(tmp_path / "t.parquet").meta["chosen"] == meta["chosen"]
+
+
+def test_a_long_budget_probes_each_candidate_for_whole_episodes_at_most():
+    demos = _as_demos(_explore("Pendulum-v1", 400, 50, 1))  # Pendulum: 200-step episodes
+    t = _auto(demos, 1000, 3, probe_share=1.0, probe_episodes=1)  # 100 each: under one episode
+    assert [c["steps"] for c in t.meta["candidates"]] == [100] * 10 and len(t) == 2000
+    t = _auto(demos, 6000, 3, probe_share=1.0, probe_episodes=1)  # 600 each: one episode
+    assert [c["steps"] for c in t.meta["candidates"]] == [200] * 10 and len(t) == 8000
 
 
 def test_auto_is_independent_of_workers(tmp_path):

@@ -189,7 +189,7 @@ class ExploreSettings(Section):
     """Pre-demonstration interaction, I_pre."""
 
     steps: Steps = 1000
-    """Number of environment interactions, |I_pre|."""
+    """Number of environment interactions, |I_pre| (strategy auto adds its probes)."""
     seed: Seed = 0
     """Random seed; same seed and inputs, same bytes."""
     action_repeat: Annotated[int, Field(ge=1, le=1000)] = 1
@@ -204,12 +204,15 @@ class ExploreSettings(Section):
     every episode, the paper's); below 1, slow and near-still motion is explored too."""
     strategy: ExploreStrategy = "fixed"
     """fixed: the random policy the three settings above describe (the paper's by default);
-    auto: a share of the steps (probe_share) on candidate explorations, each scored by how
-    it covers the demonstrated transitions, the rest on the best one (or the best two mixed,
-    where mixing covers more). Auto reads the demo states, never their actions."""
-    probe_share: Annotated[float, Field(ge=0.05, le=0.95, allow_inf_nan=False)] = 0.5
-    """With strategy auto: the share of the steps spread over the candidates (counted in
-    |I_pre|, and kept in the exploration data)."""
+    auto: first probes of candidate explorations, each scored by how near it comes to the
+    demonstrated transitions, then the steps on the best one (or the best two mixed, where
+    mixing comes nearer). Auto reads the demo states, never their actions."""
+    probe_share: Annotated[float, Field(ge=0.05, le=1, allow_inf_nan=False)] = 0.5
+    """With strategy auto: probes of probe_share x steps interactions in all, spread over
+    the candidates, before the steps (counted in |I_pre|, and kept in the data)."""
+    probe_episodes: Annotated[int, Field(ge=1, le=1000)] = 10
+    """With strategy auto: at most this many episodes' worth of steps in each candidate's
+    probe (where the environment has a step limit)."""
 
 
 class TrainSettings(Section):

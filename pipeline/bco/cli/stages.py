@@ -64,13 +64,15 @@ def explore(
     Example: bco explore --steps 5000
     """
     from bco.stages.explore import explore as run
+    from bco.stages.explore import planned_steps
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
     outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
     d = io.read_demos(demos, demo_episodes) if demos is not None else None
     if d is not None and d.env.env_id != env:
         raise BcoError(f"{demos}: demos of {d.env.env_id}, not of --env {env}")
-    with progress_bar(f"explore {env}", explore.steps) as advance:
+    planned = planned_steps(spec.describe(), explore)
+    with progress_bar(f"explore {env}", planned) as advance:
         transitions = run(
             spec,
             explore,

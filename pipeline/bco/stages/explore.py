@@ -1,12 +1,14 @@
 """Stage `explore`: the pre-demonstration interactions I_pre of a random policy.
 
 With `strategy: fixed` the random policy is the one the settings describe (the paper's by
-default). With `strategy: auto` the exploration chooses itself: a share of the steps goes to
-candidate random policies (colored noise, held actions, per-episode amplitudes), each is scored
-by how well it covers the demonstrated transitions in the inverse model's input space, and the
-rest of the steps go to the best candidate, or to the best two mixed where the mixture covers
-more. Only the demo states are read: the demonstrator's actions stay withheld, and no episode
-starts anywhere but at the environment's own reset.
+default). With `strategy: auto` the exploration chooses itself. First come probes,
+`probe_share` x `steps` more interactions spread over candidate random policies (colored
+noise, held actions, per-episode amplitudes). Each candidate is scored by how near its
+transitions come to the demonstrated ones in the inverse model's input space: the mean
+distance of a demo transition to its nearest explored one. Then the `steps` go to the best
+candidate, or to the best two mixed where the mixture comes nearer. The probes count in I_pre
+and stay in the data. Only the demo states are read: the demonstrator's actions stay
+withheld, and no episode starts anywhere but at the environment's own reset.
 """
 
 from __future__ import annotations
@@ -82,7 +84,8 @@ def explore(
 ) -> Transitions:
     """`steps` transitions (s, a, s', r) of random actions, reproducible from `seed`: as the
     settings describe (`strategy: fixed`), or chosen by how they cover the transitions of
-    `demos` in the `agent_features` the inverse model sees (`strategy: auto`)."""
+    `demos` in the `agent_features` the inverse model sees (`strategy: auto`, after
+    `planned_steps` - `steps` interactions of probes)."""
     info = spec.describe()
     idx = list(info.feature_indices(agent_features))  # refused before any work, either strategy
     if settings.min_amplitude < 1 and info.action_space.is_discrete:
@@ -120,6 +123,29 @@ def candidates(info: EnvInfo) -> list[RandomExploration]:
     return [*CANDIDATES, *(replace(c, min_amplitude=0.0) for c in CANDIDATES)]
 
 
+def probe_steps(info: EnvInfo, settings: ExploreSettings) -> int:
+    """Each candidate's probe under `strategy: auto`: its share of `probe_share` x `steps`, at
+    most `probe_episodes` whole episodes where the environment has a step limit (a long budget
+    needs no longer probes to rank its candidates)."""
+    pool = len(candidates(info))
+    per_candidate = int(settings.steps * settings.probe_share) // pool
+    if info.max_episode_steps is not None:
+        per_candidate = min(per_candidate, settings.probe_episodes * info.max_episode_steps)
+    if per_candidate < 1:
+        raise BcoError(
+            f"explore.steps {settings.steps}: too few for {pool} candidate explorations "
+            f"at probe_share {settings.probe_share:g} (raise --steps or --probe-share)"
+        )
+    return per_candidate
+
+
+def planned_steps(info: EnvInfo, settings: ExploreSettings) -> int:
+    """The interactions `explore` will take: `steps`, and with strategy auto its probes."""
+    if settings.strategy != EXPLORE_AUTO:
+        return settings.steps
+    return settings.steps + probe_steps(info, settings) * len(candidates(info))
+
+
 def candidate_label(exploration: RandomExploration) -> str:
     """A candidate's name in the policy column and the metadata: 'random' for the paper's."""
     changed = exploration.changed()
@@ -135,13 +161,8 @@ def _auto(
     progress: ProgressFn | None,
 ) -> Transitions:
     pool = candidates(info)
-    per_candidate = int(settings.steps * settings.probe_share) // len(pool)
-    if per_candidate < 1:
-        raise BcoError(
-            f"explore.steps {settings.steps}: too few for {len(pool)} candidate explorations "
-            f"at probe_share {settings.probe_share:g} (raise --steps or --probe-share)"
-        )
-    rest = settings.steps - per_candidate * len(pool)
+    per_candidate = probe_steps(info, settings)
+    rest = settings.steps
     probes = random_parts(
         info,
         [

@@ -92,14 +92,14 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     cell: the drop fraction of a cloning that drops nothing, and the inferred labels' weighting
     where no labels are inferred (BC clones the true actions). A BCO(alpha) cell runs at its
     own alpha, not at the tool's `bco_alpha.alpha`. A fixed exploration strategy, what every
-    exploration ran before `strategy` existed, is left out with its probe share; a constant
+    exploration ran before `strategy` existed, is left out with its probes' settings; a constant
     learning rate, what every training ran before `lr_schedule` existed, too: so those cells
     keep their keys."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
     explore = settings.get("explore")
     if explore is not None and explore.get("strategy") == EXPLORE_FIXED:
-        del explore["strategy"], explore["probe_share"]
+        del explore["strategy"], explore["probe_share"], explore["probe_episodes"]
     for section in ("inverse_model", "policy"):
         trained = settings.get(section)
         if trained is not None and trained.get("lr_schedule") == LR_CONSTANT:
