@@ -42,11 +42,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--domain", required=True, help="a domain of params.yaml")
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--params", type=Path, default=REPO / "params.yaml")
+    parser.add_argument("--root", type=Path, default=REPO, help="the project: params, data")
     parser.add_argument("--out", type=Path, default=None, help="JSON lines [default: none]")
     args = parser.parse_args(argv)
-    settings = settings_for(args.params, args.domain)
-    folder = REPO / "data" / args.domain
+    settings = settings_for(args.root / "params.yaml", args.domain)
+    folder = args.root / "data" / args.domain
     demos = io.read_demos(folder / "demos.parquet").first_episodes(settings.demos.used)
     withheld = io.read_demo_actions(folder / "demo_actions.withheld.parquet")
     spec = settings.env_spec()
@@ -79,7 +79,8 @@ def main(argv: list[str] | None = None) -> None:
             rho = spearman(
                 np.array([msign * r[metric] for r in mine]), np.array([sign * r[key] for r in mine])
             )
-            print(f"seed {seed}: Spearman({metric}, {key}) = {rho:.3f} (higher: same ranking)")
+            shown = "undefined (all tied)" if rho is None else f"{rho:.3f}"
+            print(f"seed {seed}: Spearman({metric}, {key}) = {shown} (higher: same ranking)")
     if args.out is not None:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in rows))
 

@@ -108,10 +108,12 @@ def test_a_project_without_an_expert_runs_from_its_demo_files(tmp_path, episodes
         assert (tmp_path / "data" / domain / "demo_actions.withheld.parquet").is_file()
 
     # Another file: its import reruns, and what reads the demos follows (here up to the
-    # inference: the rest would follow it alike, and `dvc status` says they are stale).
+    # inference: the rest would follow it alike, and `dvc status` says they are stale). The
+    # exploration reads the demos too (for `strategy: auto`); a fixed one writes the same
+    # bytes again, so the inverse model stays.
     _mcap(demos / "arm.mcap", episodes[1:3])
     again = _ran(_dvc(tmp_path, "repro", "infer-demo-actions@mcap"))
-    assert again == {"import-state-demos@mcap", "infer-demo-actions@mcap"}
+    assert again == {"import-state-demos@mcap", "explore@mcap", "infer-demo-actions@mcap"}
     stale = _dvc(tmp_path, "status", *chains, *imports)
     stale_stages = set(re.findall(r"^(\S+@\S+):", stale, re.M))
     assert stale_stages == {f"{s}@mcap" for s in ("behavioral-clone", "evaluate", "bco-alpha")}

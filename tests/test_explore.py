@@ -4,9 +4,11 @@ actions and colored noise that carry the agent farther, with the same determinis
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bco import io
 from bco.envs import ActionSpace, EnvSpec, colored_actions
+from bco.errors import BcoError
 from bco.settings import ExploreSettings
 from bco.stages.explore import (
     candidate_label,
@@ -246,3 +248,15 @@ def test_auto_without_demos_is_refused(cli, tmp_path):
     assert r.code == 2 and r.err.count("\n") == 1
     assert "explore.strategy auto chooses the exploration by the demo states" in r.err
     assert not out.exists()
+
+
+def test_auto_refuses_demos_it_cannot_score_by_before_any_step():
+    info = EnvSpec("CartPole-v1").describe()
+    single = Demos(env=info, episode_index=np.arange(3), frame_index=np.zeros(3, np.int64),
+                   obs=np.zeros((3, 4), np.float32), terminated=np.zeros(3, bool),
+                   truncated=np.zeros(3, bool))  # fmt: skip
+    with pytest.raises(BcoError, match="the demos hold no transitions"):
+        explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="auto"), demos=single)
+    other = _as_demos(_explore("MountainCar-v0", 300, 1, 1))
+    with pytest.raises(BcoError, match="demos of 2-dim states cannot score explorations"):
+        explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="auto"), demos=other)

@@ -183,6 +183,16 @@ def test_exploration_sweeps_runs_a_variant_on_ray(project, tmp_path):
     assert sweep["domain"] == "cartpole" and len(sweep["runs"]) == 1
 
 
+def test_exploration_candidates_scores_every_candidate_beside_its_labels(project, tmp_path):
+    out = tmp_path / "rows.jsonl"
+    said = _run("exploration_candidates.py", "--root", str(project), "--domain", "cartpole",
+                "--seeds", "1", "--out", str(out))  # fmt: skip
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r["label"] for r in rows][:2] == ["auto", "random"] and len(rows) == 6
+    assert all(0 <= r["accuracy"] <= 1 for r in rows)
+    assert all(r["demo_distance"] > 0 for r in rows[1:]) and "Spearman" in said
+
+
 def test_docs_hooks_render_every_marker():
     spec = importlib.util.spec_from_file_location("docs_hooks", REPO / "scripts" / "docs_hooks.py")
     hooks = importlib.util.module_from_spec(spec)

@@ -160,6 +160,14 @@ def _auto(
     workers: int,
     progress: ProgressFn | None,
 ) -> Transitions:
+    first, second = demos.transition_rows()
+    if demos.env.obs_dim != info.obs_dim:
+        raise BcoError(
+            f"demos of {demos.env.obs_dim}-dim states cannot score explorations of "
+            f"{info.env_id}, whose states have {info.obs_dim}"
+        )
+    if not len(first):
+        raise BcoError("the demos hold no transitions to score the candidates by (one frame each)")
     pool = candidates(info)
     per_candidate = probe_steps(info, settings)
     rest = settings.steps
@@ -172,7 +180,6 @@ def _auto(
         workers=workers,
         progress=progress,
     )
-    first, second = demos.transition_rows()
     scores, mixture = score_candidates(
         pool, probes, demos.obs[first], demos.obs[second], idx, seed=settings.seed
     )
