@@ -242,12 +242,17 @@ def test_auto_is_independent_of_workers(tmp_path):
     assert (tmp_path / "w1.parquet").read_bytes() == (tmp_path / "w2.parquet").read_bytes()
 
 
-def test_auto_without_demos_is_refused(cli, tmp_path):
+def test_auto_without_demos_is_refused(cli, tmp_path, monkeypatch):
+    """The command looks for the domain's demos where the pipeline writes them; without any,
+    one line says what to do. The core refuses to choose without demos too."""
+    monkeypatch.chdir(tmp_path)
     out = tmp_path / "e.parquet"
     r = cli("explore", "--steps", "100", "--strategy", "auto", "--out", str(out))
     assert r.code == 2 and r.err.count("\n") == 1
-    assert "explore.strategy auto chooses the exploration by the demo states" in r.err
+    assert "no data/cartpole/demos.parquet (record demos first" in r.err
     assert not out.exists()
+    with pytest.raises(BcoError, match=r"explore\.strategy auto chooses the exploration by the"):
+        explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="auto"))
 
 
 def test_auto_refuses_demos_it_cannot_score_by_before_any_step():

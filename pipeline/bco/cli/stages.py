@@ -27,6 +27,7 @@ from bco.envs import DEFAULT_ENV_ID, EnvSpec, parse_env_kwargs
 from bco.errors import BcoError
 from bco.models import ROLE_INVERSE_MODEL, check_model_fits
 from bco.settings import (
+    EXPLORE_AUTO,
     MANY,
     EvaluateSettings,
     ExploreSettings,
@@ -47,7 +48,8 @@ def explore(
     demos: Path | None = typer.Option(
         None,
         help="State-only demos (parquet) whose transitions --strategy auto scores its "
-        "candidates by (their actions are never read).",
+        "candidates by (their actions are never read) [default: data/<domain>/demos.parquet, "
+        "with --strategy auto]",
     ),
     demo_episodes: DemoEpisodesOpt = 0,
     out: Path | None = typer.Option(
@@ -68,6 +70,13 @@ def explore(
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
     outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
+    if demos is None and explore.strategy == EXPLORE_AUTO:
+        demos = layout.domain_folder(env) / layout.DEMOS
+        if not demos.is_file():
+            raise BcoError(
+                f"--strategy auto scores its candidates by demo states: no {demos} (record "
+                "demos first, pass --demos, or use --strategy fixed)"
+            )
     d = io.read_demos(demos, demo_episodes) if demos is not None else None
     if d is not None and d.env.env_id != env:
         raise BcoError(f"{demos}: demos of {d.env.env_id}, not of --env {env}")
