@@ -119,7 +119,7 @@ stages:
           steps: ${domains.mountaincar.explore.steps}
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
-          noise_exponent: ${domains.mountaincar.explore.noise_exponent}
+          noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
           strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
@@ -137,7 +137,7 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${domains.reacher.explore.min_amplitude}
-          strategy: ${defaults.explore.strategy}
+          strategy: ${domains.reacher.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
           probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:
@@ -169,7 +169,7 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
-          strategy: ${defaults.explore.strategy}
+          strategy: ${domains.ant.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
           probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:

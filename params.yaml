@@ -16,7 +16,7 @@ defaults:
     action_repeat: 1           # each random action held this many steps (1: the paper's)
     noise_exponent: 0          # colored noise 1/f^beta: 0 uniform white (the paper's), 1 pink
     min_amplitude: 1           # continuous: each episode's scale from U(min, 1); 1: the paper's
-    strategy: fixed            # fixed: the three settings above; auto: chosen by the demos' coverage
+    strategy: auto             # auto: chosen by how near it comes to the demos; fixed: the three above
     probe_share: 0.5           # auto: probes of probe_share x steps more, over the candidates
     probe_episodes: 10         # auto: at most this many episodes in each candidate's probe
   inverse_model:
@@ -102,7 +102,6 @@ domains:
       max_transitions: 200
     explore:
       steps: 2000              # paper: 2000
-      noise_exponent: 1        # pink noise (reports/exploration): 20 seeds 0.976 against uniform's 0.915
     inverse_model:
       hidden: 8,8              # paper: 2 hidden layers of 8 LeakyReLU units
       lr: 0.01
@@ -141,6 +140,7 @@ domains:
       max_transitions: 50      # a Reacher episode is 50 steps; the paper's Figure 5 used 50
     explore:
       steps: 5000              # paper: 5000
+      strategy: fixed          # auto not yet swept here (20 seeds x 4 demo counts)
       min_amplitude: 0         # slow, near-still arms explored too: docs/guides/exploration.md
     inverse_model:
       # Reacher-v5 observation: 0-1 cos(joint), 2-3 sin(joint), 4-5 target position,
@@ -201,6 +201,7 @@ domains:
       max_transitions: 1000    # whole 1000-step episodes (the paper's Figure 5 cut them to 50)
     explore:
       steps: 500000            # paper: 5e5
+      strategy: fixed          # the paper's uniform exploration: auto not yet swept here
     inverse_model:             # 105-dim Ant-v5 observation, every feature is the agent's
       batch_size: 1024         # 350k samples: larger steps, annealed, learn them in 40 epochs
       lr: 0.003

@@ -36,13 +36,15 @@ adversarial:
 # every alpha of params.yaml's bco_alpha.alphas. Seed 0 is the pipeline's own run. Finished
 # cells are kept in data/sweeps/cells/, so a rerun runs only new or changed cells. A domain in
 # `domain_seeds` runs that many seeds instead, one in `domain_alphas` only those alphas (Ant:
-# each cell takes minutes here; the tool's own alpha).
+# each cell takes minutes here; the tool's own alpha; Acrobot, added to the tool's domains
+# after the paper's four: the tool's own alpha).
 sweep:
   seeds: 20
   domain_seeds:
     ant: 5
   domain_alphas:
     ant: [0.004]
+    acrobot: [0.004]
   domains:
     cartpole:
       bco0: [1, 5, 10]
@@ -56,6 +58,10 @@ sweep:
       bco0: [1, 5, 10, 15]
       bc: [1, 5, 10, 15]
     ant:
+      bco0: [10]
+      bc: [10]
+      bco_alpha: [10]
+    acrobot:
       bco0: [10]
       bc: [10]
       bco_alpha: [10]

@@ -118,7 +118,9 @@ def main(argv: list[str] | None = None) -> int:
 
         steps = int(max(20_000, target))
         start = time.perf_counter()
-        explore(info.spec, ExploreSettings(steps=steps, seed=0), workers=args.workers)
+        explore(
+            info.spec, ExploreSettings(strategy="fixed", steps=steps, seed=0), workers=args.workers
+        )
         explore_rate = steps / (time.perf_counter() - start)
 
         trained = Path("data") / name / "policy.safetensors"

@@ -1,7 +1,7 @@
 """Seed sweeps of BCO(0) under exploration and inverse-model variants.
 
 Each variant is params.yaml with keys of the swept domains' own blocks changed (explore's
-action_repeat, noise_exponent and min_amplitude, inverse_model's ensemble, policy's
+strategy, action_repeat, noise_exponent and min_amplitude, inverse_model's ensemble, policy's
 val_fraction, hidden and ensemble), written to <out>/<variant>/<domain>.json. The grid is
 paper/params.yaml's study with its `sweep:` block replaced by `--domains` x `--methods` (bco0,
 and bc) at `--demos` demos and `--seeds` seeds. The cells run through `bco sweep` (Ray) inside a
@@ -22,14 +22,16 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
+FIXED = {"strategy": "fixed"}  # the random policy the other keys describe
 VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "defaults": {},  # params.yaml as it stands
-    "uniform": {"explore": {"action_repeat": 1, "noise_exponent": 0.0}},  # the paper's
-    "repeat4": {"explore": {"action_repeat": 4, "noise_exponent": 0.0}},
-    "repeat8": {"explore": {"action_repeat": 8, "noise_exponent": 0.0}},
-    "pink": {"explore": {"action_repeat": 1, "noise_exponent": 1.0}},
-    "red": {"explore": {"action_repeat": 1, "noise_exponent": 2.0}},
-    "amplitude": {"explore": {"min_amplitude": 0.0}},  # each episode's amplitude from U(0, 1)
+    "uniform": {"explore": {**FIXED, "action_repeat": 1, "noise_exponent": 0.0}},  # the paper's
+    "repeat4": {"explore": {**FIXED, "action_repeat": 4, "noise_exponent": 0.0}},
+    "repeat8": {"explore": {**FIXED, "action_repeat": 8, "noise_exponent": 0.0}},
+    "pink": {"explore": {**FIXED, "action_repeat": 1, "noise_exponent": 1.0}},
+    "red": {"explore": {**FIXED, "action_repeat": 1, "noise_exponent": 2.0}},
+    # each episode's amplitude from U(0, 1)
+    "amplitude": {"explore": {**FIXED, "min_amplitude": 0.0}},
     "auto": {"explore": {"strategy": "auto"}},  # chosen by the demos' coverage
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
     "ensemble10": {"inverse_model": {"ensemble": 10}},

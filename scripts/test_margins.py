@@ -60,7 +60,7 @@ def cartpole_bco0(seed: int) -> dict[str, float]:
     demos, true = record_demos(
         _expert("cartpole"), DemosSettings(episodes=3, seed=100 + seed, max_transitions=200)
     )
-    data = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=1000, seed=seed))
+    data = explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=1000, seed=seed))
     idm, metrics = fit_inverse_model(data, (0, 1, 2, 3), arch=LINEAR, config=FAST_TRAIN, seed=seed)
     inferred = infer_demo_actions(demos, idm, model_sha256="")
     policy, _ = behavioral_clone(
@@ -92,10 +92,12 @@ def cartpole_bco0(seed: int) -> dict[str, float]:
 
 def pendulum_inverse_model(seed: int) -> dict[str, float]:
     """tests/test_learning.py: Pendulum's torque from (s, s'), against predicting the mean."""
-    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=4000, seed=seed))
+    data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=4000, seed=seed))
     arch = Architecture((64, 64), "leaky_relu")
     model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=seed)
-    held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=500, seed=99 + seed))
+    held_out = explore(
+        EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=500, seed=99 + seed)
+    )
     pred = model.act(model.features(held_out.obs, held_out.next_obs))
     baseline = float(held_out.actions.std())
     rmse = float(np.sqrt(((pred - held_out.actions) ** 2).mean()))
@@ -107,7 +109,7 @@ def pendulum_inverse_model(seed: int) -> dict[str, float]:
 
 def reacher_inverse_model(seed: int) -> dict[str, float]:
     """tests/test_reacher.py: the arm's IDM labels the expert's demos (correlation, error)."""
-    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(steps=5000, seed=seed))
+    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(strategy="fixed", steps=5000, seed=seed))
     train = TrainConfig(
         learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30, val_fraction=0.3
     )
@@ -124,7 +126,7 @@ def reacher_inverse_model(seed: int) -> dict[str, float]:
 
 def reacher_uncertainty(seed: int) -> dict[str, float | None]:
     """tests/test_uncertainty.py before: the input-std head's rank correlation on Reacher."""
-    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(steps=4000, seed=seed))
+    data = explore(EnvSpec("Reacher-v5"), ExploreSettings(strategy="fixed", steps=4000, seed=seed))
     train = TrainConfig(
         learning_rate=1e-3, batch_size=64, max_epochs=150, patience=20, val_fraction=0.3
     )

@@ -163,7 +163,9 @@ def bco_alpha_inference_gain(seed: int) -> dict[str, float]:
     demos, true = record_demos(
         expert, DemosSettings(episodes=5, seed=100 + seed, max_transitions=200)
     )
-    exploration = explore(EnvSpec("MountainCar-v0"), ExploreSettings(steps=300, seed=seed))
+    exploration = explore(
+        EnvSpec("MountainCar-v0"), ExploreSettings(strategy="fixed", steps=300, seed=seed)
+    )
     arch = Architecture((8, 8), "leaky_relu")
     policy = PolicySettings(hidden="8,8", lr=1e-2, batch_size=64, max_epochs=300, patience=20)
     idm, _ = fit_inverse_model(

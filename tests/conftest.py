@@ -94,7 +94,8 @@ def cartpole_run(tmp_path_factory) -> CartPoleRun:
     io.write_demos(run.demos, demos)
     io.write_demo_actions(run.withheld, actions)
     io.write_transitions(
-        run.exploration, explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=1000, seed=0))
+        run.exploration,
+        explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=1000, seed=0)),
     )
     return run
 

@@ -25,7 +25,7 @@ from .conftest import FAST_TRAIN, LINEAR, REPO
 
 
 def test_transitions_round_trip(tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=300, seed=3))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=300, seed=3))
     path = tmp_path / "t.parquet"
     io.write_transitions(path, t)
     back = io.read_transitions(path)
@@ -42,7 +42,7 @@ def test_transitions_round_trip(tmp_path):
 
 
 def test_continuous_actions_round_trip(tmp_path):
-    t = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=250, seed=1))
+    t = explore(EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=250, seed=1))
     path = tmp_path / "p.parquet"
     io.write_transitions(path, t)
     back = io.read_transitions(path)
@@ -146,7 +146,7 @@ def test_failed_write_leaves_no_partial_file(tmp_path):
 
 
 def test_nan_in_transitions_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=200, seed=0))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=200, seed=0))
     t.obs[17, 2] = np.nan
     bad = tmp_path / "nan.parquet"
     io.write_transitions(bad, t)
@@ -174,7 +174,7 @@ def test_foreign_parquet_refused(cli, tmp_path):
 
 
 def test_wrong_observation_size_refused(cli, tmp_path):
-    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=200, seed=0))
+    t = explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=200, seed=0))
     # A file that claims CartPole (4-dim) but holds 3-dim states.
     table = pq.read_table(_write(tmp_path / "ok.parquet", t))
     idx = table.schema.get_field_index("observation.state")
@@ -205,7 +205,7 @@ def test_unknown_environment_refused(cli, tmp_path):
 def test_model_for_other_env_refused(cli, cartpole_run, tmp_path):
     pend = _write(
         tmp_path / "pend.parquet",
-        explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=200, seed=0)),
+        explore(EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=200, seed=0)),
     )
     model = tmp_path / "pend_idm.safetensors"
     r = cli(

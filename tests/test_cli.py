@@ -89,7 +89,7 @@ def test_option_help_is_the_settings_docstring():
 
 def test_explore_in_an_empty_folder(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    r = cli("explore", "--steps", "5000")
+    r = cli("explore", "--steps", "5000", "--strategy", "fixed")
     assert r.code == 0, r.err
     assert "wrote data/cartpole/exploration.parquet" in r.out
     t = io.read_transitions(tmp_path / "data" / "cartpole" / "exploration.parquet")
@@ -121,7 +121,7 @@ def test_ctrl_c_exits_130_with_one_line(cli, monkeypatch, tmp_path):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(bco.stages.explore, "explore", interrupted)
-    r = cli("explore", "--steps", "10", "--out", str(tmp_path / "e.parquet"))
+    r = cli("explore", "--steps", "10", "--strategy", "fixed", "--out", str(tmp_path / "e.parquet"))
     assert r.code == 130 and r.err.strip() == "aborted"
     assert not (tmp_path / "e.parquet").exists()
 

@@ -20,17 +20,27 @@ from .conftest import CARTPOLE_EXPERT, FAST_TRAIN, LINEAR
 
 def test_exploration_bytes_repeat(tmp_path):
     a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
-    io.write_transitions(a, explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=4500, seed=7)))
-    io.write_transitions(b, explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=4500, seed=7)))
+    io.write_transitions(
+        a, explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=4500, seed=7))
+    )
+    io.write_transitions(
+        b, explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=4500, seed=7))
+    )
     assert a.read_bytes() == b.read_bytes()
     c = tmp_path / "c.parquet"
-    io.write_transitions(c, explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=4500, seed=8)))
+    io.write_transitions(
+        c, explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=4500, seed=8))
+    )
     assert c.read_bytes() != a.read_bytes()
 
 
 def test_exploration_independent_of_workers():
-    one = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=4500, seed=7), workers=1)
-    two = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=4500, seed=7), workers=2)
+    one = explore(
+        EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=4500, seed=7), workers=1
+    )
+    two = explore(
+        EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=4500, seed=7), workers=2
+    )
     assert (one.obs == two.obs).all() and (one.actions == two.actions).all()
 
 
@@ -92,7 +102,8 @@ def _bco0_files(folder, demos, cpus: set[int], workers: str) -> dict[str, str]:
 
     f = folder
     steps = [
-        ["explore", "--steps", "3000", "--workers", workers, "--out", f / "exploration.parquet"],
+        ["explore", "--steps", "3000", "--strategy", "fixed", "--workers", workers,
+         "--out", f / "exploration.parquet"],
         ["fit-inverse-model", "--transitions", f / "exploration.parquet", "--hidden", "64,64",
          "--batch-size", "256", "--max-epochs", "15", "--patience", "15"],
         ["infer-demo-actions", "--demos", demos, "--model", f / "inverse_model.safetensors",

@@ -109,11 +109,11 @@ def test_a_project_without_an_expert_runs_from_its_demo_files(tmp_path, episodes
 
     # Another file: its import reruns, and what reads the demos follows (here up to the
     # inference: the rest would follow it alike, and `dvc status` says they are stale). The
-    # exploration reads the demos too (for `strategy: auto`); a fixed one writes the same
-    # bytes again, so the inverse model stays.
+    # exploration, chosen by the demos (`strategy: auto`), and so the inverse model follow too.
     _mcap(demos / "arm.mcap", episodes[1:3])
     again = _ran(_dvc(tmp_path, "repro", "infer-demo-actions@mcap"))
-    assert again == {"import-state-demos@mcap", "explore@mcap", "infer-demo-actions@mcap"}
+    assert again == {"import-state-demos@mcap", "explore@mcap", "fit-inverse-model@mcap",
+                     "infer-demo-actions@mcap"}  # fmt: skip
     stale = _dvc(tmp_path, "status", *chains, *imports)
     stale_stages = set(re.findall(r"^(\S+@\S+):", stale, re.M))
     assert stale_stages == {f"{s}@mcap" for s in ("behavioral-clone", "evaluate", "bco-alpha")}

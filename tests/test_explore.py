@@ -22,14 +22,14 @@ from bco.types import Demos, RandomExploration, Transitions
 
 def _explore(env: str, steps: int, seed: int, repeat: int, workers: int = 1, exponent: float = 0.0):
     settings = ExploreSettings(
-        steps=steps, seed=seed, action_repeat=repeat, noise_exponent=exponent
+        strategy="fixed", steps=steps, seed=seed, action_repeat=repeat, noise_exponent=exponent
     )
     return explore(EnvSpec(env), settings, workers=workers)
 
 
 def test_repeat_one_is_the_papers_exploration(tmp_path):
     io.write_transitions(tmp_path / "a.parquet", _explore("CartPole-v1", 600, 3, 1))
-    default = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=600, seed=3))
+    default = explore(EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=600, seed=3))
     io.write_transitions(tmp_path / "b.parquet", default)
     assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
 
@@ -98,7 +98,9 @@ def test_pink_exploration_reaches_farther_along_mountaincar(tmp_path):
 
 
 def _amplitude(env: str, steps: int, seed: int, min_amplitude: float, workers: int = 1):
-    settings = ExploreSettings(steps=steps, seed=seed, min_amplitude=min_amplitude)
+    settings = ExploreSettings(
+        strategy="fixed", steps=steps, seed=seed, min_amplitude=min_amplitude
+    )
     return explore(EnvSpec(env), settings, workers=workers)
 
 
@@ -139,7 +141,8 @@ def test_amplitude_explores_near_still_arms_and_is_independent_of_workers(tmp_pa
 
 def test_amplitude_of_discrete_actions_is_refused(cli, tmp_path):
     out = tmp_path / "e.parquet"
-    r = cli("explore", "--steps", "10", "--min-amplitude", "0.5", "--out", str(out))
+    r = cli("explore", "--steps", "10", "--strategy", "fixed", "--min-amplitude", "0.5",
+            "--out", str(out))  # fmt: skip
     assert r.code == 2 and r.err.count("\n") == 1
     assert "explore.min_amplitude 0.5 scales continuous actions" in r.err and not out.exists()
 

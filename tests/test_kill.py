@@ -66,7 +66,7 @@ def _listing(folder: Path) -> list[str]:
 
 
 LONG = {
-    "explore": ["explore", "--steps", "50000000", "--out", "{o}/t.parquet"],
+    "explore": ["explore", "--steps", "50000000", "--strategy", "fixed", "--out", "{o}/t.parquet"],
     "fit": ["fit-inverse-model", "--transitions", "{i}", "--max-epochs", "1000000",
             "--patience", "1000000", "--out", "{o}/m.safetensors", "--metrics-out", "{o}/m.json"],
     "evaluate": ["evaluate", "--policy", str(EXPERT / "policy.safetensors"), "--episodes",
@@ -107,7 +107,7 @@ main(sys.argv[1:])
 
 def test_kill_9_mid_write_leaves_a_temporary_that_the_next_run_removes(tmp_path):
     out = tmp_path / "t.parquet"
-    args = ["explore", "--steps", "300", "--out", str(out)]
+    args = ["explore", "--steps", "300", "--strategy", "fixed", "--out", str(out)]
     killed = subprocess.run([sys.executable, "-c", KILL_AT_RENAME, *args], capture_output=True)
     assert killed.returncode == -signal.SIGKILL
     left = _listing(tmp_path)

@@ -84,10 +84,14 @@ def test_gaussian_inverse_model_learns_pendulum():
     above the worst single run and 4 s.d. of a three-seed median above the mean."""
     rmse, std = [], []
     for seed in range(3):
-        data = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=4000, seed=seed))
+        data = explore(
+            EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=4000, seed=seed)
+        )
         arch = Architecture((64, 64), "leaky_relu")
         model, metrics = fit_inverse_model(data, (0, 1, 2), arch=arch, config=FAST_TRAIN, seed=seed)
-        held_out = explore(EnvSpec("Pendulum-v1"), ExploreSettings(steps=500, seed=99 + seed))
+        held_out = explore(
+            EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=500, seed=99 + seed)
+        )
         pred = model.act(model.features(held_out.obs, held_out.next_obs))
         baseline = float(held_out.actions.std())  # predicting the mean action
         rmse.append(float(np.sqrt(((pred - held_out.actions) ** 2).mean())) / baseline)

@@ -30,7 +30,7 @@ def reacher():
     params = config.settings_for(REPO / "params.yaml", "reacher")
     spec = params.env_spec()
     indices = parse_indices(params.inverse_model.agent_features, 10)
-    exploration = explore(spec, ExploreSettings(steps=5000, seed=0))
+    exploration = explore(spec, ExploreSettings(strategy="fixed", steps=5000, seed=0))
     arch = Architecture((100, 100), "leaky_relu")
     train = TrainConfig(
         learning_rate=1e-3, batch_size=64, max_epochs=300, patience=30, val_fraction=0.3
@@ -50,7 +50,7 @@ def test_params_declare_only_the_arms_features(reacher):
 
 def test_inverse_model_output_ignores_the_target(reacher):
     _, _, model, _ = reacher
-    t = explore(model.env.spec, ExploreSettings(steps=300, seed=7))
+    t = explore(model.env.spec, ExploreSettings(strategy="fixed", steps=300, seed=7))
     obs, next_obs = t.obs.copy(), t.next_obs.copy()
     rng = np.random.default_rng(3)
     for a in (obs, next_obs):

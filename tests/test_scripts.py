@@ -58,7 +58,9 @@ def project(tmp_path_factory) -> Path:
     demos, actions = record_demos(expert, DemosSettings(episodes=2, seed=1, max_transitions=100))
     io.write_demos(folder / "demos.parquet", demos)
     io.write_demo_actions(folder / "demo_actions.withheld.parquet", actions)
-    exploration = explore(EnvSpec("CartPole-v1"), ExploreSettings(steps=400, seed=0))
+    exploration = explore(
+        EnvSpec("CartPole-v1"), ExploreSettings(strategy="fixed", steps=400, seed=0)
+    )
     io.write_transitions(folder / "exploration.parquet", exploration)
     main(["fit-inverse-model", "--transitions", str(folder / "exploration.parquet"),
           "--hidden", "linear", "--max-epochs", "30"])  # fmt: skip

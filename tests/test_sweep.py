@@ -17,6 +17,7 @@ from bco import io
 from bco.analysis.sweeps import aggregate_sweep, merge_runs
 from bco.io import config
 from bco.io import sweeps as sweep_io
+from bco.stages.explore import planned_steps
 from bco.sweeps import cells, grid
 
 from .conftest import REPO
@@ -50,8 +51,9 @@ def test_grid_expands_every_method_demo_count_alpha_and_seed(project):
             assert s["bco_alpha"]["seed"] == seed and s["alpha"] == 0.01
         assert s["evaluate"] == {"episodes": 3, "seed": 5}
     by = {(p.cell.method, p.cell.demos, p.cell.seed): p for p in plans}
-    # BCO(0) at both demo counts and BCO(alpha) share one seed's exploration and inverse model
-    assert by["bco0", 1, 0].pre_demo_key == by["bco0", 2, 0].pre_demo_key
+    # BCO(0) and BCO(alpha) at one demo count share one seed's exploration and inverse model;
+    # at another count the (auto) exploration is chosen by other demos
+    assert by["bco0", 1, 0].pre_demo_key != by["bco0", 2, 0].pre_demo_key
     assert by["bco0", 1, 0].pre_demo_key == by["bco_alpha", 1, 0].pre_demo_key
     assert by["bco0", 1, 0].pre_demo_key != by["bco0", 1, 1].pre_demo_key
     assert by["bc", 2, 0].pre_demo_key is None
@@ -118,10 +120,13 @@ def test_an_auto_exploration_reads_its_cells_demos_and_a_fixed_one_keeps_its_key
     def plans(p):
         return {x.cell: x for x in grid.expand(p, study, inputs={"cartpole": "i"}, code="c")}
 
-    base = plans(params)
+    fixed = _changed(params, "explore", strategy="fixed")
+    base = plans(fixed)
     assert all("strategy" not in x.settings.get("explore", {}) for x in base.values())
-    same = plans(_changed(params, "explore", probe_share=0.3))
+    same = plans(_changed(fixed, "explore", probe_share=0.3, probe_episodes=2))
     assert {c: x.key for c, x in same.items()} == {c: x.key for c, x in base.items()}
+    by = {(c.method, c.demos, c.seed): x for c, x in base.items()}
+    assert by["bco0", 1, 0].pre_demo_key == by["bco0", 2, 0].pre_demo_key  # one exploration
     auto = plans(_changed(params, "explore", strategy="auto"))
     for cell, plan in auto.items():
         assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
@@ -261,7 +266,9 @@ def test_a_cell_reproduces_the_pipelines_own_run(cli, tmp_path, monkeypatch):
         assert row["normalized_score"] == pipeline["normalized_score"]
     inference = json.loads((metrics / "inference.json").read_text())
     assert bco0["inference_accuracy"] == inference["accuracy"]
-    assert bco0["pre_demo_interactions"] == params.domains["mountaincar"].explore.steps
+    domain = params.domains["mountaincar"]  # its probes too, with strategy auto
+    planned = planned_steps(domain.env_spec().describe(), domain.explore)
+    assert bco0["pre_demo_interactions"] == planned > domain.explore.steps
 
 
 def test_store_keeps_finished_cells_and_sweeps_keep_other_methods_rows(project, tmp_path):

@@ -70,7 +70,7 @@ def test_uncertainty_ranks_the_errors_where_the_answer_is_known():
 @pytest.fixture(scope="module")
 def reacher_audit():
     spec = EnvSpec("Reacher-v5")
-    exploration = explore(spec, ExploreSettings(steps=4000, seed=0))
+    exploration = explore(spec, ExploreSettings(strategy="fixed", steps=4000, seed=0))
     indices = parse_indices(ARM, 10)
     expert = io.read_model(REPO / "data/experts/reacher/policy.safetensors", role="expert")
     demos, true = record_demos(expert, DemosSettings(episodes=10, max_transitions=50, seed=100))
@@ -109,7 +109,7 @@ def test_an_input_std_model_survives_its_file_and_refits(reacher_audit, tmp_path
     np.testing.assert_array_equal(back.forward_with_std(feats)[1], model.forward_with_std(feats)[1])
     fixed_model, _ = audits["fixed"]
     assert b'"std_head"' not in io.model_bytes(fixed_model)  # older models keep their bytes
-    t = explore(model.env.spec, ExploreSettings(steps=300, seed=5))
+    t = explore(model.env.spec, ExploreSettings(strategy="fixed", steps=300, seed=5))
     refit, _ = fit_inverse_model(t, model.input_indices, arch=model.architecture,
                                  config=dataclasses.replace(TRAIN, max_epochs=2), seed=1,
                                  init=model)  # fmt: skip

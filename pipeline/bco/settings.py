@@ -202,11 +202,11 @@ class ExploreSettings(Section):
     """Continuous actions: each episode's random actions are scaled about the middle of the
     action range by the episode's own draw from U(min_amplitude, 1) (1: the full range in
     every episode, the paper's); below 1, slow and near-still motion is explored too."""
-    strategy: ExploreStrategy = "fixed"
-    """fixed: the random policy the three settings above describe (the paper's by default);
-    auto: first probes of candidate explorations, each scored by how near it comes to the
+    strategy: ExploreStrategy = "auto"
+    """auto: first probes of candidate explorations, each scored by how near it comes to the
     demonstrated transitions, then the steps on the best one (or the best two mixed, where
-    mixing comes nearer). Auto reads the demo states, never their actions."""
+    mixing comes nearer); auto reads the demo states, never their actions. fixed: the random
+    policy the three settings above describe (at their defaults the paper's)."""
     probe_share: Annotated[float, Field(ge=0.05, le=1, allow_inf_nan=False)] = 0.5
     """With strategy auto: probes of probe_share x steps interactions in all, spread over
     the candidates, before the steps (counted in |I_pre|, and kept in the data)."""

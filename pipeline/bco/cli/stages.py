@@ -59,17 +59,20 @@ def explore(
     explore: ExploreSettings,
     inverse_model: InverseModelSettings,
 ) -> None:
-    """Run a random policy for --steps interactions (the pre-demonstration data): uniform
-    actions drawn each step (the paper's), held (--action-repeat) or colored
-    (--noise-exponent); or, with --strategy auto, the candidate that covers the --demos best.
+    """Run a random policy for --steps interactions (the pre-demonstration data): by default
+    (--strategy auto) the candidate exploration that comes nearest the --demos' transitions,
+    after probes of each; with --strategy fixed, uniform actions drawn each step (the paper's),
+    held (--action-repeat) or colored (--noise-exponent).
 
-    Example: bco explore --steps 5000
+    Example: bco explore --steps 5000 --demos data/cartpole/demos.parquet
     """
     from bco.stages.explore import explore as run
     from bco.stages.explore import planned_steps
 
     spec = EnvSpec(env, parse_env_kwargs(env_kwargs))
     outputs = io.Outputs(out or layout.domain_folder(env) / layout.EXPLORATION)
+    described = spec.describe()  # an unknown environment is refused before the demos are sought
+    planned = planned_steps(described, explore)
     if demos is None and explore.strategy == EXPLORE_AUTO:
         demos = layout.domain_folder(env) / layout.DEMOS
         if not demos.is_file():
@@ -80,7 +83,6 @@ def explore(
     d = io.read_demos(demos, demo_episodes) if demos is not None else None
     if d is not None and d.env.env_id != env:
         raise BcoError(f"{demos}: demos of {d.env.env_id}, not of --env {env}")
-    planned = planned_steps(spec.describe(), explore)
     with progress_bar(f"explore {env}", planned) as advance:
         transitions = run(
             spec,
