@@ -135,6 +135,23 @@ def test_an_auto_exploration_reads_its_cells_demos_and_a_fixed_one_keeps_its_key
     assert by["bco0", 1, 0].pre_demo_key == by["bco_alpha", 1, 0].pre_demo_key
 
 
+def test_a_fixed_cell_explores_as_the_paper_did_and_an_auto_one_by_its_demos(project):
+    """A fixed strategy, left out of the cell's settings, still means fixed, though auto is the
+    default: the cell's exploration is the paper's, `steps` interactions; an auto cell's holds
+    its probes too, chosen by the cell's own demos."""
+    params = config.check_params(project / "params.yaml")
+    study = config.check_study(project / "paper" / "params.yaml", params)
+    _, inputs = plans_and_inputs(project)
+    for strategy, steps in (("fixed", 400), ("auto", 600)):
+        changed = _changed(params, "explore", strategy=strategy)
+        plans = grid.expand(changed, study, inputs={"cartpole": "i"}, code="c")
+        [plan] = [p for p in plans if (p.cell.method, p.cell.demos, p.cell.seed) == ("bco0", 1, 0)]
+        explored = cells.pre_demo(plan.settings, inputs["cartpole"]).transitions
+        assert len(explored) == steps and (explored.meta.get("strategy") == "auto") == (
+            strategy == "auto"
+        )
+
+
 def test_code_version_covers_computing_code_not_presentation(tmp_path, monkeypatch):
     import bco
 

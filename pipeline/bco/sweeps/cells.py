@@ -14,6 +14,7 @@ from bco.analysis.coverage import exploration_coverage
 from bco.envs import EnvSpec
 from bco.models import Architecture, Model, TrainConfig
 from bco.settings import (
+    EXPLORE_FIXED,
     AdversarialSettings,
     BcoAlphaSettings,
     EvaluateSettings,
@@ -54,9 +55,11 @@ def pre_demo(settings: dict[str, Any], inputs: DomainInputs) -> PreDemo:
     """BCO(0)'s pre-demonstration steps (`bco explore`, `bco fit-inverse-model`) with a cell's
     settings (an auto exploration chooses itself by the cell's demos)."""
     inverse_model = InverseModelSettings(**settings["inverse_model"])
+    # A cell's settings leave a fixed strategy out (bco.sweeps.grid: the keys it always had).
+    exploration = ExploreSettings(**{"strategy": EXPLORE_FIXED, **settings["explore"]})
     return bco0.pre_demonstration(
         EnvSpec(settings["env_id"], settings["env_kwargs"]),
-        ExploreSettings(**settings["explore"]),
+        exploration,
         inverse_model,
         demos=inputs.demos.first_episodes(settings["demos_used"]),
     )
