@@ -36,8 +36,8 @@ def score_inference(
 
     With --exploration, also the share of demo transitions the exploration covers, in the
     inverse model's input space (coverage) and the median demo transition's distance to the
-    nearest explored one (demo_distance, in the exploration's own spacing); for an exploration
-    of strategy auto also each candidate's coverage and the choice."""
+    nearest explored one (demo_distance, in the exploration's own spacing); `bco audit
+    --exploration` also lists an auto exploration's candidates."""
     from bco.analysis.audit import score_inferred_actions
 
     x, truth = io.read_inferred(inferred), io.read_demo_actions(true_actions)
@@ -54,9 +54,12 @@ def score_inference(
     wrote(*outputs.paths)
 
 
-def _coverage(x: InferredActions, exploration: Path, model: Path) -> dict[str, Any]:
+def _coverage(
+    x: InferredActions, exploration: Path, model: Path, *, candidates: bool = False
+) -> dict[str, Any]:
     """`exploration_coverage` and `exploration_demo_distance` of an audit file's transitions;
-    for an auto exploration also its candidates' coverage and the choice it made."""
+    with `candidates`, for an auto exploration also its candidates' scores and the choice it
+    made (the audit report's; DVC's metrics files keep numbers only)."""
     from bco.analysis.coverage import exploration_coverage
 
     idm = io.read_model(model, role=ROLE_INVERSE_MODEL)
@@ -64,7 +67,7 @@ def _coverage(x: InferredActions, exploration: Path, model: Path) -> dict[str, A
     covered = exploration_coverage(idm, explored, x.obs, x.next_obs)
     info(f"exploration covers {covered['coverage']:.1%} of the demo transitions")
     out: dict[str, Any] = {f"exploration_{k}": v for k, v in covered.items()}
-    if "candidates" in explored.meta:
+    if candidates and "candidates" in explored.meta:
         out["exploration_candidates"] = explored.meta["candidates"]
         out["exploration_chosen"] = explored.meta["chosen"]
     return out
@@ -121,7 +124,7 @@ def audit(
         idm = model or io.nearest(inferred.parent, layout.INVERSE_MODEL)
         if idm is None:
             raise BcoError(f"no {layout.INVERSE_MODEL} near {inferred}: pass --model")
-        report.update(_coverage(x, exploration, idm))
+        report.update(_coverage(x, exploration, idm, candidates=True))
     report["inferred_file"] = str(inferred)
     report["true_actions_file"] = str(true_actions) if true_actions else None
     console = Console()  # the report is this command's output: stdout, unlike progress messages
