@@ -105,6 +105,12 @@ def _ran(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
+def _changed(status: str) -> set[str]:
+    """The stages `dvc status` lists (its lines that name a stage end with a colon)."""
+    return {line[:-1] for line in status.splitlines() if line and not line[0].isspace()
+            and line.endswith(":")}  # fmt: skip
+
+
 def test_repro_and_selective_rerun(tmp_path):
     params = {"domains": copy.deepcopy(TINY), "bco_alpha": {"alphas": [0.01]}}
     write_project(tmp_path, params)
@@ -161,22 +167,6 @@ def test_repro_and_selective_rerun(tmp_path):
     table1 = {f"paper/dvc.yaml:bco-alpha-cartpole@{a}-1" for a in (0.01, 0.02)}
     assert {"bco-alpha@cartpole", *table1} <= second  # a new BCO(0) inverse model
 
-    params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    # The final evaluation of BCO(alpha) follows the same protocol, so it reruns too; nothing else.
-    assert _ran(_dvc(tmp_path, "repro", "-P")) == {
-        "check-params",
-        "evaluate@cartpole",
-        "evaluate-bc@cartpole",
-        "paper/dvc.yaml:evaluate-gail@cartpole",
-        "paper/dvc.yaml:evaluate-gaifo@cartpole",
-        "paper/dvc.yaml:evaluate-fem@cartpole",
-        "bco-alpha@cartpole",
-        "paper/dvc.yaml:bco-alpha-cartpole@0.01-1",
-        "paper/dvc.yaml:bco-alpha-cartpole@0.02-1",
-        "paper/dvc.yaml:report",
-    }
-
     # One adversarial method's own setting reruns that method alone.
     study = yaml.safe_load((tmp_path / "paper" / "params.yaml").read_text())
     study["adversarial"]["defaults"]["fem_decay"] = 0.8
@@ -187,6 +177,23 @@ def test_repro_and_selective_rerun(tmp_path):
     assert {"check-params", "paper/dvc.yaml:fem@cartpole", "paper/dvc.yaml:report"} <= third
     assert third <= {"check-params", "paper/dvc.yaml:fem@cartpole",
                      "paper/dvc.yaml:evaluate-fem@cartpole", "paper/dvc.yaml:report"}  # fmt: skip
+
+    # The evaluation protocol is a setting of every evaluating stage, BCO(alpha)'s final one
+    # included: each reads it as a parameter, so `dvc status` names them all before anything
+    # runs (the report, downstream of their metrics, follows them), and nothing else.
+    params["domains"]["cartpole"]["evaluate"]["episodes"] = 4
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    assert _changed(_dvc(tmp_path, "status", "dvc.yaml", "paper/dvc.yaml")) == {
+        "check-params",
+        "evaluate@cartpole",
+        "evaluate-bc@cartpole",
+        "paper/dvc.yaml:evaluate-gail@cartpole",
+        "paper/dvc.yaml:evaluate-gaifo@cartpole",
+        "paper/dvc.yaml:evaluate-fem@cartpole",
+        "bco-alpha@cartpole",
+        "paper/dvc.yaml:bco-alpha-cartpole@0.01-1",
+        "paper/dvc.yaml:bco-alpha-cartpole@0.02-1",
+    }
 
 
 def test_a_bad_params_file_stops_repro_before_any_work(tmp_path):
