@@ -8,8 +8,10 @@
 
 `--run` runs the command in this checkout (a fresh clone: the whole pipeline) and reports each
 stage's wall time, its CPU utilization where the command is dvc itself (stages one after
-another), and the whole run's wall time and average CPU utilization over all its processes
-(also for `make repro`, whose stages may overlap).
+another), and the whole run's wall time and average CPU utilization over all its processes.
+Where the command runs several `dvc repro` side by side (`make repro`), their lines interleave,
+so a stage runs from its "Running stage" line to the last write of its outputs (dvc.lock's
+`outs`), and each row says when, in seconds from the start, it began and ended.
 
 `--log` reads the output of a real `dvc repro` whose every line starts with the epoch seconds
 it was printed at (`dvc repro 2>&1 | python scripts/stage_times.py --stamp > repro.log`): a
@@ -34,6 +36,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -62,16 +66,20 @@ def _timed(args: list[str]) -> tuple[float, float, int]:
 
 def table(rows: list[dict[str, float | str]]) -> str:
     """A markdown table of stage times with each stage's share of the total and, where it was
-    measured, its CPU utilization (CPU seconds over wall seconds: 100% is one core busy)."""
+    measured, its CPU utilization (CPU seconds over wall seconds: 100% is one core busy), or
+    when it began and ended (seconds from the start) where stages overlapped."""
     total = sum(float(r["seconds"]) for r in rows) or 1.0
-    out = ["| stage | seconds | share | CPU |", "|---|---|---|---|"]
+    spans = all("from" in r for r in rows)
+    head, rule = "| stage | seconds | share | CPU |", "|---|---|---|---|"
+    out = [head + (" from | to |" if spans else ""), rule + ("---|---|" if spans else "")]
     for r in rows:
         seconds = float(r["seconds"])
         cpu = f"{float(r['cpu_seconds']) / seconds:.0%}" if "cpu_seconds" in r and seconds else "-"
-        out.append(f"| {r['stage']} | {seconds:.1f} | {seconds / total:.1%} | {cpu} |")
+        span = f" {float(r['from']):.0f} | {float(r['to']):.0f} |" if spans else ""
+        out.append(f"| {r['stage']} | {seconds:.1f} | {seconds / total:.1%} | {cpu} |{span}")
     cpu_total = sum(float(r.get("cpu_seconds", 0)) for r in rows)
     shown = f"{cpu_total / total:.0%}" if all("cpu_seconds" in r for r in rows) else "-"
-    out.append(f"| **total** | **{total:.1f}** | | {shown} |")
+    out.append(f"| **total** | **{total:.1f}** | | {shown} |" + (" | |" if spans else ""))
     return "\n".join(out)
 
 
@@ -89,13 +97,32 @@ def _cpu_seconds(pid: int) -> float:
     return ticks / os.sysconf("SC_CLK_TCK")
 
 
+def _last_write(stage: str) -> float | None:
+    """When a stage of the finished run last wrote one of its outputs (epoch seconds), from the
+    outputs dvc.lock records for it; None where it records none that exist."""
+    lock_file, name = REPO / "dvc.lock", stage
+    if ":" in stage:  # paper/dvc.yaml:report
+        pipeline, name = stage.split(":", 1)
+        lock_file = REPO / Path(pipeline).with_suffix(".lock")
+    if not lock_file.is_file():
+        return None
+    entry = (yaml.safe_load(lock_file.read_text()).get("stages") or {}).get(name) or {}
+    times = []
+    for out in entry.get("outs", []):
+        path = lock_file.parent / out["path"]
+        files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
+        times += [f.stat().st_mtime for f in files]
+    return max(times, default=None)
+
+
 def run_and_time(command: list[str]) -> tuple[list[dict[str, float | str]], dict[str, float]]:
     """Run a `dvc repro` (or `make repro`) and time it: each stage from its "Running stage"
     line to the next, with its CPU seconds where the command is dvc itself (the stages run one
-    after another, so the process's waited-for children are that stage's command); the whole
-    run's wall and CPU seconds (all descendants) and so its average CPU utilization."""
+    after another, so the process's waited-for children are that stage's command), otherwise
+    to its outputs' last write; the whole run's wall and CPU seconds (all descendants) and so
+    its average CPU utilization."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
+    start, epoch = time.perf_counter(), time.time()
     proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)  # fmt: skip
     per_stage = Path(command[0]).name == "dvc"
@@ -116,9 +143,16 @@ def run_and_time(command: list[str]) -> tuple[list[dict[str, float | str]], dict
     ends = [(t, c) for _, t, c in starts[1:]] + [(start + wall, cpu)]
     rows: list[dict[str, float | str]] = []
     for (name, t, c), (end, c_end) in zip(starts, ends, strict=True):
+        began = t - start
+        if not per_stage:
+            written = _last_write(name)
+            if written is not None and written - epoch >= began:
+                end = start + (written - epoch)
         row: dict[str, float | str] = {"stage": name, "seconds": round(end - t, 1)}
         if per_stage:
             row["cpu_seconds"] = round(c_end - c, 1)
+        else:
+            row["from"], row["to"] = round(began, 1), round(end - start, 1)
         rows.append(row)
     return rows, {"wall_seconds": round(wall, 1), "cpu_seconds": round(cpu, 1),
                   "cpu_utilization": round(cpu / wall, 3)}  # fmt: skip

@@ -166,6 +166,8 @@ def test_stage_times_runs_and_times_a_command(tmp_path):
     done = json.loads(figures.read_text())
     assert [r["stage"] for r in done["stages"]] == ["a", "b"]
     assert done["stages"][0]["seconds"] >= 0.2 and done["run"]["cpu_seconds"] >= 0.3
+    a, b = done["stages"]  # not dvc itself: each row says when it ran (no outputs: to the next)
+    assert a["from"] <= a["to"] == b["from"] <= b["to"] <= done["run"]["wall_seconds"]
     assert 0 < done["run"]["cpu_utilization"] <= 1.5
 
 
