@@ -11,15 +11,15 @@ from __future__ import annotations
 import numpy as np
 
 from bco.models import Model
-from bco.neighbours import nearest_distances
+from bco.neighbours import (
+    DEMO_SAMPLE,
+    EXPLORED_SAMPLE,
+    RADIUS,
+    median_spacing,
+    nearest_distances,
+    subset,
+)
 from bco.types import Transitions
-
-EXPLORED_SAMPLE = 20_000
-"""Explored transitions compared with (a fixed random subset beyond this)."""
-DEMO_SAMPLE = 5_000
-"""Demo transitions measured (a fixed random subset beyond this)."""
-RADIUS = 2.0
-"""A demo transition is covered within this many times the exploration's median spacing."""
 
 
 def exploration_coverage(
@@ -31,11 +31,9 @@ def exploration_coverage(
     (`demo_distance`: about 1 where the demos lie inside the explored cloud). `obs`, `next_obs`
     are the demo transitions (an audit file's)."""
     rng = np.random.default_rng(seed)
-    demo = _subset(_inputs(model, obs, next_obs), DEMO_SAMPLE, rng)
-    explored = _subset(_inputs(model, exploration.obs, exploration.next_obs), EXPLORED_SAMPLE, rng)
-    probe = np.sort(rng.choice(len(explored), min(2_000, len(explored) - 1), replace=False))
-    spacing = float(np.median(nearest_distances(explored[probe], explored, skip=probe)))
-    spacing = max(spacing, 1e-12)
+    demo = subset(_inputs(model, obs, next_obs), DEMO_SAMPLE, rng)
+    explored = subset(_inputs(model, exploration.obs, exploration.next_obs), EXPLORED_SAMPLE, rng)
+    spacing = median_spacing(explored, rng)
     distance = nearest_distances(demo, explored) / spacing
     return {
         "coverage": float(np.mean(distance <= RADIUS)),
@@ -46,7 +44,3 @@ def exploration_coverage(
 def _inputs(model: Model, obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
     features = model.features(obs, next_obs).astype(np.float64)
     return (features - model.input_mean) / model.input_std
-
-
-def _subset(x: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    return x if len(x) <= n else x[np.sort(rng.choice(len(x), n, replace=False))]

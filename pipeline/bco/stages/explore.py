@@ -22,7 +22,14 @@ from bco import seeds
 from bco.envs import EnvInfo, EnvSpec
 from bco.errors import BcoError
 from bco.models import transition_features
-from bco.neighbours import nearest_distances
+from bco.neighbours import (
+    DEMO_SAMPLE,
+    EXPLORED_SAMPLE,
+    RADIUS,
+    median_spacing,
+    nearest_distances,
+    subset,
+)
 from bco.rollout import RandomPart, random_parts, random_steps
 from bco.settings import EXPLORE_AUTO, ExploreSettings
 from bco.types import Demos, ProgressFn, RandomExploration, Transitions
@@ -39,15 +46,6 @@ CANDIDATES: tuple[RandomExploration, ...] = (
 """The candidates of `strategy: auto`, the paper's first: independent, pink and red noise, and
 actions held 4 and 10 steps. For continuous actions each comes twice more: also with
 per-episode amplitudes (min_amplitude 0)."""
-
-EXPLORED_SAMPLE = 20_000
-"""Explored transitions of one candidate compared with (a fixed random subset beyond this)."""
-DEMO_SAMPLE = 5_000
-"""Demo transitions measured (a fixed random subset beyond this)."""
-
-
-RADIUS = 2.0
-"""A demo transition counts as covered within this many times the probes' median spacing."""
 
 
 @dataclass(frozen=True)
@@ -242,9 +240,9 @@ def score_candidates(
     mean, std = stacked.mean(axis=0), stacked.std(axis=0)
     std = np.where(std > 1e-8, std, 1.0)
     demo = (transition_features(demo_obs, demo_next_obs, idx) - mean) / std
-    demo = _subset(demo, DEMO_SAMPLE, rng)
-    points = [_subset((x - mean) / std, EXPLORED_SAMPLE, rng) for x in explored]
-    spacing = _spacing(np.concatenate(points), rng)
+    demo = subset(demo, DEMO_SAMPLE, rng)
+    points = [subset((x - mean) / std, EXPLORED_SAMPLE, rng) for x in explored]
+    spacing = median_spacing(np.concatenate(points), rng, ignore_repeats=True)
     distances = np.stack([nearest_distances(demo, p) for p in points]) / spacing
     scores = [
         CandidateScore(
@@ -271,19 +269,8 @@ def best_candidate(scores: list[CandidateScore]) -> int:
     return min(range(len(scores)), key=lambda k: (scores[k].demo_distance, k))
 
 
-def _spacing(points: np.ndarray, rng: np.random.Generator) -> float:
-    probe = np.sort(rng.choice(len(points), min(2_000, len(points) - 1), replace=False))
-    gaps = nearest_distances(points[probe], points, skip=probe)
-    positive = gaps[gaps > 1e-9]
-    return float(np.median(positive)) if len(positive) else 1.0
-
-
 def _half(points: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return points[np.sort(rng.permutation(len(points))[: max(1, len(points) // 2)])]
-
-
-def _subset(x: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    return x if len(x) <= n else x[np.sort(rng.choice(len(x), n, replace=False))]
 
 
 def _labelled(t: Transitions, label: str) -> Transitions:
