@@ -35,6 +35,9 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "auto": {"explore": {"strategy": "auto"}},  # chosen by the demos' coverage
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
     "ensemble10": {"inverse_model": {"ensemble": 10}},
+    # Inverse-model variants: less held out for early stopping (more to learn from).
+    "idmval10": {"inverse_model": {"val_fraction": 0.1}},
+    "idmval10ensemble5": {"inverse_model": {"val_fraction": 0.1, "ensemble": 5}},
     # Cloning variants (the domain's own exploration): less held out, a wider policy.
     "val15": {"policy": {"val_fraction": 0.15}},
     "wide64": {"policy": {"hidden": "64,64"}},
