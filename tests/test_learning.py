@@ -186,3 +186,63 @@ def test_cosine_schedule_anneals_away_the_noise_of_a_high_learning_rate():
     for schedule, recorded in (("constant", False), ("cosine", True)):
         config = TrainConfig(0.01, 32, 2, 2, 0.3, lr_schedule=schedule)
         assert ("lr_schedule" in training._recorded(config)) is recorded
+
+
+@pytest.mark.parametrize("schedule", ["constant", "cosine"])
+def test_adam_takes_torchs_steps_to_the_last_bit(schedule):
+    """bco's Adam and cosine schedule against torch.optim's on the same batches: the same
+    weights, bit for bit, over a whole schedule (an unused parameter, which gets no gradient,
+    is left alone by both)."""
+    import torch
+
+    def net() -> tuple[torch.nn.Module, list[torch.nn.Parameter]]:
+        torch.manual_seed(0)
+        mlp = torch.nn.Sequential(
+            torch.nn.Linear(6, 16), torch.nn.LeakyReLU(), torch.nn.Linear(16, 3)
+        )
+        return mlp, [*mlp.parameters(), torch.nn.Parameter(torch.ones(2))]
+
+    steps = 200
+    x = torch.randn(500, 6, generator=torch.Generator().manual_seed(1))
+    y = torch.randint(0, 3, (500,), generator=torch.Generator().manual_seed(2))
+    ours, theirs = net(), net()
+    opts = [training.Adam(ours[1], lr=0.01), torch.optim.Adam(theirs[1], lr=0.01)]
+    cosine = schedule == "cosine"
+    schedules = [
+        training.CosineAnnealing(opts[0], steps) if cosine else None,
+        torch.optim.lr_scheduler.CosineAnnealingLR(opts[1], steps) if cosine else None,
+    ]
+    order = torch.Generator().manual_seed(3)
+    for _ in range(steps):
+        batch = torch.randperm(500, generator=order)[:32]
+        for (mlp, _), opt, sched in zip((ours, theirs), opts, schedules, strict=True):
+            loss = torch.nn.functional.cross_entropy(mlp(x[batch]), y[batch])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            if sched is not None:
+                sched.step()
+    for mine, torchs in zip(ours[1], theirs[1], strict=True):
+        assert torch.equal(mine, torchs)
+    assert not torch.equal(ours[1][0], net()[1][0])  # it trained
+    assert torch.equal(ours[1][-1], torch.ones(2))
+
+
+def test_training_never_imports_the_torch_compiler():
+    """torch.optim's optimizers import torch._dynamo on first use, a cost each training command
+    would pay again; bco's training does without it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from bco.envs import ActionSpace\n"
+        "from bco.models import Architecture, TrainConfig\n"
+        "from bco.training import train_max_likelihood\n"
+        "x = np.random.default_rng(0).normal(size=(100, 3)).astype(np.float32)\n"
+        "train_max_likelihood(x, (x[:, 0] > 0).astype(int), action_space=ActionSpace("
+        "kind='discrete', n=2), arch=Architecture(), config=TrainConfig(0.01, 32, 3, 3, 0.3,"
+        " lr_schedule='cosine'), seed=0)\n"
+        "assert 'torch._dynamo' not in sys.modules, 'torch._dynamo imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
