@@ -5,6 +5,7 @@
     python scripts/stage_times.py --json times.json    # also the figures, for a later comparison
     python scripts/stage_times.py --log repro.log      # times of a run that already happened
     python scripts/stage_times.py --run 'dvc repro'    # run it, time each stage and its CPU
+    python scripts/stage_times.py --compare before.json after.json   # two such runs, side by side
 
 `--run` runs the command in this checkout (a fresh clone: the whole pipeline) and reports each
 stage's wall time, its CPU utilization where the command is dvc itself (stages one after
@@ -12,6 +13,9 @@ another), and the whole run's wall time and average CPU utilization over all its
 Where the command runs several `dvc repro` side by side (`make repro`), their lines interleave,
 so a stage runs from its "Running stage" line to the last write of its outputs (dvc.lock's
 `outs`), and each row says when, in seconds from the start, it began and ended.
+
+`--compare` sets two `--json` files side by side: each stage's seconds before and after and their
+ratio, the stages summed per domain (the part of the name after `@`), and the whole runs.
 
 `--log` reads the output of a real `dvc repro` whose every line starts with the epoch seconds
 it was printed at (`dvc repro 2>&1 | python scripts/stage_times.py --stamp > repro.log`): a
@@ -80,6 +84,42 @@ def table(rows: list[dict[str, float | str]]) -> str:
     cpu_total = sum(float(r.get("cpu_seconds", 0)) for r in rows)
     shown = f"{cpu_total / total:.0%}" if all("cpu_seconds" in r for r in rows) else "-"
     out.append(f"| **total** | **{total:.1f}** | | {shown} |" + (" | |" if spans else ""))
+    return "\n".join(out)
+
+
+def compare(before: dict, after: dict) -> str:
+    """Markdown tables of two timed runs (`--json` files): per domain, per stage, the whole run."""
+
+    def seconds(run: dict) -> dict[str, float]:
+        return {str(r["stage"]): float(r["seconds"]) for r in run["stages"]}
+
+    old, new = seconds(before), seconds(after)
+    names = [*old, *(n for n in new if n not in old)]
+    domains: dict[str, list[float]] = {}
+    for name in names:
+        sums = domains.setdefault(name.partition("@")[2] or "(shared)", [0.0, 0.0])
+        sums[0] += old.get(name, 0.0)
+        sums[1] += new.get(name, 0.0)
+
+    def ratio(a: float, b: float) -> str:
+        return f"{b / a:.2f}" if a else "-"
+
+    out = ["| domain | before (s) | after (s) | after / before |", "|---|---|---|---|"]
+    out += [f"| {d} | {a:.1f} | {b:.1f} | {ratio(a, b)} |" for d, (a, b) in domains.items()]
+    a, b = sum(old.values()), sum(new.values())
+    out += [f"| **stage work** | **{a:.1f}** | **{b:.1f}** | **{ratio(a, b)}** |", ""]
+    out += ["| stage | before (s) | after (s) | after / before |", "|---|---|---|---|"]
+    for name in names:
+        a, b = old.get(name, 0.0), new.get(name, 0.0)
+        out.append(f"| {name} | {a:.1f} | {b:.1f} | {ratio(a, b)} |")
+    if "run" in before and "run" in after:
+        x, y = before["run"], after["run"]
+        out += ["", "| whole run | before | after | after / before |", "|---|---|---|---|"]
+        for key, unit in (("wall_seconds", "s"), ("cpu_seconds", "s")):
+            out.append(f"| {key.replace('_', ' ')} | {x[key]:.1f} {unit} | {y[key]:.1f} {unit} "
+                       f"| {ratio(x[key], y[key])} |")  # fmt: skip
+        out.append(f"| average CPU utilization | {x['cpu_utilization']:.0%} | "
+                   f"{y['cpu_utilization']:.0%} | |")  # fmt: skip
     return "\n".join(out)
 
 
@@ -184,7 +224,13 @@ def main() -> None:
     parser.add_argument("--log", type=Path, help="read the times off a stamped dvc repro log")
     parser.add_argument("--stamp", action="store_true", help="stamp stdin's lines (for --log)")
     parser.add_argument("--run", help="run and time this command, e.g. 'dvc repro' or 'make repro'")
+    parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
+                        help="two --json files of timed runs, side by side")  # fmt: skip
     args = parser.parse_args()
+    if args.compare:
+        before, after = (json.loads(p.read_text()) for p in args.compare)
+        print(compare(before, after))
+        return
     if args.stamp:
         return stamp()
     if args.run:

@@ -222,3 +222,21 @@ def test_setup_refuses_an_unknown_installer_before_any_work(tmp_path):
         "error: BCO_INSTALLER=conda: use uv (the default) or pip"
     ]
     assert not venv.exists()
+
+
+def test_stage_times_compares_two_runs(tmp_path):
+    """--compare: per domain and per stage, before, after and their ratio, and the whole runs."""
+    runs = []
+    for name, exploring, wall in (("before", 10.0, 40.0), ("after", 5.0, 30.0)):
+        path = tmp_path / f"{name}.json"
+        stages = [{"stage": "check-params", "seconds": 2.0},
+                  {"stage": "explore@cartpole", "seconds": exploring},
+                  {"stage": "evaluate@cartpole", "seconds": 4.0}]  # fmt: skip
+        run = {"wall_seconds": wall, "cpu_seconds": wall * 1.5, "cpu_utilization": 1.5}
+        path.write_text(json.dumps({"stages": stages, "run": run}))
+        runs.append(str(path))
+    said = _run("stage_times.py", "--compare", *runs)
+    assert "| cartpole | 14.0 | 9.0 | 0.64 |" in said
+    assert "| explore@cartpole | 10.0 | 5.0 | 0.50 |" in said
+    assert "| (shared) | 2.0 | 2.0 | 1.00 |" in said
+    assert "| wall seconds | 40.0 s | 30.0 s | 0.75 |" in said
