@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from bco import io, training
+from bco import io, optim, training
 from bco.analysis.audit import score_inferred_actions
 from bco.envs import ActionSpace, EnvSpec
 from bco.models import Architecture, TrainConfig
@@ -206,10 +206,10 @@ def test_adam_takes_torchs_steps_to_the_last_bit(schedule):
     x = torch.randn(500, 6, generator=torch.Generator().manual_seed(1))
     y = torch.randint(0, 3, (500,), generator=torch.Generator().manual_seed(2))
     ours, theirs = net(), net()
-    opts = [training.Adam(ours[1], lr=0.01), torch.optim.Adam(theirs[1], lr=0.01)]
+    opts = [optim.Adam(ours[1], lr=0.01), torch.optim.Adam(theirs[1], lr=0.01)]
     cosine = schedule == "cosine"
     schedules = [
-        training.CosineAnnealing(opts[0], steps) if cosine else None,
+        optim.CosineAnnealing(opts[0], steps) if cosine else None,
         torch.optim.lr_scheduler.CosineAnnealingLR(opts[1], steps) if cosine else None,
     ]
     order = torch.Generator().manual_seed(3)

@@ -1,0 +1,64 @@
+"""Adam and its cosine learning-rate schedule, as torch.optim computes them, for bco's training.
+
+Written out because torch.optim.Optimizer imports torch._dynamo on its first use, which costs
+each training command about as long again as importing torch, and passes every step through
+compiler and profiler hooks; bco's models are small enough that a step's fixed cost is most of
+its time. tests/test_learning.py holds both to torch.optim's bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+ADAM_BETAS = (0.9, 0.999)
+ADAM_EPS = 1e-8
+
+
+class Adam:
+    """torch.optim.Adam's update (no weight decay, no amsgrad), op for op: the same bytes."""
+
+    def __init__(self, params: list[nn.Parameter], lr: float) -> None:
+        self.params = params
+        self.lr = lr
+        self._exp_avg = [torch.zeros_like(p) for p in params]
+        self._exp_avg_sq = [torch.zeros_like(p) for p in params]
+        self._steps = [0] * len(params)  # per parameter, as torch's state["step"]
+
+    def zero_grad(self) -> None:
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self) -> None:
+        beta1, beta2 = ADAM_BETAS
+        for i, p in enumerate(self.params):
+            if p.grad is None:
+                continue  # torch skips a parameter without a gradient, its step count too
+            self._steps[i] += 1
+            step = float(self._steps[i])
+            exp_avg, exp_avg_sq = self._exp_avg[i], self._exp_avg_sq[i]
+            exp_avg.lerp_(p.grad, 1 - beta1)
+            exp_avg_sq.mul_(beta2).addcmul_(p.grad, p.grad, value=1 - beta2)
+            step_size = self.lr / (1 - beta1**step)
+            denom = (exp_avg_sq.sqrt() / (1 - beta2**step) ** 0.5).add_(ADAM_EPS)
+            p.addcdiv_(exp_avg, denom, value=-step_size)
+
+
+class CosineAnnealing:
+    """torch.optim.lr_scheduler.CosineAnnealingLR (eta_min 0) on an `Adam`: its recursive
+    update, so the same learning rates to the last bit. Stepped after each optimizer step."""
+
+    def __init__(self, opt: Adam, t_max: int) -> None:
+        self.opt, self.t_max, self.base_lr, self.last_step = opt, t_max, opt.lr, 0
+
+    def step(self) -> None:
+        self.last_step += 1
+        t, n = self.last_step, self.t_max
+        if (t - 1 - n) % (2 * n) == 0:  # past the end: torch's restart branch
+            self.opt.lr = self.opt.lr + self.base_lr * (1 - math.cos(math.pi / n)) / 2
+        else:
+            ratio = (1 + math.cos(math.pi * t / n)) / (1 + math.cos(math.pi * (t - 1) / n))
+            self.opt.lr = ratio * (self.opt.lr - 0.0) + 0.0
