@@ -18,29 +18,12 @@ $(STAMP): pyproject.toml requirements.lock requirements-torch.txt requirements-u
 	bash scripts/setup.sh $(VENV)
 	touch $@
 
-# DVC runs one stage at a time in a process, and its stages compute on fixed threads, so one
-# `dvc repro` keeps one core busy. make repro runs two, side by side, as DVC supports (per-output
-# locks; --wait-for-lock for the repository lock each takes while it plans and records a stage):
-# first the params check and REPRO_APART's demos; then every stage of that domain (the longest)
-# in one process, every other stage in the other, each stage on its
-# own (--single-item, in dvc.yaml's order, which is topological: DVC would otherwise take a
-# write lock on the shared stages' outputs that the other process reads); then a plain
-# `dvc repro`, which runs whatever is left (nothing, normally). Same stages, same commands,
-# same bytes as a plain `dvc repro`; REPRO_APART= (empty) runs them one process alone.
+# Two `dvc repro` processes side by side (scripts/repro.sh says how): same stages, same
+# bytes as a plain `dvc repro`, in less time on two cores. REPRO_APART is the domain whose
+# chain runs in a process of its own (the longest); REPRO_APART= (empty) runs one plain `dvc repro`.
 REPRO_APART ?= ant
-repro: SHELL := /bin/bash
 repro: $(STAMP)
-	set -euo pipefail; stages=$$(dvc stage list --names-only); \
-	shared=$$(grep -E '^check-params$$|^(demos|import-demos|import-state-demos)@$(REPRO_APART)$$' <<< "$$stages"); \
-	dvc repro $$shared; \
-	apart=$$(grep -E '@$(REPRO_APART)$$' <<< "$$stages" | grep -vxF -f <(echo "$$shared") || true); \
-	if [ -n "$(REPRO_APART)" ] && [ -n "$$apart" ]; then \
-	  rest=$$(grep -vxF -f <(printf '%s\n' $$shared $$apart) <<< "$$stages"); \
-	  dvc --wait-for-lock repro --single-item $$apart & first=$$!; \
-	  status=0; dvc --wait-for-lock repro --single-item $$rest || status=$$?; \
-	  wait $$first || status=$$?; exit $$status; \
-	fi
-	dvc repro
+	bash scripts/repro.sh "$(REPRO_APART)"
 
 study: $(STAMP)
 	dvc repro -P

@@ -240,3 +240,74 @@ def test_stage_times_compares_two_runs(tmp_path):
     assert "| explore@cartpole | 10.0 | 5.0 | 0.50 |" in said
     assert "| (shared) | 2.0 | 2.0 | 1.00 |" in said
     assert "| wall seconds | 40.0 s | 30.0 s | 0.75 |" in said
+
+
+TWO_DOMAINS = """
+stages:
+  check-params:
+    cmd: echo $PPID > checked
+    outs: [checked]
+  demos:
+    foreach: [slow, quick]
+    do:
+      cmd: echo $PPID > ${item}.demos
+      deps: [checked]
+      outs: ["${item}.demos"]
+  explore:
+    foreach: [slow, quick]
+    do:
+      cmd: echo $PPID > ${item}.explore
+      deps: ["${item}.demos"]
+      outs: ["${item}.explore"]
+  bc:
+    foreach: [slow, quick]
+    do:
+      cmd: echo $PPID > ${item}.bc
+      deps: ["${item}.demos"]
+      outs: ["${item}.bc"]
+  bco-alpha:
+    foreach: [slow, quick]
+    do:
+      cmd: echo $PPID > ${item}.alpha
+      deps: ["${item}.explore"]
+      outs: ["${item}.alpha"]
+"""
+
+
+def _repro_sh(folder: Path, *args: str) -> str:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    done = subprocess.run(
+        ["bash", str(REPO / "scripts" / "repro.sh"), *args],
+        cwd=folder, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+    return done.stdout
+
+
+def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
+    """make repro's repro.sh: the apart domain's chain in one `dvc repro`, every other domain
+    and the apart domain's BC in another, after the params check and the apart domain's demos;
+    then a plain `dvc repro` finds nothing left. Each stage's command writes the pid of the
+    `dvc` process that ran it."""
+    (tmp_path / "dvc.yaml").write_text(TWO_DOMAINS)
+    subprocess.run(
+        [sys.executable, "-m", "dvc", "init", "--no-scm", "-q"], cwd=tmp_path, check=True
+    )
+    assert _repro_sh(tmp_path, "--plan", "slow").splitlines() == [
+        "alone: check-params demos@slow",
+        "apart: explore@slow bco-alpha@slow",
+        "beside: *@quick bc@slow",
+        "last: dvc repro",
+    ]
+    _repro_sh(tmp_path, "slow")
+    pid = {p.name: p.read_text().strip() for p in tmp_path.glob("*") if p.is_file()}
+    alone = {pid["checked"], pid["slow.demos"]}
+    apart = {pid["slow.explore"], pid["slow.alpha"]}
+    beside = {pid[f"quick.{s}"] for s in ("demos", "explore", "bc", "alpha")} | {pid["slow.bc"]}
+    assert len(alone) == len(apart) == len(beside) == 1 and len(alone | apart | beside) == 3
+    status = subprocess.run(
+        [sys.executable, "-m", "dvc", "status"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert "up to date" in status.stdout, status.stdout
+    # No domain apart: one plain `dvc repro`, every stage in one process.
+    assert _repro_sh(tmp_path, "--plan", "").splitlines() == ["last: dvc repro"]
