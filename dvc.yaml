@@ -136,8 +136,8 @@ stages:
           seed: ${defaults.explore.seed}
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
-          min_amplitude: ${domains.reacher.explore.min_amplitude}
-          strategy: ${domains.reacher.explore.strategy}
+          min_amplitude: ${defaults.explore.min_amplitude}
+          strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
           probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:

@@ -140,8 +140,6 @@ domains:
       max_transitions: 50      # a Reacher episode is 50 steps; the paper's Figure 5 used 50
     explore:
       steps: 5000              # paper: 5000
-      strategy: fixed          # auto not yet swept here (20 seeds x 4 demo counts)
-      min_amplitude: 0         # slow, near-still arms explored too: docs/guides/exploration.md
     inverse_model:
       # Reacher-v5 observation: 0-1 cos(joint), 2-3 sin(joint), 4-5 target position,
       # 6-7 joint velocities, 8-9 fingertip - target. The arm's own features are 0-3 and 6-7;
