@@ -5,8 +5,8 @@
 # `dvc repro` keeps one core busy. Two run side by side here, as DVC supports (per-output
 # locks; --wait-for-lock for the repository lock each takes while it plans and records a stage):
 #   1. the params check and the apart domain's demos, alone;
-#   2. the apart domain's (the longest) inverse-model chain and BCO(alpha) in one process, and
-#      every other domain, with the apart domain's BC (it needs the demos only), in the other.
+#   2. the apart domain's other stages in one process, every other domain's in the other
+#      (choose as apart the domain whose stages take about as long as all the others').
 #      Each process runs its stages one by one (--single-item, each domain in dvc.yaml's order,
 #      which is topological): DVC would otherwise take a write lock on the shared stages'
 #      outputs that the other process reads. The other process names its domains by a glob each
@@ -24,13 +24,12 @@ apart="${1-ant}"
 stages=$(dvc stage list --names-only)
 if [ -n "$apart" ]; then
   shared=$(grep -xE "check-params|(demos|import-demos|import-state-demos)@$apart" <<<"$stages" || true)
-  bc=$(grep -xE "(bc|evaluate-bc)@$apart" <<<"$stages" || true)
-  chain=$(grep -E "@$apart\$" <<<"$stages" | grep -vxF -f <(printf '%s\n' $shared $bc) || true)
+  chain=$(grep -E "@$apart\$" <<<"$stages" | grep -vxF -f <(printf '%s\n' $shared) || true)
   if [ -n "$chain" ]; then
     # Stages outside any domain (none today) by name, every other domain by its glob.
     lone=$(grep -v @ <<<"$stages" | grep -vxF -f <(printf '%s\n' $shared) || true)
     others=$(grep -E '@' <<<"$stages" | grep -vE "@$apart\$" | sed -E 's/.*@/*@/' | sort -u || true)
-    rest=$(printf '%s\n' $lone $others $bc)
+    rest=$(printf '%s\n' $lone $others)
     if $plan; then
       printf '%s\n' "alone: $(echo $shared)" "apart: $(echo $chain)" "beside: $(echo $rest)"
     else

@@ -285,8 +285,8 @@ def _repro_sh(folder: Path, *args: str) -> str:
 
 
 def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
-    """make repro's repro.sh: the apart domain's chain in one `dvc repro`, every other domain
-    and the apart domain's BC in another, after the params check and the apart domain's demos;
+    """make repro's repro.sh: the apart domain's stages in one `dvc repro`, every other
+    domain's in another, after the params check and the apart domain's demos;
     then a plain `dvc repro` finds nothing left. Each stage's command writes the pid of the
     `dvc` process that ran it."""
     (tmp_path / "dvc.yaml").write_text(TWO_DOMAINS)
@@ -295,15 +295,15 @@ def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
     )
     assert _repro_sh(tmp_path, "--plan", "slow").splitlines() == [
         "alone: check-params demos@slow",
-        "apart: explore@slow bco-alpha@slow",
-        "beside: *@quick bc@slow",
+        "apart: explore@slow bc@slow bco-alpha@slow",
+        "beside: *@quick",
         "last: dvc repro",
     ]
     _repro_sh(tmp_path, "slow")
     pid = {p.name: p.read_text().strip() for p in tmp_path.glob("*") if p.is_file()}
     alone = {pid["checked"], pid["slow.demos"]}
-    apart = {pid["slow.explore"], pid["slow.alpha"]}
-    beside = {pid[f"quick.{s}"] for s in ("demos", "explore", "bc", "alpha")} | {pid["slow.bc"]}
+    apart = {pid[f"slow.{s}"] for s in ("explore", "bc", "alpha")}
+    beside = {pid[f"quick.{s}"] for s in ("demos", "explore", "bc", "alpha")}
     assert len(alone) == len(apart) == len(beside) == 1 and len(alone | apart | beside) == 3
     status = subprocess.run(
         [sys.executable, "-m", "dvc", "status"], cwd=tmp_path, capture_output=True, text=True
