@@ -14,11 +14,11 @@
 #      up to seconds over dozens of them, while the first process waits on its lock;
 #   3. a plain `dvc repro`, which runs whatever is left (nothing, normally).
 # Same stages, same commands, same bytes as a plain `dvc repro`.
-usage="usage: repro.sh [--plan] [DOMAIN]  (DOMAIN: the one apart, default ant; empty: one plain
-  dvc repro; --plan: print each step's targets, a line each, and run nothing)"
+usage="usage: repro.sh [--plan] [DOMAIN] (DOMAIN apart, default ant; empty: one plain dvc repro)"
 set -euo pipefail -o noglob
 plan=false
 if [ "${1-}" = --plan ]; then plan=true; shift; fi
+# --plan prints each step's targets, a line each, and runs nothing.
 case "${1-}" in -h | --help) echo "$usage"; exit 0 ;; -*) echo "error: unknown option $1; $usage" >&2; exit 2 ;; esac
 apart="${1-ant}"
 stages=$(dvc stage list --names-only)

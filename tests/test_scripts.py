@@ -242,46 +242,28 @@ def test_stage_times_compares_two_runs(tmp_path):
     assert "| wall seconds | 40.0 s | 30.0 s | 0.75 |" in said
 
 
-TWO_DOMAINS = """
-stages:
-  check-params:
-    cmd: echo $PPID > checked
-    outs: [checked]
-  demos:
-    foreach: [slow, quick]
-    do:
-      cmd: echo $PPID > ${item}.demos
-      deps: [checked]
-      outs: ["${item}.demos"]
-  explore:
-    foreach: [slow, quick]
-    do:
-      cmd: echo $PPID > ${item}.explore
-      deps: ["${item}.demos"]
-      outs: ["${item}.explore"]
-  bc:
-    foreach: [slow, quick]
-    do:
-      cmd: echo $PPID > ${item}.bc
-      deps: ["${item}.demos"]
-      outs: ["${item}.bc"]
-  bco-alpha:
-    foreach: [slow, quick]
-    do:
-      cmd: echo $PPID > ${item}.alpha
-      deps: ["${item}.explore"]
-      outs: ["${item}.alpha"]
-"""
+def _two_domains() -> str:
+    """A dvc.yaml of two domains, slow and quick: each stage's command writes the pid of the
+    `dvc` process that runs it to its one output."""
+    after = {"demos": "checked", "explore": "demos", "bc": "demos", "bco-alpha": "explore"}
+    out = {"demos": "demos", "explore": "explore", "bc": "bc", "bco-alpha": "alpha"}
+    stages: dict = {"check-params": {"cmd": "echo $PPID > checked", "outs": ["checked"]}}
+    for name, dep in after.items():
+        dep_path = dep if dep == "checked" else f"${{item}}.{out[dep]}"
+        stages[name] = {"foreach": ["slow", "quick"], "do": {
+            "cmd": f"echo $PPID > ${{item}}.{out[name]}",
+            "deps": [dep_path], "outs": [f"${{item}}.{out[name]}"]}}  # fmt: skip
+    return yaml.safe_dump({"stages": stages}, sort_keys=False)
 
 
-def _repro_sh(folder: Path, *args: str) -> str:
+def _repro_sh(folder: Path, *args: str, status: int = 0) -> subprocess.CompletedProcess:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     done = subprocess.run(
         ["bash", str(REPO / "scripts" / "repro.sh"), *args],
         cwd=folder, env=env, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
-    return done.stdout
+    assert done.returncode == status, done.stdout[-2000:] + done.stderr[-3000:]
+    return done
 
 
 def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
@@ -289,11 +271,11 @@ def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
     domain's in another, after the params check and the apart domain's demos;
     then a plain `dvc repro` finds nothing left. Each stage's command writes the pid of the
     `dvc` process that ran it."""
-    (tmp_path / "dvc.yaml").write_text(TWO_DOMAINS)
+    (tmp_path / "dvc.yaml").write_text(_two_domains())
     subprocess.run(
         [sys.executable, "-m", "dvc", "init", "--no-scm", "-q"], cwd=tmp_path, check=True
     )
-    assert _repro_sh(tmp_path, "--plan", "slow").splitlines() == [
+    assert _repro_sh(tmp_path, "--plan", "slow").stdout.splitlines() == [
         "alone: check-params demos@slow",
         "apart: explore@slow bc@slow bco-alpha@slow",
         "beside: *@quick",
@@ -310,4 +292,8 @@ def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
     )
     assert "up to date" in status.stdout, status.stdout
     # No domain apart: one plain `dvc repro`, every stage in one process.
-    assert _repro_sh(tmp_path, "--plan", "").splitlines() == ["last: dvc repro"]
+    assert _repro_sh(tmp_path, "--plan", "").stdout.splitlines() == ["last: dvc repro"]
+    # A mistyped option: one error line, exit 2, nothing run.
+    bad = _repro_sh(tmp_path, "--plna", status=2)
+    assert len(bad.stderr.splitlines()) == 1
+    assert bad.stderr.startswith("error: unknown option --plna")
