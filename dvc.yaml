@@ -575,7 +575,8 @@ stages:
       - data/${key}/metrics/bc_evaluate.json:
           cache: false
 
-  # BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts.
+  # BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts,
+  # its policy and evaluation included (iteration 0 is not cloned and evaluated again).
   # The paper's Table 1 grid (every alpha x demo count) is the study's (paper/dvc.yaml).
   bco-alpha:
     foreach:
@@ -747,13 +748,16 @@ stages:
         --idm-lr ${item.inverse_model.lr} --idm-lr-schedule ${item.inverse_model.lr_schedule} --idm-batch-size
         ${item.inverse_model.batch_size} --refit-max-epochs ${item.bco_alpha.refit_max_epochs} --refit-patience
         ${item.bco_alpha.refit_patience} --refit-samples ${item.bco_alpha.refit_samples} --seed ${item.bco_alpha.seed}
-        --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction} --out data/${key}/bco_alpha/tool
+        --weighting ${item.policy.weighting} --drop-fraction ${item.policy.drop_fraction} --bco0-policy
+        data/${key}/policy.safetensors --bco0-evaluation data/${key}/metrics/evaluate.json --out data/${key}/bco_alpha/tool
         --metrics-out data/${key}/metrics/bco_alpha.json
       deps:
       - data/${key}/exploration.parquet
       - data/${key}/inverse_model.safetensors
       - data/${key}/demos.parquet
       - data/experts/${key}/expert.json
+      - data/${key}/policy.safetensors
+      - data/${key}/metrics/evaluate.json
       outs:
       - data/${key}/bco_alpha/tool
       metrics:

@@ -253,6 +253,19 @@ def _garbled_mcap(f: Path) -> None:
     (f / "garbled.mcap").write_bytes(bytes(data))
 
 
+def _bco0_evaluations(f: Path) -> None:
+    """BCO(0) evaluation files for bco-alpha: of the good policy (with one key missing), and of
+    another file."""
+    evaluation = {
+        "deterministic": True, "env_id": "CartPole-v1", "episodes": 1, "expert_return": 500.0,
+        "mean_length": 9.0, "mean_return": 9.0, "normalized_score": 0.0, "random_return": 20.0,
+        "seed": 1000000, "stderr_return": 0.0,
+        "policy_sha256": io.file_sha256(f / "policy.safetensors"),
+    }  # fmt: skip
+    io.write_json(f / "bco0_missing.json", {k: v for k, v in evaluation.items() if k != "seed"})
+    io.write_json(f / "bco0_other.json", {**evaluation, "policy_sha256": "0" * 64})
+
+
 def _bad_other_files(f: Path) -> None:
     _bad_mcaps(f)
     _garbled_mcap(f)
@@ -264,6 +277,7 @@ def _bad_other_files(f: Path) -> None:
     (f / "expert_nan.json").write_text('{"expert_return": NaN, "random_return": 1.0}')
     (f / "expert_missing.json").write_text('{"random_return": 1.0}')
     (f / "expert_equal.json").write_text('{"expert_return": 5, "random_return": 5}')
+    _bco0_evaluations(f)
     (f / "a_folder").mkdir()
     (f / "a_file").write_text("x")
     params = (REPO / "params.yaml").read_text()
@@ -559,6 +573,16 @@ CASES = [
          IDM, "--demos", "{f}/no_return.parquet", "--against", "demonstrator",
          "--max-iterations", "1", "--out", "{o}/run", "--metrics-out", "{o}/m.json"),
          "no return to judge the iterations by", ("run", "m.json")),
+    Case("bco0-evaluation-alone", (*IMPROVE, "--bco0-evaluation", "{f}/bco0_other.json"),
+         "--bco0-evaluation needs --bco0-policy", ("run", "m.json")),
+    Case("bco0-policy-not-a-policy", (*IMPROVE, "--bco0-policy", IDM),
+         "found an inverse model", ("run", "m.json")),
+    Case("bco0-policy-other-architecture", (*IMPROVE, "--bco0-policy", P, "--hidden", "8"),
+         "the policy settings ask for 8", ("run", "m.json")),
+    Case("bco0-evaluation-other-policy", (*IMPROVE, "--bco0-policy", P, "--bco0-evaluation",
+         "{f}/bco0_other.json"), "evaluates the policy with sha256 000000000000", ("run", "m.json")),
+    Case("bco0-evaluation-missing-key", (*IMPROVE, "--bco0-policy", P, "--bco0-evaluation",
+         "{f}/bco0_missing.json"), "evaluation metrics seed: Field required", ("run", "m.json")),
     Case("against-unknown", ("evaluate", "--policy", P, "--against", "teacher", *OUT),
          "Input should be 'auto', 'expert' or 'demonstrator'", BOTH),
     Case("params-source-misfit", ("check-params", "{f}/p_source.yaml"),
@@ -692,13 +716,13 @@ CASES = [
     Case(
         "inverse-model-as-policy",
         (*EVAL[:2], IDM, *EVAL[3:]),
-        "expected a policy or expert, found a inverse model",
+        "expected a policy or expert, found an inverse model",
         BOTH,
     ),
     Case(
         "policy-as-inverse-model",
         (*INFER[:4], P, *INFER[5:]),
-        "expected a inverse model",
+        "expected an inverse model",
         ("out.file",),
     ),
     Case(
@@ -723,7 +747,7 @@ CASES = [
             str(EXPERTS / "reacher/policy.safetensors"),
             *OUT,
         ),
-        "expected a inverse model",
+        "expected an inverse model",
     ),
     # ---- expert summaries
     Case(

@@ -193,6 +193,109 @@ def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):
     assert policies["confidence"] != policies["none"]
 
 
+def test_a_given_bco0_policy_and_evaluation_give_the_run_it_would_compute(
+    cartpole_bco0, monkeypatch
+):
+    """BCO(0)'s policy and final evaluation, given as the pipeline's stages wrote them, replace
+    iteration 0's cloning and the summary's BCO(0) evaluation: the same rows and summary, the
+    same policies to the bit, with one clone and one 20-episode evaluation fewer."""
+    from dataclasses import replace
+
+    from bco.settings import EvaluateSettings
+    from bco.stages import bco0
+    from bco.stages import bco_alpha as module
+    from bco.stages.infer import infer_demo_actions
+
+    exploration, idm, demos, reference = cartpole_bco0
+    settings = replace(
+        bco_alpha_run(alpha=0.01, max_iterations=3, patience=100, eval_episodes=2),
+        final=EvaluateSettings(episodes=20),
+    )
+    calls = {"clone": 0, "evaluate": 0}
+    real_clone, real_evaluate = bco0.clone, module.evaluate
+
+    def clone(*args, **kwargs):
+        calls["clone"] += 1
+        return real_clone(*args, **kwargs)
+
+    def counted_evaluate(policy, settings, *args, **kwargs):
+        calls["evaluate"] += settings.episodes
+        return real_evaluate(policy, settings, *args, **kwargs)
+
+    monkeypatch.setattr(bco0, "clone", clone)
+    monkeypatch.setattr(module, "evaluate", counted_evaluate)
+
+    def run(**given):
+        calls.update(clone=0, evaluate=0)
+        policy = given.pop("policy", None)
+        result = run_bco_alpha(
+            exploration, idm, demos, reference=reference, settings=settings,
+            model_hash=io.model_sha256, bco0_policy=policy,
+        )  # fmt: skip
+        summary = module.summarize(result, demos, settings=settings, reference=reference, **given)
+        return result, summary, dict(calls)
+
+    computed, computed_summary, computed_calls = run()
+    inferred = infer_demo_actions(demos, idm, model_sha256="", iteration=0)
+    policy, _ = real_clone(inferred, settings.policy, seed=settings.loop.seed)
+    evaluation = real_evaluate(policy, settings.final, reference)[1]
+    given, given_summary, given_calls = run(policy=policy, bco0_evaluation=evaluation)
+
+    assert given.rows == computed.rows
+    assert given_summary == computed_summary
+    for a, b in [
+        (given.best_policy, computed.best_policy),
+        (given.final_policy, computed.final_policy),
+    ]:
+        assert io.model_bytes(a) == io.model_bytes(b)
+    assert given.bco0_policy is policy
+    assert given_calls["clone"] == computed_calls["clone"] - 1
+    # One final evaluation fewer: BCO(0)'s, which is the best policy's too where BCO(0) stayed
+    # the best.
+    assert given_calls["evaluate"] == computed_calls["evaluate"] - settings.final.episodes
+
+
+def test_a_given_bco0_policy_or_evaluation_of_another_kind_is_refused(cartpole_bco0):
+    """A BCO(0) policy the refits cannot continue, or an evaluation by another protocol or
+    reference than the final one's, is refused with what differs."""
+    from dataclasses import replace
+
+    from bco.errors import BcoError
+    from bco.models import Architecture
+    from bco.settings import EvaluateSettings, PolicySettings
+    from bco.stages.bco_alpha import check_bco0_evaluation, check_bco0_policy
+    from bco.stages.clone import behavioral_clone
+    from bco.stages.evaluate import evaluate
+    from bco.types import ExpertReference
+
+    from .conftest import FAST_TRAIN
+
+    _, _, demos, reference = cartpole_bco0
+    arch = Architecture(hidden=(8,), activation="leaky_relu")
+    policy, _ = behavioral_clone(
+        demos.env, demos.obs, np.zeros(len(demos.obs), np.int64), arch=arch, config=FAST_TRAIN,
+        seed=0,
+    )  # fmt: skip
+    check_bco0_policy(policy, PolicySettings(hidden="8"), demos.env)
+    with pytest.raises(BcoError, match="settings ask for"):
+        check_bco0_policy(policy, PolicySettings(hidden="linear"), demos.env)
+    final = EvaluateSettings(episodes=3)
+    evaluation = evaluate(policy, final, reference)[1]
+    check_bco0_evaluation(evaluation, demos.env, final, reference)
+    for other, says in [
+        (EvaluateSettings(episodes=4), "ran 3 deterministic episodes"),
+        (EvaluateSettings(episodes=3, seed=7), "final evaluation runs 3 deterministic"),
+    ]:
+        with pytest.raises(BcoError, match=says):
+            check_bco0_evaluation(evaluation, demos.env, other, reference)
+    stochastic = replace(evaluation, deterministic=False)
+    with pytest.raises(BcoError, match="stochastic"):
+        check_bco0_evaluation(stochastic, demos.env, final, reference)
+    elsewhere = ExpertReference(reference.expert_return + 1, reference.random_return)
+    with pytest.raises(BcoError, match="other returns"):
+        check_bco0_evaluation(evaluation, demos.env, final, elsewhere)
+
+
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):
     exploration, idm, demos, reference = cartpole_bco0
     settings = bco_alpha_run(alpha=0.01, target_score=0.9, eval_episodes=3)

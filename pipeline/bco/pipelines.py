@@ -187,14 +187,18 @@ def _bco_alpha(
     run: str,
     scored: tuple[str, str],
     metrics: str = "",
+    bco0: dict[str, str] | None = None,
     **fixed: str,
 ) -> dict[str, Any]:
     """`bco bco-alpha` (BCO(alpha)) with a domain's settings and its input files; the run
     folder is `run`, its metrics `metrics` (default: named as the run); `scored`: what scores
-    are normalised by and its file."""
-    words = {"data": data, "domain": domain, "demos": demos, "run": run}
+    are normalised by and its file; `bco0`: BCO(0)'s files it reuses (--bco0-<key> <file>)."""
+    given = bco0 or {}
+    reuse = " ".join(f"--bco0-{what} {path}" for what, path in given.items())
+    words = {"data": data, "domain": domain, "demos": demos, "run": run, "bco0": reuse}
     spec = _fill(t["bco_alpha"], **words, metrics=metrics or run)
     spec = _fill(spec, scored=scored[0], scored_file=scored[1])
+    spec["deps"] = [*spec["deps"], *given.values()]
     return {**spec, "cmd": _command(t, spec["cmd"], **fixed)}
 
 

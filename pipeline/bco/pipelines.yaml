@@ -122,9 +122,16 @@ tool:
     evaluation: {folder: bc/, metrics: bc_evaluate}
   bco-alpha:
     comment: |-
-      BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts.
+      BCO(alpha), the tool's run: bco_alpha.alpha with demos.used demos, from BCO(0)'s artifacts,
+      its policy and evaluation included (iteration 0 is not cloned and evaluated again).
       The paper's Table 1 grid (every alpha x demo count) is the study's (paper/dvc.yaml).
-    bco_alpha: {demos: "${item.demos.used}", run: bco_alpha/tool, metrics: bco_alpha}
+    bco_alpha:
+      demos: "${item.demos.used}"
+      run: bco_alpha/tool
+      metrics: bco_alpha
+      bco0:
+        policy: data/${key}/policy.safetensors
+        evaluation: data/${key}/metrics/evaluate.json
     outs:
     - data/${key}/bco_alpha/tool
     metrics:
@@ -148,7 +155,7 @@ bco_alpha:
     --exploration {data}/{domain}/exploration.parquet
     --inverse-model {data}/{domain}/inverse_model.safetensors --demos {data}/{domain}/demos.parquet
     {scored} <settings:loop> <settings:final> <settings:policy_refits>
-    <settings:inverse_model_refits> <settings:refits> <settings:weighting>
+    <settings:inverse_model_refits> <settings:refits> <settings:weighting> {bco0}
     --out {data}/{domain}/{run} --metrics-out {data}/{domain}/metrics/{metrics}.json
   deps:
   - "{data}/{domain}/exploration.parquet"

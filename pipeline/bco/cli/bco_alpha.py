@@ -14,6 +14,7 @@ from bco.cli.common import (
     DemoEpisodesOpt,
     ExpertSummaryOpt,
     WorkersOpt,
+    acting_model,
     reference_for,
     score_line,
     wrote,
@@ -21,7 +22,7 @@ from bco.cli.common import (
 from bco.cli.options import beside, command_options
 from bco.cli.ui import info, progress_bar
 from bco.errors import BcoError
-from bco.models import ROLE_INVERSE_MODEL
+from bco.models import ROLE_INVERSE_MODEL, ROLE_POLICY, Model
 from bco.settings import (
     BcoAlphaSettings,
     EvaluateSettings,
@@ -30,7 +31,7 @@ from bco.settings import (
     ReferenceSettings,
 )
 from bco.stages.bco_alpha import BcoAlphaResult, BcoAlphaRun
-from bco.types import Demos, ExpertReference, IterationRecord
+from bco.types import Demos, Evaluation, ExpertReference, IterationRecord
 
 
 @app.command("bco-alpha")
@@ -46,6 +47,18 @@ def bco_alpha_command(
     demos: Path = beside("exploration", layout.DEMOS, "State-only demos"),
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
+    bco0_policy_file: Path | None = typer.Option(
+        None,
+        "--bco0-policy",
+        help="BCO(0)'s policy on the same demos (behavioral-clone's): iteration 0 without "
+        "cloning it again [default: cloned here].",
+    ),
+    bco0_evaluation_file: Path | None = typer.Option(
+        None,
+        "--bco0-evaluation",
+        help="That policy's evaluation by the final one's protocol (evaluate's metrics JSON), "
+        "reported as BCO(0)'s [default: evaluated here].",
+    ),
     workers: WorkersOpt = 0,
     out: Path | None = typer.Option(
         None, help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"
@@ -64,7 +77,8 @@ def bco_alpha_command(
 
     Writes iterations.parquet, the audit file of every iteration under inferred/, policy_best,
     policy_final and the last inverse model into the run folder; a metrics JSON; and the
-    iteration table again as <metrics>.iterations.json for `dvc plots`.
+    iteration table again as <metrics>.iterations.json for `dvc plots`. --bco0-policy and
+    --bco0-evaluation reuse BCO(0)'s policy and evaluation (the pipeline passes its own).
     Example: bco bco-alpha --alpha 0.004 --exploration data/mountaincar/exploration.parquet
     """
     from bco.stages.bco_alpha import run_bco_alpha, summarize
@@ -73,6 +87,7 @@ def bco_alpha_command(
     t = io.read_transitions(exploration)
     idm = io.read_model(inverse_model_file, role=ROLE_INVERSE_MODEL)
     d = io.read_demos(demos, demo_episodes)
+    given_policy, given_evaluation = _bco0_given(bco0_policy_file, bco0_evaluation_file)
     normaliser = _judged_against(d, demos, expert_summary, reference, evaluate, workers)
     settings = BcoAlphaRun(bco_alpha, evaluate, policy, inverse_model)
     alpha = bco_alpha.alpha
@@ -90,10 +105,18 @@ def bco_alpha_command(
             reference=normaliser,
             settings=settings,
             model_hash=io.model_sha256,
+            bco0_policy=given_policy,
             workers=workers,
             on_iteration=lambda row: _report(row, advance),
         )
-    summary = summarize(result, d, settings=settings, reference=normaliser, workers=workers)
+    summary = summarize(
+        result,
+        d,
+        settings=settings,
+        reference=normaliser,
+        bco0_evaluation=given_evaluation,
+        workers=workers,
+    )
     labels = normaliser.labels(summary.normalized_score)
     written = _write_run(outputs, result, {**summary.to_dict(), **labels})
     info(
@@ -103,6 +126,29 @@ def bco_alpha_command(
         f"{evaluate.episodes} episodes"
     )
     wrote(*written)
+
+
+def _bco0_given(
+    policy: Path | None, evaluation: Path | None
+) -> tuple[Model | None, Evaluation | None]:
+    """BCO(0)'s policy and its evaluation where they are given; an evaluation must be of that
+    policy's file."""
+    if policy is None:
+        if evaluation is not None:
+            raise BcoError("--bco0-evaluation needs --bco0-policy: the policy it evaluated")
+        return None, None
+    model = acting_model(policy)
+    if model.role != ROLE_POLICY:
+        raise BcoError(f"{policy}: a {model.role}, not a policy cloned by BCO(0)")
+    if evaluation is None:
+        return model, None
+    result, played = io.read_evaluation(evaluation)
+    if played != io.file_sha256(policy):
+        raise BcoError(
+            f"{evaluation}: evaluates the policy with sha256 {played[:12]}..., not {policy} "
+            f"({io.file_sha256(policy)[:12]}...)"
+        )
+    return model, result
 
 
 def _judged_against(

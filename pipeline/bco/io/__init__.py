@@ -25,6 +25,7 @@ from bco.io.files import (
     write_text,
 )
 from bco.io.models import model_bytes, model_sha256, read_model, write_model
+from bco.io.results import read_evaluation
 from bco.io.tables import (
     read_demo_actions,
     read_demos,
@@ -51,6 +52,7 @@ __all__ = [
     "nearest",
     "read_demo_actions",
     "read_demos",
+    "read_evaluation",
     "read_inferred",
     "read_iterations",
     "read_json",

@@ -102,7 +102,8 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
     roles = (role,) if isinstance(role, str) else role
     if roles is not None and header.role not in roles:
         wanted = " or ".join(r.replace("_", " ") for r in roles)
-        raise BcoError(f"{path}: expected a {wanted}, found a {header.role.replace('_', ' ')}")
+        found = header.role.replace("_", " ")
+        raise BcoError(f"{path}: expected {_a(wanted)}, found {_a(found)}")
 
     def weights(prefix: str) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray | None]:
         layers = [
@@ -143,6 +144,10 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
             f"holds {len(extra) + 1} members"
         )
     return Model.ensemble_of(members)
+
+
+def _a(noun: str) -> str:
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 def _tensor(tensors: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray:

@@ -8,8 +8,17 @@ from typing import Any
 
 from bco import layout
 from bco.io.files import read_json
+from bco.io.schemas import EvaluationMetrics, validated
 from bco.methods import BCO0
-from bco.types import DomainMetrics
+from bco.types import DomainMetrics, Evaluation
+
+
+def read_evaluation(path: Path | str) -> tuple[Evaluation, str]:
+    """An evaluation's metrics file: the evaluation, and the sha256 of the policy it played."""
+    what = "evaluation metrics"
+    m = validated(EvaluationMetrics, read_json(path, what), path, what)
+    fields = {k: getattr(m, k) for k in Evaluation.__dataclass_fields__}
+    return Evaluation(**fields), m.policy_sha256
 
 
 def read_metrics_tree(data: Path, sweeps: Path | None = None) -> dict[str, DomainMetrics]:

@@ -123,6 +123,29 @@ class ExpertSummary(_Schema):
         return self
 
 
+class EvaluationMetrics(_Schema):
+    """An evaluation's metrics file (`bco evaluate --metrics-out`), as BCO(alpha) reuses it."""
+
+    env_id: str = Field(min_length=1)
+    episodes: int = Field(ge=1)
+    seed: int = Field(ge=0)
+    deterministic: bool
+    mean_return: float
+    stderr_return: float
+    mean_length: float
+    expert_return: float | None = None
+    random_return: float | None = None
+    normalized_score: float | None = None
+    policy_sha256: str = Field(pattern="^[0-9a-f]{64}$")
+
+    @field_validator("mean_return", "stderr_return", "mean_length")
+    @classmethod
+    def _finite(cls, value: float) -> float:
+        if not math.isfinite(value):
+            raise ValueError("must be a finite number")
+        return value
+
+
 def validated(schema: type[_Schema], data: Any, path: Path | str, what: str) -> Any:
     """`data` checked against `schema`; a mismatch is one line naming the first bad key."""
     if not isinstance(data, dict):

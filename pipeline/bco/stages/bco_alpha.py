@@ -3,7 +3,9 @@
 Starting from BCO(0)'s pre-demonstration data and inverse model, each iteration runs the current
 policy for M = alpha * |I_pre| interactions, appends them to the inverse model's data, continues
 training the inverse model on all of it, re-infers the demonstrator's actions, continues training
-the policy on them and evaluates it. Iteration 0 is BCO(0) on the same demonstrations.
+the policy on them and evaluates it. Iteration 0 is BCO(0) on the same demonstrations: cloned
+here, or BCO(0)'s policy as the pipeline's `behavioral-clone` wrote it (with its evaluation, the
+final one's protocol), so that the pipeline trains and evaluates BCO(0) once.
 
 It is a composition of the single stages' core functions (inverse model, inference, cloning,
 evaluation, rollouts); only the loop, its stopping rules and its bookkeeping live here.
@@ -18,8 +20,9 @@ from typing import Any
 import numpy as np
 
 from bco import seeds
+from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.models import Model, TrainConfig
+from bco.models import Architecture, Model, TrainConfig
 from bco.rollout import ContinuingRollout
 from bco.settings import (
     BcoAlphaSettings,
@@ -33,6 +36,7 @@ from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import (
     Demos,
+    Evaluation,
     ExpertReference,
     InferredActions,
     IterationRecord,
@@ -136,19 +140,25 @@ def run_bco_alpha(
     reference: ExpertReference,
     settings: BcoAlphaRun,
     model_hash: ModelHash,
+    bco0_policy: Model | None = None,
     workers: int = 1,
     on_iteration: Callable[[IterationRecord], None] | None = None,
 ) -> BcoAlphaResult:
-    """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score."""
+    """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score.
+
+    `bco0_policy`: iteration 0's policy where BCO(0) has cloned it already (checked by
+    `check_bco0_policy`); else iteration 0 clones it by the policy settings."""
     info = demos.env
     if exploration.env != info:
         raise BcoError(
             f"exploration data is for {exploration.env.env_id}, the demos for {info.env_id}"
         )
+    if bco0_policy is not None:
+        check_bco0_policy(bco0_policy, settings.policy, info)
     idm_refit, policy_refit = settings.refits()
     pre_demo = len(exploration)
     m = settings.interactions_per_iteration(pre_demo)
-    loop = _Loop(data=exploration, idm=inverse_model)
+    loop = _Loop(data=exploration, idm=inverse_model, policy=bco0_policy)
     stop_reason = STOP_ITERATIONS
     # The agent's own interaction carries on across iterations (the environment is not reset
     # between them), so a small alpha still sees whole episodes over several iterations.
@@ -222,14 +232,16 @@ def _iterate(
     )
     changed = changed_share(loop.audits[-1], inferred) if loop.audits else 0.0
     loop.audits.append(inferred)
-    # Iteration 0 clones from scratch with the policy section's training: BCO(0)'s step.
-    loop.policy, _ = bco0.clone(
-        inferred,
-        settings.policy,
-        seed=seeds.refit_seed(settings.loop.seed, iteration),
-        config=None if loop.policy is None else policy_refit,
-        init=loop.policy,
-    )
+    # Iteration 0 clones from scratch with the policy section's training (BCO(0)'s step),
+    # unless BCO(0)'s policy was given.
+    if iteration > 0 or loop.policy is None:
+        loop.policy, _ = bco0.clone(
+            inferred,
+            settings.policy,
+            seed=seeds.refit_seed(settings.loop.seed, iteration),
+            config=None if iteration == 0 else policy_refit,
+            init=None if iteration == 0 else loop.policy,
+        )
     mean_return, stderr_return, score = _judge(loop, settings, iteration, reference, workers)
     record = IterationRecord(
         iteration=iteration,
@@ -268,6 +280,48 @@ def _judge(
     loop.judged = loop.policy
     assert judged.normalized_score is not None
     return judged.mean_return, judged.stderr_return, float(judged.normalized_score)
+
+
+def check_bco0_policy(policy: Model, settings: PolicySettings, env: EnvInfo) -> None:
+    """Refuse a given BCO(0) policy that the refits could not continue as the policy settings
+    describe: another environment, or another architecture."""
+    if policy.env != env:
+        raise BcoError(f"the BCO(0) policy acts in {policy.env.env_id}, the demos in {env.env_id}")
+    wanted = Architecture.of(settings)
+    if policy.architecture != wanted:
+        raise BcoError(
+            f"the BCO(0) policy is a {_described(policy.architecture)} model, the policy "
+            f"settings ask for {_described(wanted)}: clone it with the same settings"
+        )
+
+
+def check_bco0_evaluation(
+    evaluation: Evaluation, env: EnvInfo, final: EvaluateSettings, reference: ExpertReference
+) -> None:
+    """Refuse a given BCO(0) evaluation that is not the final evaluation's protocol: another
+    environment, other episodes or start states, sampled actions, or other reference returns."""
+    if evaluation.env_id != env.env_id:
+        raise BcoError(f"the BCO(0) evaluation is of {evaluation.env_id}, not {env.env_id}")
+    ran = (evaluation.episodes, evaluation.seed, evaluation.deterministic)
+    if ran != (final.episodes, final.seed, True):
+        raise BcoError(
+            f"the BCO(0) evaluation ran {evaluation.episodes} "
+            f"{'deterministic' if evaluation.deterministic else 'stochastic'} episodes from "
+            f"seed {evaluation.seed}, the final evaluation runs {final.episodes} deterministic "
+            f"ones from seed {final.seed}: evaluate BCO(0) by the same protocol"
+        )
+    score = reference.normalize(evaluation.mean_return)
+    if (evaluation.random_return, evaluation.normalized_score) != (reference.random_return, score):
+        raise BcoError(
+            f"the BCO(0) evaluation is normalised by other returns (random "
+            f"{evaluation.random_return}, score {evaluation.normalized_score}) than this run's "
+            f"(random {reference.random_return}, score {score}): give both the same reference"
+        )
+
+
+def _described(arch: Architecture) -> str:
+    members = f", {arch.ensemble} members" if arch.ensemble > 1 else ""
+    return f"{arch.describe()} ({arch.activation}, std {arch.std_head}{members})"
 
 
 def _same_weights(a: Model | None, b: Model) -> bool:
@@ -366,15 +420,25 @@ def summarize(
     *,
     settings: BcoAlphaRun,
     reference: ExpertReference,
+    bco0_evaluation: Evaluation | None = None,
     workers: int = 1,
 ) -> BcoAlphaSummary:
     """The run's metrics: its iterations, and the final evaluation of its best policy and of
-    BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on)."""
+    BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on).
+    `bco0_evaluation`: that evaluation of `result.bco0_policy` where it ran already (checked by
+    `check_bco0_evaluation`)."""
     final = settings.final
-    _, best = evaluate(result.best_policy, final, reference, workers=workers)
+    if bco0_evaluation is not None:
+        check_bco0_evaluation(bco0_evaluation, result.bco0_policy.env, final, reference)
     # Same policy, same episodes: where BCO(0) stayed the best, its evaluation is this one.
     same = result.best_policy is result.bco0_policy
-    bco0 = best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
+    if same and bco0_evaluation is not None:
+        best = bco0_evaluation
+    else:
+        best = evaluate(result.best_policy, final, reference, workers=workers)[1]
+    bco0 = bco0_evaluation or (
+        best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
+    )
     return BcoAlphaSummary(
         env_id=demos.env.env_id,
         alpha=settings.loop.alpha,
