@@ -34,17 +34,35 @@ class Adam:
     @torch.no_grad()
     def step(self) -> None:
         beta1, beta2 = ADAM_BETAS
-        for i, p in enumerate(self.params):
-            if p.grad is None:
-                continue  # torch skips a parameter without a gradient, its step count too
+        # torch skips a parameter without a gradient, its step count too.
+        live = [i for i, p in enumerate(self.params) if p.grad is not None]
+        for i in live:
             self._steps[i] += 1
-            step = float(self._steps[i])
-            exp_avg, exp_avg_sq = self._exp_avg[i], self._exp_avg_sq[i]
-            exp_avg.lerp_(p.grad, 1 - beta1)
-            exp_avg_sq.mul_(beta2).addcmul_(p.grad, p.grad, value=1 - beta2)
+        for step, group in _by_step(live, self._steps):
+            params = [self.params[i] for i in group]
+            grads = [p.grad for p in params]
+            exp_avg = [self._exp_avg[i] for i in group]
+            exp_avg_sq = [self._exp_avg_sq[i] for i in group]
+            # torch's single-tensor Adam op for op, each op over the list at once: on CPU a
+            # _foreach_ op runs the same per-tensor kernel on each tensor (the same bits), in
+            # one call instead of one per tensor, which is most of a small model's step.
+            torch._foreach_lerp_(exp_avg, grads, 1 - beta1)
+            torch._foreach_mul_(exp_avg_sq, beta2)
+            torch._foreach_addcmul_(exp_avg_sq, grads, grads, value=1 - beta2)
             step_size = self.lr / (1 - beta1**step)
-            denom = (exp_avg_sq.sqrt() / (1 - beta2**step) ** 0.5).add_(ADAM_EPS)
-            p.addcdiv_(exp_avg, denom, value=-step_size)
+            denom = torch._foreach_sqrt(exp_avg_sq)
+            torch._foreach_div_(denom, (1 - beta2**step) ** 0.5)
+            torch._foreach_add_(denom, ADAM_EPS)
+            torch._foreach_addcdiv_(params, exp_avg, denom, value=-step_size)
+
+
+def _by_step(indices: list[int], steps: list[int]) -> list[tuple[float, list[int]]]:
+    """The parameters `indices` grouped by their step count (one group unless some step
+    was skipped for want of a gradient)."""
+    groups: dict[int, list[int]] = {}
+    for i in indices:
+        groups.setdefault(steps[i], []).append(i)
+    return [(float(step), group) for step, group in groups.items()]
 
 
 class CosineAnnealing:
