@@ -580,7 +580,7 @@ CASES = [
     Case("bco0-policy-other-architecture", (*IMPROVE, "--bco0-policy", P, "--hidden", "8"),
          "the policy settings ask for 8", ("run", "m.json")),
     Case("bco0-evaluation-other-policy", (*IMPROVE, "--bco0-policy", P, "--bco0-evaluation",
-         "{f}/bco0_other.json"), "evaluates the policy with sha256 000000000000", ("run", "m.json")),
+         "{f}/bco0_other.json"), "evaluates the policy with sha256 0000", ("run", "m.json")),
     Case("bco0-evaluation-missing-key", (*IMPROVE, "--bco0-policy", P, "--bco0-evaluation",
          "{f}/bco0_missing.json"), "evaluation metrics seed: Field required", ("run", "m.json")),
     Case("against-unknown", ("evaluate", "--policy", P, "--against", "teacher", *OUT),

@@ -11,13 +11,14 @@ from pydantic import ValidationError
 
 from bco import io
 from bco.envs import EnvSpec
+from bco.models import same_weights
 from bco.rollout import ContinuingRollout
 from bco.stages.bco_alpha import (
     STOP_ITERATIONS,
     STOP_TARGET,
-    changed_share,
     run_bco_alpha,
 )
+from bco.stages.infer import changed_share
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import InferredActions
 
@@ -108,15 +109,13 @@ def test_a_shared_judge_replays_no_policy_it_has_judged(cartpole_bco0, monkeypat
     )  # fmt: skip
     rows = result.rows
     for i in range(1, len(rows)):
-        same = module._same_weights(cloned[i - 1], cloned[i])
+        same = same_weights(cloned[i - 1], cloned[i])
         spent = rows[i].evaluation_interactions - rows[i - 1].evaluation_interactions
         assert (spent == 0) == same, i
         if same:
             assert rows[i].normalized_score == rows[i - 1].normalized_score
     assert any(p is cloned[2] for p in judged)  # the changed policy was played
-    assert len(judged) == 1 + sum(
-        not module._same_weights(a, b) for a, b in itertools.pairwise(cloned)
-    )
+    assert len(judged) == 1 + sum(not same_weights(a, b) for a, b in itertools.pairwise(cloned))
 
 
 def test_runs_of_different_seeds_interact_and_are_judged_on_different_episodes(

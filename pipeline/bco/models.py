@@ -322,3 +322,21 @@ def check_model_fits(model: Model, env: EnvInfo, data_name: str, what: str) -> N
         )
     if diffs:
         raise BcoError(f"the {what} does not fit {data_name}: " + "; ".join(diffs))
+
+
+def same_weights(a: Model | None, b: Model) -> bool:
+    """Whether two models (ensembles: every member) hold the same weights and normalisation."""
+    if a is None or len(a.others) != len(b.others):
+        return False
+    return all(_same_member(x, y) for x, y in zip(a.members(), b.members(), strict=True))
+
+
+def _same_member(a: Model, b: Model) -> bool:
+    if len(a.layers) != len(b.layers) or (a.log_std is None) != (b.log_std is None):
+        return False
+    pairs = [(a.input_mean, b.input_mean), (a.input_std, b.input_std)]
+    for (weight_a, bias_a), (weight_b, bias_b) in zip(a.layers, b.layers, strict=True):
+        pairs += [(weight_a, weight_b), (bias_a, bias_b)]
+    if a.log_std is not None and b.log_std is not None:
+        pairs.append((a.log_std, b.log_std))
+    return all(np.array_equal(x, y) for x, y in pairs)

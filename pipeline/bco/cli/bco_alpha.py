@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -33,6 +33,23 @@ from bco.settings import (
 from bco.stages.bco_alpha import BcoAlphaResult, BcoAlphaRun
 from bco.types import Demos, Evaluation, ExpertReference, IterationRecord
 
+Bco0PolicyOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--bco0-policy",
+        help="BCO(0)'s policy on the same demos (behavioral-clone's): iteration 0 without "
+        "cloning it again [default: cloned here].",
+    ),
+]
+Bco0EvaluationOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--bco0-evaluation",
+        help="That policy's evaluation by the final one's protocol (evaluate's metrics JSON), "
+        "reported as BCO(0)'s [default: evaluated here].",
+    ),
+]
+
 
 @app.command("bco-alpha")
 @command_options("bco-alpha")
@@ -47,18 +64,8 @@ def bco_alpha_command(
     demos: Path = beside("exploration", layout.DEMOS, "State-only demos"),
     demo_episodes: DemoEpisodesOpt = 0,
     expert_summary: ExpertSummaryOpt = None,
-    bco0_policy_file: Path | None = typer.Option(
-        None,
-        "--bco0-policy",
-        help="BCO(0)'s policy on the same demos (behavioral-clone's): iteration 0 without "
-        "cloning it again [default: cloned here].",
-    ),
-    bco0_evaluation_file: Path | None = typer.Option(
-        None,
-        "--bco0-evaluation",
-        help="That policy's evaluation by the final one's protocol (evaluate's metrics JSON), "
-        "reported as BCO(0)'s [default: evaluated here].",
-    ),
+    bco0_policy_file: Bco0PolicyOpt = None,
+    bco0_evaluation_file: Bco0EvaluationOpt = None,
     workers: WorkersOpt = 0,
     out: Path | None = typer.Option(
         None, help="Run folder [default: <domain>/bco_alpha/a<alpha>-d<demos>]"
@@ -109,14 +116,8 @@ def bco_alpha_command(
             workers=workers,
             on_iteration=lambda row: _report(row, advance),
         )
-    summary = summarize(
-        result,
-        d,
-        settings=settings,
-        reference=normaliser,
-        bco0_evaluation=given_evaluation,
-        workers=workers,
-    )
+    reused = {"bco0_evaluation": given_evaluation, "workers": workers}
+    summary = summarize(result, d, settings=settings, reference=normaliser, **reused)
     labels = normaliser.labels(summary.normalized_score)
     written = _write_run(outputs, result, {**summary.to_dict(), **labels})
     info(

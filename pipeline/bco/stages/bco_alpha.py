@@ -22,7 +22,7 @@ import numpy as np
 from bco import seeds
 from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig
+from bco.models import Architecture, Model, TrainConfig, same_weights
 from bco.rollout import ContinuingRollout
 from bco.settings import (
     BcoAlphaSettings,
@@ -32,7 +32,7 @@ from bco.settings import (
 )
 from bco.stages import bco0
 from bco.stages.evaluate import evaluate
-from bco.stages.infer import CONFIDENCE_BAND, infer_demo_actions
+from bco.stages.infer import changed_share, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import (
     Demos,
@@ -267,7 +267,7 @@ def _judge(
     deterministically, so a policy whose weights equal the last judged one's would replay the
     same episodes: its last score is reused and no interaction is spent on it."""
     assert loop.policy is not None
-    if settings.loop.judge == "shared" and _same_weights(loop.judged, loop.policy):
+    if settings.loop.judge == "shared" and same_weights(loop.judged, loop.policy):
         last = loop.rows[-1]
         return last.mean_return, last.stderr_return, last.normalized_score
     # Not validated: a run's judging seeds lie beyond the user's seed range by design
@@ -324,23 +324,6 @@ def _described(arch: Architecture) -> str:
     return f"{arch.describe()} ({arch.activation}, std {arch.std_head}{members})"
 
 
-def _same_weights(a: Model | None, b: Model) -> bool:
-    if a is None or len(a.others) != len(b.others):
-        return False
-    return all(_same_member(x, y) for x, y in zip(a.members(), b.members(), strict=True))
-
-
-def _same_member(a: Model, b: Model) -> bool:
-    if len(a.layers) != len(b.layers) or (a.log_std is None) != (b.log_std is None):
-        return False
-    pairs = [(a.input_mean, b.input_mean), (a.input_std, b.input_std)]
-    for (weight_a, bias_a), (weight_b, bias_b) in zip(a.layers, b.layers, strict=True):
-        pairs += [(weight_a, weight_b), (bias_a, bias_b)]
-    if a.log_std is not None and b.log_std is not None:
-        pairs.append((a.log_std, b.log_std))
-    return all(np.array_equal(x, y) for x, y in pairs)
-
-
 def _stop_reason(loop: _Loop, record: IterationRecord, settings: BcoAlphaRun, m: int) -> str | None:
     """Track the best policy; the rule that ends the loop after this iteration, if any."""
     score = record.normalized_score
@@ -361,20 +344,6 @@ def _stop_reason(loop: _Loop, record: IterationRecord, settings: BcoAlphaRun, m:
     if budget and loop.post + m > budget:
         return STOP_INTERACTIONS
     return None
-
-
-def changed_share(before: InferredActions, after: InferredActions) -> float:
-    """Share of demo transitions whose inferred action changed since the last iteration.
-
-    Continuous actions count as changed when any dimension moved by more than the confidence
-    band (5% of the action range), the same tolerance the audit file's confidence uses.
-    """
-    if after.env.action_space.is_discrete:
-        return float(np.mean(before.actions != after.actions))
-    space = after.env.action_space
-    band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
-    moved = np.abs(np.asarray(after.actions) - np.asarray(before.actions)) > band
-    return float(moved.any(axis=1).mean())
 
 
 @dataclass(frozen=True)

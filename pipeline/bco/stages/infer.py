@@ -116,3 +116,17 @@ def _gaussian_confidence(
     per_dim = _ERF(band / (std.astype(np.float64) * math.sqrt(2))).astype(np.float64)
     inside = (mean >= low) & (mean <= high)
     return actions, (inside * per_dim).mean(axis=1)
+
+
+def changed_share(before: InferredActions, after: InferredActions) -> float:
+    """Share of demo transitions whose inferred action changed since the last iteration.
+
+    Continuous actions count as changed when any dimension moved by more than the confidence
+    band (5% of the action range), the same tolerance the audit file's confidence uses.
+    """
+    if after.env.action_space.is_discrete:
+        return float(np.mean(before.actions != after.actions))
+    space = after.env.action_space
+    band = CONFIDENCE_BAND * (np.asarray(space.high) - np.asarray(space.low))
+    moved = np.abs(np.asarray(after.actions) - np.asarray(before.actions)) > band
+    return float(moved.any(axis=1).mean())
