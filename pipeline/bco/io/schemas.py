@@ -3,14 +3,24 @@ every read with pydantic: a file that does not match is refused with one line na
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_type_hints
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
 from bco.errors import BcoError, first_problem
 from bco.settings import ENSEMBLE_MAX, HIDDEN_MAX, Activation, StdHead
+from bco.types import Evaluation
 
 
 class _Schema(BaseModel):
@@ -123,27 +133,27 @@ class ExpertSummary(_Schema):
         return self
 
 
-class EvaluationMetrics(_Schema):
-    """An evaluation's metrics file (`bco evaluate --metrics-out`), as BCO(alpha) reuses it."""
+class _FiniteSchema(_Schema):
+    model_config = ConfigDict(extra="allow", strict=False, allow_inf_nan=False)
 
-    env_id: str = Field(min_length=1)
-    episodes: int = Field(ge=1)
-    seed: int = Field(ge=0)
-    deterministic: bool
-    mean_return: float
-    stderr_return: float
-    mean_length: float
-    expert_return: float | None = None
-    random_return: float | None = None
-    normalized_score: float | None = None
-    policy_sha256: str = Field(pattern="^[0-9a-f]{64}$")
 
-    @field_validator("mean_return", "stderr_return", "mean_length")
-    @classmethod
-    def _finite(cls, value: float) -> float:
-        if not math.isfinite(value):
-            raise ValueError("must be a finite number")
-        return value
+def _fields_of(cls: type) -> dict[str, Any]:
+    """A dataclass's fields as pydantic field definitions: its types and defaults."""
+    hints = get_type_hints(cls)
+    return {
+        f.name: (hints[f.name], ... if f.default is dataclasses.MISSING else f.default)
+        for f in dataclasses.fields(cls)
+    }
+
+
+EvaluationMetrics = create_model(
+    "EvaluationMetrics",
+    __base__=_FiniteSchema,
+    __doc__="An evaluation's metrics file (`bco evaluate --metrics-out`): the evaluation's "
+    "fields and the sha256 of the policy it played.",
+    **_fields_of(Evaluation),
+    policy_sha256=(str, Field(pattern="^[0-9a-f]{64}$")),
+)
 
 
 def validated(schema: type[_Schema], data: Any, path: Path | str, what: str) -> Any:
