@@ -33,6 +33,9 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     # each episode's amplitude from U(0, 1)
     "amplitude": {"explore": {**FIXED, "min_amplitude": 0.0}},
     "auto": {"explore": {"strategy": "auto"}},  # chosen by the demos' coverage
+    # auto with probes of up to 25 episodes: binds only where 10 episodes are less than a
+    # candidate's share of the probes (Ant: 25,000 steps a candidate instead of 10,000)
+    "auto_probe25": {"explore": {"strategy": "auto", "probe_episodes": 25}},
     "ensemble5": {"inverse_model": {"ensemble": 5}},  # the domain's own exploration
     "ensemble10": {"inverse_model": {"ensemble": 10}},
     # Inverse-model variants: less held out for early stopping (more to learn from).
