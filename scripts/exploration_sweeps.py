@@ -41,6 +41,10 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     # Inverse-model variants: less held out for early stopping (more to learn from).
     "idmval10": {"inverse_model": {"val_fraction": 0.1}},
     "idmval10ensemble5": {"inverse_model": {"val_fraction": 0.1, "ensemble": 5}},
+    # A fixed schedule instead of early stopping at a constant rate (Reacher: issue 35).
+    "idmcosine150": {
+        "inverse_model": {"lr_schedule": "cosine", "max_epochs": 150, "patience": 150}
+    },
     # Cloning variants (the domain's own exploration): less held out, a wider policy.
     "val15": {"policy": {"val_fraction": 0.15}},
     "wide64": {"policy": {"hidden": "64,64"}},
