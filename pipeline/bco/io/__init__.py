@@ -2,7 +2,7 @@
 the exports. Commands read through it, call a core, and write through it.
 
 The modules: `files` (atomic writes, JSON, hashes), `tables` (parquet), `models` (safetensors),
-`experts` (an expert's summary), `results` (metrics for the report), `mcap` and
+`experts` (an expert's summary), `results` (metrics: the report's, an evaluation's), `mcap` and
 `interop` (MCAP, Minari, imitation), `datasets` and `dataset_tables` (demos recorded elsewhere,
 in other tools' layouts), `onnx` (policies out). The names below are the ones commands and
 tests use most.

@@ -1,5 +1,6 @@
-"""Reading finished runs' metrics for the report: every domain folder's metrics files, its
-BCO(alpha) runs and its seed sweep, as plain data (`DomainMetrics`)."""
+"""Reading finished runs' metrics: for the report, every domain folder's metrics files, its
+BCO(alpha) runs and its seed sweep, as plain data (`DomainMetrics`); for BCO(alpha), one
+evaluation's metrics file."""
 
 from __future__ import annotations
 
