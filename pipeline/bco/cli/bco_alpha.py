@@ -144,10 +144,11 @@ def _bco0_given(
     if evaluation is None:
         return model, None
     result, played = io.read_evaluation(evaluation)
-    if played != io.file_sha256(policy):
+    given = io.file_sha256(policy)
+    if played != given:
         raise BcoError(
             f"{evaluation}: evaluates the policy with sha256 {played[:12]}..., not {policy} "
-            f"({io.file_sha256(policy)[:12]}...)"
+            f"({given[:12]}...)"
         )
     return model, result
 

@@ -399,15 +399,16 @@ def summarize(
     final = settings.final
     if bco0_evaluation is not None:
         check_bco0_evaluation(bco0_evaluation, result.bco0_policy.env, final, reference)
-    # Same policy, same episodes: where BCO(0) stayed the best, its evaluation is this one.
-    same = result.best_policy is result.bco0_policy
-    if same and bco0_evaluation is not None:
-        best = bco0_evaluation
-    else:
-        best = evaluate(result.best_policy, final, reference, workers=workers)[1]
-    bco0 = bco0_evaluation or (
-        best if same else evaluate(result.bco0_policy, final, reference, workers=workers)[1]
-    )
+    # Same policy, same episodes, same evaluation: each policy is evaluated at most once, and
+    # not at all where its evaluation is given (BCO(0) that stayed the best included).
+    known = {} if bco0_evaluation is None else {id(result.bco0_policy): bco0_evaluation}
+
+    def evaluated(policy: Model) -> Evaluation:
+        if id(policy) not in known:
+            known[id(policy)] = evaluate(policy, final, reference, workers=workers)[1]
+        return known[id(policy)]
+
+    best, bco0 = evaluated(result.best_policy), evaluated(result.bco0_policy)
     return BcoAlphaSummary(
         env_id=demos.env.env_id,
         alpha=settings.loop.alpha,
