@@ -11,7 +11,8 @@ from pydantic import ValidationError
 
 from bco import io
 from bco.envs import EnvSpec
-from bco.models import same_weights
+from bco.errors import BcoError
+from bco.models import same_weights, transition_features
 from bco.rollout import ContinuingRollout
 from bco.stages.bco_alpha import (
     STOP_ITERATIONS,
@@ -164,6 +165,27 @@ def test_refits_draw_a_bounded_sample_per_epoch(cartpole_bco0):
     assert result.final_inverse_model.info["training"]["epoch_samples"] == 200
     assert "epoch_samples" not in idm.info["training"]  # unset: not recorded, bytes as before
     assert result.final_inverse_model.info["metrics"]["train_samples"] == round(1010 * 0.7)
+
+
+def test_refits_on_the_loops_kept_inputs_train_the_model_of_the_transitions(cartpole_bco0):
+    """The loop keeps the inverse model's inputs and extends them by each iteration's
+    transitions: a refit on kept inputs is the refit on the transitions, weights and metrics;
+    inputs of another shape are refused."""
+    exploration, idm, _, _ = cartpole_bco0
+    idm_refit, _ = bco_alpha_run(alpha=0.01).refits()
+    before = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=LINEAR, config=idm_refit, seed=5, init=idm
+    )
+    kept = transition_features(exploration.obs, exploration.next_obs, [0, 1, 2, 3])
+    after = fit_inverse_model(
+        exploration, (0, 1, 2, 3), arch=LINEAR, config=idm_refit, seed=5, init=idm,
+        features=kept,
+    )  # fmt: skip
+    assert same_weights(before[0], after[0]) and before[1] == after[1]
+    with pytest.raises(BcoError, match="inverse-model inputs of shape"):
+        fit_inverse_model(
+            exploration, (0, 1, 2, 3), arch=LINEAR, config=idm_refit, seed=5, features=kept[1:]
+        )
 
 
 def test_every_iteration_clones_with_the_pipelines_weighting(cartpole_bco0):

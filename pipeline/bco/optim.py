@@ -26,6 +26,7 @@ class Adam:
         self._exp_avg = [torch.zeros_like(p) for p in params]
         self._exp_avg_sq = [torch.zeros_like(p) for p in params]
         self._steps = [0] * len(params)  # per parameter, as torch's state["step"]
+        self._beta2, self._eps = _float32(ADAM_BETAS[1]), _float32(ADAM_EPS)
 
     def zero_grad(self) -> None:
         for p in self.params:
@@ -46,14 +47,20 @@ class Adam:
             # torch's single-tensor Adam op for op, each op over the list at once: on CPU a
             # _foreach_ op runs the same per-tensor kernel on each tensor (the same bits), in
             # one call instead of one per tensor, which is most of a small model's step.
+            # The multiplier, divisor and addend go in as float32 tensors: a Python number is
+            # cast to float32 for each tensor in turn (the same value, one cast per tensor).
             torch._foreach_lerp_(exp_avg, grads, 1 - beta1)
-            torch._foreach_mul_(exp_avg_sq, beta2)
+            torch._foreach_mul_(exp_avg_sq, self._beta2)
             torch._foreach_addcmul_(exp_avg_sq, grads, grads, value=1 - beta2)
             step_size = self.lr / (1 - beta1**step)
             denom = torch._foreach_sqrt(exp_avg_sq)
-            torch._foreach_div_(denom, (1 - beta2**step) ** 0.5)
-            torch._foreach_add_(denom, ADAM_EPS)
+            torch._foreach_div_(denom, _float32((1 - beta2**step) ** 0.5))
+            torch._foreach_add_(denom, self._eps)
             torch._foreach_addcdiv_(params, exp_avg, denom, value=-step_size)
+
+
+def _float32(value: float) -> torch.Tensor:
+    return torch.tensor(value, dtype=torch.float32)
 
 
 def _by_step(indices: list[int], steps: list[int]) -> list[tuple[float, list[int]]]:

@@ -57,13 +57,12 @@ class _TorchMlp(nn.Module):
     def linears(self) -> list[nn.Linear]:
         return [m for m in self.net if isinstance(m, nn.Linear)]
 
-    def mean(self, x: torch.Tensor) -> torch.Tensor:
-        """Logits, or the Gaussian means."""
-        return self.net(x)[:, : self.out_dim]
-
     def nll(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Per-sample negative log-likelihood of the targets."""
-        out = self.net(x)
+        return self.nll_of(self.net(x), y)
+
+    def nll_of(self, out: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """`nll` from the network's output `out` (net(x))."""
         if not self.gaussian:
             return nn.functional.cross_entropy(out, y, reduction="none")
         if self.std_from_input:
@@ -121,7 +120,7 @@ def train_max_likelihood(
     x_va, y_va = x[val_idx], y[val_idx]
     w = None if weights is None else torch.from_numpy(np.asarray(weights, dtype=np.float32))
     sample_weights = None if w is None else (w[train_idx], w[val_idx])
-    epochs, best_epoch, best_loss = _fit(
+    epochs, best_epoch, best_loss, val_out = _fit(
         model,
         x_tr,
         y_tr,
@@ -133,7 +132,7 @@ def train_max_likelihood(
         start_from_model=init is not None,
         weights=sample_weights,
     )
-    final = _final_metrics(model, x_tr, y_tr, x_va, y_va, action_space.is_discrete)
+    final = _final_metrics(model, x_tr, y_tr, val_out, y_va, action_space.is_discrete)
     metrics: dict[str, Any] = {
         "train_samples": len(train_idx),
         "val_samples": len(val_idx),
@@ -186,15 +185,23 @@ def _fit(
     *,
     start_from_model: bool,
     weights: tuple[torch.Tensor, torch.Tensor] | None = None,
-) -> tuple[int, int, float]:
-    """Adam epochs until patience runs out; loads the best weights; (epochs, best, best loss).
+) -> tuple[int, int, float, torch.Tensor]:
+    """Adam epochs until patience runs out; loads the best weights; (epochs, best, best loss,
+    the best weights' network output on the validation inputs).
 
     Starting from a given model, its own validation loss is the one to beat (best epoch -1)."""
     w_tr, w_va = weights if weights is not None else (None, None)
 
     def loss_of(x: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None) -> torch.Tensor:
-        nll = model.nll(x, y)
+        return reduce(model.nll(x, y), w)
+
+    def reduce(nll: torch.Tensor, w: torch.Tensor | None) -> torch.Tensor:
         return nll.mean() if w is None else (nll * w).sum() / w.sum().clamp_min(1e-12)
+
+    def validation() -> tuple[float, torch.Tensor]:
+        with torch.no_grad():
+            out = model.net(x_va)
+            return float(reduce(model.nll_of(out, y_va), w_va)), out
 
     opt = Adam(list(model.parameters()), lr=config.learning_rate)
     gen = torch.Generator().manual_seed(seed)
@@ -205,10 +212,9 @@ def _fit(
         if config.lr_schedule == LR_CONSTANT
         else CosineAnnealing(opt, config.max_epochs * steps_per_epoch)
     )
-    best_loss, best_epoch, best_state = math.inf, -1, None
+    best_loss, best_epoch, best_state, best_out = math.inf, -1, None, None
     if start_from_model:
-        with torch.no_grad():
-            best_loss = float(loss_of(x_va, y_va, w_va))
+        best_loss, best_out = validation()
         best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
     epoch = 0
     for epoch in range(config.max_epochs):
@@ -223,42 +229,45 @@ def _fit(
             if schedule is not None:
                 schedule.step()
         model.eval()
-        with torch.no_grad():
-            val_loss = float(loss_of(x_va, y_va, w_va))
+        val_loss, val_out = validation()
         if not math.isfinite(val_loss):
             raise BcoError(
                 "training diverged (non-finite validation loss); lower the learning rate"
             )
         if val_loss < best_loss - 1e-7:
-            best_loss, best_epoch = val_loss, epoch
+            best_loss, best_epoch, best_out = val_loss, epoch, val_out
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
         if progress is not None:
             progress(epoch, val_loss)
         if epoch - best_epoch >= config.patience:
             break
-    assert best_state is not None
+    assert best_state is not None and best_out is not None
     model.load_state_dict(best_state)
     model.eval()
-    return epoch + 1, best_epoch, best_loss
+    return epoch + 1, best_epoch, best_loss, best_out
 
 
 def _final_metrics(
     model: _TorchMlp,
     x_tr: torch.Tensor,
     y_tr: torch.Tensor,
-    x_va: torch.Tensor,
+    val_out: torch.Tensor,
     y_va: torch.Tensor,
     discrete: bool,
 ) -> dict[str, float]:
+    """Metrics of the trained model; `val_out` is its network output on the validation inputs
+    (kept from the validation that chose it, the same numbers as computing it again)."""
     with torch.no_grad():
-        metrics = {"train_loss": float(model.nll(x_tr, y_tr).mean())}
+        out_tr = model.net(x_tr)
+        metrics = {"train_loss": float(model.nll_of(out_tr, y_tr).mean())}
         if discrete:
-            metrics["train_accuracy"] = _accuracy(model, x_tr, y_tr)
-            metrics["val_accuracy"] = _accuracy(model, x_va, y_va)
+            metrics["train_accuracy"] = _accuracy(out_tr, y_tr)
+            metrics["val_accuracy"] = _accuracy(val_out, y_va)
         else:
-            metrics["val_rmse"] = float(((model.mean(x_va) - y_va) ** 2).mean().sqrt())
+            mean = val_out[:, : model.out_dim]
+            metrics["val_rmse"] = float(((mean - y_va) ** 2).mean().sqrt())
             if model.std_from_input:
-                log_std = model.net(x_va)[:, model.out_dim :].clamp(LOG_STD_MIN, LOG_STD_MAX)
+                log_std = val_out[:, model.out_dim :].clamp(LOG_STD_MIN, LOG_STD_MAX)
                 metrics["val_mean_std"] = float(log_std.exp().mean())
     return metrics
 
@@ -279,8 +288,8 @@ def _load_weights(net: _TorchMlp, model: Model) -> None:
             net.log_std.copy_(torch.from_numpy(np.asarray(model.log_std, np.float32)))
 
 
-def _accuracy(model: _TorchMlp, x: torch.Tensor, y: torch.Tensor) -> float:
-    return float((model.net(x).argmax(dim=-1) == y).float().mean())
+def _accuracy(out: torch.Tensor, y: torch.Tensor) -> float:
+    return float((out.argmax(dim=-1) == y).float().mean())
 
 
 def library_versions() -> dict[str, Any]:

@@ -22,7 +22,7 @@ import numpy as np
 from bco import seeds
 from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig, same_weights
+from bco.models import Architecture, Model, TrainConfig, same_weights, transition_features
 from bco.rollout import ContinuingRollout
 from bco.settings import (
     BcoAlphaSettings,
@@ -119,6 +119,7 @@ class _Loop:
     """The loop's running state."""
 
     data: Transitions
+    features: np.ndarray  # the inverse model's inputs of every transition in `data`
     idm: Model
     policy: Model | None = None
     rows: list[IterationRecord] = field(default_factory=list)
@@ -158,7 +159,13 @@ def run_bco_alpha(
     idm_refit, policy_refit = settings.refits()
     pre_demo = len(exploration)
     m = settings.interactions_per_iteration(pre_demo)
-    loop = _Loop(data=exploration, idm=inverse_model, policy=bco0_policy)
+    idm_inputs = list(inverse_model.input_indices)
+    loop = _Loop(
+        data=exploration,
+        features=transition_features(exploration.obs, exploration.next_obs, idm_inputs),
+        idm=inverse_model,
+        policy=bco0_policy,
+    )
     stop_reason = STOP_ITERATIONS
     # The agent's own interaction carries on across iterations (the environment is not reset
     # between them), so a small alpha still sees whole episodes over several iterations.
@@ -171,6 +178,8 @@ def run_bco_alpha(
             fresh = agent.run(loop.policy, m, label=f"bco-iteration-{iteration}")
             loop.post += len(fresh)
             loop.data = loop.data.extend(fresh)
+            fresh_inputs = transition_features(fresh.obs, fresh.next_obs, idm_inputs)
+            loop.features = np.concatenate([loop.features, fresh_inputs])
             loop.idm, idm_metrics = fit_inverse_model(
                 loop.data,
                 loop.idm.input_indices,
@@ -178,6 +187,7 @@ def run_bco_alpha(
                 config=idm_refit,
                 seed=seeds.refit_seed(settings.loop.seed, iteration),
                 init=loop.idm,
+                features=loop.features,
             )
             idm_loss = float(idm_metrics["val_loss"])
         record = _iterate(

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
+from bco.errors import BcoError
 from bco.models import (
     INPUT_TRANSITION,
     ROLE_INVERSE_MODEL,
@@ -25,6 +28,7 @@ def fit_inverse_model(
     data_sha256: str = "",
     progress: EpochFn | None = None,
     init: Model | None = None,
+    features: np.ndarray | None = None,
 ) -> tuple[Model, dict[str, Any]]:
     """Maximum likelihood on the agent-specific part of the states only (task features unseen).
 
@@ -33,9 +37,21 @@ def fit_inverse_model(
     (seeds.ensemble_member_seed: member 0 is the single model), each continuing its own member
     of `init`. Returns the model and its training metrics (member 0's, and every member's
     validation loss).
+
+    `features`: the transitions' model inputs (`transition_features` at `agent_indices`) where
+    the caller keeps them already: BCO(alpha) extends them by each iteration's transitions
+    instead of building them again from every transition.
     """
     idx = list(agent_indices)
-    x = transition_features(transitions.obs, transitions.next_obs, idx)
+    if features is None:
+        x = transition_features(transitions.obs, transitions.next_obs, idx)
+    elif features.shape != (len(transitions), 2 * len(idx)):
+        raise BcoError(
+            f"inverse-model inputs of shape {features.shape} for {len(transitions)} transitions "
+            f"of {len(idx)} agent features"
+        )
+    else:
+        x = features
     from bco.training import fit_members  # torch: imported only by the commands that train
 
     model, metrics = fit_members(
