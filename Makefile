@@ -22,8 +22,10 @@ $(STAMP): pyproject.toml requirements.lock requirements-torch.txt requirements-u
 # bytes as a plain `dvc repro`, in less time on two cores. REPRO_APART is the domain whose
 # chain runs in a process of its own (the longest); REPRO_APART= (empty) runs one plain `dvc repro`.
 REPRO_APART ?= ant
+# The apart domain's stages that need only its demos run beside the other domains instead.
+REPRO_BESIDE ?= bc evaluate-bc
 repro: $(STAMP)
-	bash scripts/repro.sh "$(REPRO_APART)"
+	bash scripts/repro.sh "$(REPRO_APART)" $(REPRO_BESIDE)
 
 study: $(STAMP)
 	dvc repro -P

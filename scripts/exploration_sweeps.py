@@ -50,6 +50,9 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "wide64": {"policy": {"hidden": "64,64"}},
     "val15wide64": {"policy": {"val_fraction": 0.15, "hidden": "64,64"}},
     "policy5": {"policy": {"ensemble": 5}},  # five cloned policies acting by their mean
+    # CartPole's linear policy runs to its epoch cap (issue 35): fewer, larger or annealed steps.
+    "policycosine100": {"policy": {"lr_schedule": "cosine", "max_epochs": 100, "patience": 100}},
+    "policy256": {"policy": {"batch_size": 256, "lr": 0.04}},
 }
 
 

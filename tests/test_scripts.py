@@ -281,11 +281,16 @@ def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
         "beside: *@quick",
         "last: dvc repro",
     ]
-    _repro_sh(tmp_path, "slow")
+    # The apart domain's stages named after it (bc needs its demos only) run beside the others.
+    assert _repro_sh(tmp_path, "--plan", "slow", "bc").stdout.splitlines()[1:3] == [
+        "apart: explore@slow bco-alpha@slow",
+        "beside: *@quick bc@slow",
+    ]
+    _repro_sh(tmp_path, "slow", "bc")
     pid = {p.name: p.read_text().strip() for p in tmp_path.glob("*") if p.is_file()}
     alone = {pid["checked"], pid["slow.demos"]}
-    apart = {pid[f"slow.{s}"] for s in ("explore", "bc", "alpha")}
-    beside = {pid[f"quick.{s}"] for s in ("demos", "explore", "bc", "alpha")}
+    apart = {pid[f"slow.{s}"] for s in ("explore", "alpha")}
+    beside = {pid[f"quick.{s}"] for s in ("demos", "explore", "bc", "alpha")} | {pid["slow.bc"]}
     assert len(alone) == len(apart) == len(beside) == 1 and len(alone | apart | beside) == 3
     status = subprocess.run(
         [sys.executable, "-m", "dvc", "status"], cwd=tmp_path, capture_output=True, text=True
@@ -293,6 +298,10 @@ def test_repro_runs_every_stage_once_in_two_processes_side_by_side(tmp_path):
     assert "up to date" in status.stdout, status.stdout
     # No domain apart: one plain `dvc repro`, every stage in one process.
     assert _repro_sh(tmp_path, "--plan", "").stdout.splitlines() == ["last: dvc repro"]
+    # A stage the apart domain does not have: one error line, exit 2.
+    unknown = _repro_sh(tmp_path, "slow", "evaluate-bc", status=2)
+    assert unknown.stderr.startswith("error: no stage evaluate-bc@slow in dvc.yaml")
+    assert len(unknown.stderr.splitlines()) == 1
     # A mistyped option: one error line, exit 2, nothing run.
     bad = _repro_sh(tmp_path, "--plna", status=2)
     assert len(bad.stderr.splitlines()) == 1
