@@ -227,10 +227,10 @@ stages:
           hidden: ${defaults.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${defaults.inverse_model.lr}
-          lr_schedule: constant
+          lr_schedule: ${domains.reacher.inverse_model.lr_schedule}
           batch_size: ${defaults.inverse_model.batch_size}
-          max_epochs: ${defaults.inverse_model.max_epochs}
-          patience: ${defaults.inverse_model.patience}
+          max_epochs: ${domains.reacher.inverse_model.max_epochs}
+          patience: ${domains.reacher.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: ${domains.reacher.inverse_model.ensemble}
@@ -340,7 +340,7 @@ stages:
           hidden: ${domains.cartpole.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${domains.cartpole.policy.lr}
-          batch_size: ${defaults.policy.batch_size}
+          batch_size: ${domains.cartpole.policy.batch_size}
           max_epochs: ${domains.cartpole.policy.max_epochs}
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
@@ -464,7 +464,7 @@ stages:
           hidden: ${domains.cartpole.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${domains.cartpole.policy.lr}
-          batch_size: ${defaults.policy.batch_size}
+          batch_size: ${domains.cartpole.policy.batch_size}
           max_epochs: ${domains.cartpole.policy.max_epochs}
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
@@ -600,7 +600,7 @@ stages:
           hidden: ${domains.cartpole.policy.hidden}
           activation: ${defaults.policy.activation}
           lr: ${domains.cartpole.policy.lr}
-          batch_size: ${defaults.policy.batch_size}
+          batch_size: ${domains.cartpole.policy.batch_size}
           max_epochs: ${domains.cartpole.policy.max_epochs}
           patience: ${domains.cartpole.policy.patience}
           val_fraction: ${defaults.policy.val_fraction}
@@ -671,7 +671,7 @@ stages:
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}
-          lr_schedule: constant
+          lr_schedule: ${domains.reacher.inverse_model.lr_schedule}
           batch_size: ${defaults.inverse_model.batch_size}
       acrobot:
         bco_alpha:

@@ -83,7 +83,8 @@ domains:
       patience: 20
     policy:
       hidden: linear
-      lr: 0.01
+      lr: 0.04                 # 4 x the batch at 4 x the rate: batch 64 at 0.01's validation loss
+      batch_size: 256          # in a quarter of the steps (reports/exploration/policy256)
       max_epochs: 500
       patience: 20
 
@@ -147,6 +148,9 @@ domains:
       agent_features: 0-3,6-7
       std_head: input          # per-input std: the audit ranks by it, and cloning drops by it
       ensemble: 5              # five inverse models label by their mixture: reports/ensemble
+      lr_schedule: cosine      # a fixed 150 epochs, annealed: the labels of early stopping at a
+      max_epochs: 150          # constant rate in fewer steps (reports/exploration/idmcosine150)
+      patience: 150
     policy:
       batch_size: 32
       weighting: drop          # without the least certain labels: reports/uncertainty_reacher20.json

@@ -357,13 +357,14 @@ stages:
       --patience ${defaults.bco_alpha.patience} --eval-episodes ${defaults.bco_alpha.eval_episodes}
       --judge ${defaults.bco_alpha.judge} --final-episodes ${defaults.evaluate.episodes} --final-seed
       ${defaults.evaluate.seed} --hidden ${domains.cartpole.policy.hidden} --activation ${defaults.policy.activation}
-      --lr ${domains.cartpole.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs ${domains.cartpole.policy.max_epochs}
-      --policy-patience ${domains.cartpole.policy.patience} --val-fraction ${defaults.policy.val_fraction}
-      --policy-ensemble 1 --idm-lr ${domains.cartpole.inverse_model.lr} --idm-lr-schedule constant --idm-batch-size
-      ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
-      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
-      --seed ${defaults.bco_alpha.seed} --weighting ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction}
-      --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out ../data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      --lr ${domains.cartpole.policy.lr} --batch-size ${domains.cartpole.policy.batch_size} --max-epochs
+      ${domains.cartpole.policy.max_epochs} --policy-patience ${domains.cartpole.policy.patience} --val-fraction
+      ${defaults.policy.val_fraction} --policy-ensemble 1 --idm-lr ${domains.cartpole.inverse_model.lr}
+      --idm-lr-schedule constant --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs
+      ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples
+      ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting ${defaults.policy.weighting}
+      --drop-fraction ${defaults.policy.drop_fraction} --out ../data/cartpole/bco_alpha/a${item.alpha}-d${item.demos}
+      --metrics-out ../data/cartpole/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/cartpole/exploration.parquet
     - ../data/cartpole/inverse_model.safetensors
@@ -433,10 +434,10 @@ stages:
       --lr ${defaults.policy.lr} --batch-size ${domains.reacher.policy.batch_size} --max-epochs ${domains.reacher.policy.max_epochs}
       --policy-patience ${domains.reacher.policy.patience} --val-fraction ${defaults.policy.val_fraction}
       --policy-ensemble ${domains.reacher.policy.ensemble} --idm-lr ${defaults.inverse_model.lr} --idm-lr-schedule
-      constant --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
-      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
-      --seed ${defaults.bco_alpha.seed} --weighting ${domains.reacher.policy.weighting} --drop-fraction
-      ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
+      ${domains.reacher.inverse_model.lr_schedule} --idm-batch-size ${defaults.inverse_model.batch_size}
+      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
+      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
+      ${domains.reacher.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/reacher/bco_alpha/a${item.alpha}-d${item.demos}
       --metrics-out ../data/reacher/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/reacher/exploration.parquet
