@@ -284,7 +284,7 @@ def test_a_given_bco0_policy_or_evaluation_of_another_kind_is_refused(cartpole_b
     from bco.errors import BcoError
     from bco.models import Architecture
     from bco.settings import EvaluateSettings, PolicySettings
-    from bco.stages.bco_alpha import check_bco0_evaluation, check_bco0_policy
+    from bco.stages.bco0 import check_given_evaluation, check_given_policy
     from bco.stages.clone import behavioral_clone
     from bco.stages.evaluate import evaluate
     from bco.types import ExpertReference
@@ -297,24 +297,24 @@ def test_a_given_bco0_policy_or_evaluation_of_another_kind_is_refused(cartpole_b
         demos.env, demos.obs, np.zeros(len(demos.obs), np.int64), arch=arch, config=FAST_TRAIN,
         seed=0,
     )  # fmt: skip
-    check_bco0_policy(policy, PolicySettings(hidden="8"), demos.env)
+    check_given_policy(policy, PolicySettings(hidden="8"), demos.env)
     with pytest.raises(BcoError, match="settings ask for"):
-        check_bco0_policy(policy, PolicySettings(hidden="linear"), demos.env)
+        check_given_policy(policy, PolicySettings(hidden="linear"), demos.env)
     final = EvaluateSettings(episodes=3)
     evaluation = evaluate(policy, final, reference)[1]
-    check_bco0_evaluation(evaluation, demos.env, final, reference)
+    check_given_evaluation(evaluation, demos.env, final, reference)
     for other, says in [
         (EvaluateSettings(episodes=4), "ran 3 deterministic episodes"),
         (EvaluateSettings(episodes=3, seed=7), "final evaluation runs 3 deterministic"),
     ]:
         with pytest.raises(BcoError, match=says):
-            check_bco0_evaluation(evaluation, demos.env, other, reference)
+            check_given_evaluation(evaluation, demos.env, other, reference)
     stochastic = replace(evaluation, deterministic=False)
     with pytest.raises(BcoError, match="stochastic"):
-        check_bco0_evaluation(stochastic, demos.env, final, reference)
+        check_given_evaluation(stochastic, demos.env, final, reference)
     elsewhere = ExpertReference(reference.expert_return + 1, reference.random_return)
     with pytest.raises(BcoError, match="other returns"):
-        check_bco0_evaluation(evaluation, demos.env, final, elsewhere)
+        check_given_evaluation(evaluation, demos.env, final, elsewhere)
 
 
 def test_target_reached_by_bco0_needs_no_interaction(cartpole_bco0):

@@ -9,14 +9,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from bco.envs import EnvSpec
+from bco.envs import EnvInfo, EnvSpec
+from bco.errors import BcoError
 from bco.models import Architecture, Model, TrainConfig
-from bco.settings import ExploreSettings, InverseModelSettings, PolicySettings
+from bco.settings import EvaluateSettings, ExploreSettings, InverseModelSettings, PolicySettings
 from bco.stages.clone import behavioral_clone, sample_weights
 from bco.stages.explore import explore
 from bco.stages.infer import infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
-from bco.types import Demos, EpochFn, InferredActions, ProgressFn, Transitions
+from bco.types import (
+    Demos,
+    EpochFn,
+    Evaluation,
+    ExpertReference,
+    InferredActions,
+    ProgressFn,
+    Transitions,
+)
 
 
 @dataclass(frozen=True)
@@ -118,3 +127,46 @@ def post_demonstration(
     inferred = infer_demo_actions(demos, pre.inverse_model, model_sha256=model_sha256, iteration=0)
     model, metrics = clone(inferred, policy)
     return Bco0(inferred, model, metrics)
+
+
+def check_given_policy(policy: Model, settings: PolicySettings, env: EnvInfo) -> None:
+    """Refuse a BCO(0) policy given to BCO(alpha) that its refits could not continue as the
+    policy settings describe: another environment, or another architecture."""
+    if policy.env != env:
+        raise BcoError(f"the BCO(0) policy acts in {policy.env.env_id}, the demos in {env.env_id}")
+    wanted = Architecture.of(settings)
+    if policy.architecture != wanted:
+        raise BcoError(
+            f"the BCO(0) policy is a {_described(policy.architecture)} model, the policy "
+            f"settings ask for {_described(wanted)}: clone it with the same settings"
+        )
+
+
+def check_given_evaluation(
+    evaluation: Evaluation, env: EnvInfo, final: EvaluateSettings, reference: ExpertReference
+) -> None:
+    """Refuse a BCO(0) evaluation given to BCO(alpha) that is not its final evaluation's
+    protocol: another environment, other episodes or start states, sampled actions, or other
+    reference returns."""
+    if evaluation.env_id != env.env_id:
+        raise BcoError(f"the BCO(0) evaluation is of {evaluation.env_id}, not {env.env_id}")
+    ran = (evaluation.episodes, evaluation.seed, evaluation.deterministic)
+    if ran != (final.episodes, final.seed, True):
+        raise BcoError(
+            f"the BCO(0) evaluation ran {evaluation.episodes} "
+            f"{'deterministic' if evaluation.deterministic else 'stochastic'} episodes from "
+            f"seed {evaluation.seed}, the final evaluation runs {final.episodes} deterministic "
+            f"ones from seed {final.seed}: evaluate BCO(0) by the same protocol"
+        )
+    score = reference.normalize(evaluation.mean_return)
+    if (evaluation.random_return, evaluation.normalized_score) != (reference.random_return, score):
+        raise BcoError(
+            f"the BCO(0) evaluation is normalised by other returns (random "
+            f"{evaluation.random_return}, score {evaluation.normalized_score}) than this run's "
+            f"(random {reference.random_return}, score {score}): give both the same reference"
+        )
+
+
+def _described(arch: Architecture) -> str:
+    members = f", {arch.ensemble} members" if arch.ensemble > 1 else ""
+    return f"{arch.describe()} ({arch.activation}, std {arch.std_head}{members})"

@@ -20,9 +20,8 @@ from typing import Any
 import numpy as np
 
 from bco import seeds
-from bco.envs import EnvInfo
 from bco.errors import BcoError
-from bco.models import Architecture, Model, TrainConfig, same_weights, transition_features
+from bco.models import Model, TrainConfig, same_weights, transition_features
 from bco.rollout import ContinuingRollout
 from bco.settings import (
     BcoAlphaSettings,
@@ -119,7 +118,6 @@ class _Loop:
     """The loop's running state."""
 
     data: Transitions
-    features: np.ndarray  # the inverse model's inputs of every transition in `data`
     idm: Model
     policy: Model | None = None
     rows: list[IterationRecord] = field(default_factory=list)
@@ -131,6 +129,20 @@ class _Loop:
     best_policy: Model | None = None
     since_best: int = 0
     judged: Model | None = None  # the policy the last judging episodes were played by
+    # The inverse model's inputs of every transition in `data`, extended with it: a refit
+    # needs them all, and building them again from every transition costs more than the refit.
+    features: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.features = self._inputs(self.data)
+
+    def extend(self, fresh: Transitions) -> None:
+        self.data = self.data.extend(fresh)
+        self.features = np.concatenate([self.features, self._inputs(fresh)])
+
+    def _inputs(self, transitions: Transitions) -> np.ndarray:
+        indices = list(self.idm.input_indices)
+        return transition_features(transitions.obs, transitions.next_obs, indices)
 
 
 def run_bco_alpha(
@@ -148,24 +160,17 @@ def run_bco_alpha(
     """Run BCO(alpha) until a stopping rule fires; keep the best policy by evaluation score.
 
     `bco0_policy`: iteration 0's policy where BCO(0) has cloned it already (checked by
-    `check_bco0_policy`); else iteration 0 clones it by the policy settings."""
+    `bco0.check_given_policy`); else iteration 0 clones it by the policy settings."""
     info = demos.env
     if exploration.env != info:
         raise BcoError(
             f"exploration data is for {exploration.env.env_id}, the demos for {info.env_id}"
         )
     if bco0_policy is not None:
-        check_bco0_policy(bco0_policy, settings.policy, info)
+        bco0.check_given_policy(bco0_policy, settings.policy, info)
     idm_refit, policy_refit = settings.refits()
-    pre_demo = len(exploration)
-    m = settings.interactions_per_iteration(pre_demo)
-    idm_inputs = list(inverse_model.input_indices)
-    loop = _Loop(
-        data=exploration,
-        features=transition_features(exploration.obs, exploration.next_obs, idm_inputs),
-        idm=inverse_model,
-        policy=bco0_policy,
-    )
+    m = settings.interactions_per_iteration(len(exploration))
+    loop = _Loop(data=exploration, idm=inverse_model, policy=bco0_policy)
     stop_reason = STOP_ITERATIONS
     # The agent's own interaction carries on across iterations (the environment is not reset
     # between them), so a small alpha still sees whole episodes over several iterations.
@@ -177,9 +182,7 @@ def run_bco_alpha(
             assert loop.policy is not None
             fresh = agent.run(loop.policy, m, label=f"bco-iteration-{iteration}")
             loop.post += len(fresh)
-            loop.data = loop.data.extend(fresh)
-            fresh_inputs = transition_features(fresh.obs, fresh.next_obs, idm_inputs)
-            loop.features = np.concatenate([loop.features, fresh_inputs])
+            loop.extend(fresh)
             loop.idm, idm_metrics = fit_inverse_model(
                 loop.data,
                 loop.idm.input_indices,
@@ -219,7 +222,7 @@ def run_bco_alpha(
         final_inverse_model=loop.idm,
         best_iteration=loop.best_iteration,
         stop_reason=stop_reason,
-        pre_demo_interactions=pre_demo,
+        pre_demo_interactions=len(exploration),
         interactions_per_iteration=m,
     )
 
@@ -290,48 +293,6 @@ def _judge(
     loop.judged = loop.policy
     assert judged.normalized_score is not None
     return judged.mean_return, judged.stderr_return, float(judged.normalized_score)
-
-
-def check_bco0_policy(policy: Model, settings: PolicySettings, env: EnvInfo) -> None:
-    """Refuse a given BCO(0) policy that the refits could not continue as the policy settings
-    describe: another environment, or another architecture."""
-    if policy.env != env:
-        raise BcoError(f"the BCO(0) policy acts in {policy.env.env_id}, the demos in {env.env_id}")
-    wanted = Architecture.of(settings)
-    if policy.architecture != wanted:
-        raise BcoError(
-            f"the BCO(0) policy is a {_described(policy.architecture)} model, the policy "
-            f"settings ask for {_described(wanted)}: clone it with the same settings"
-        )
-
-
-def check_bco0_evaluation(
-    evaluation: Evaluation, env: EnvInfo, final: EvaluateSettings, reference: ExpertReference
-) -> None:
-    """Refuse a given BCO(0) evaluation that is not the final evaluation's protocol: another
-    environment, other episodes or start states, sampled actions, or other reference returns."""
-    if evaluation.env_id != env.env_id:
-        raise BcoError(f"the BCO(0) evaluation is of {evaluation.env_id}, not {env.env_id}")
-    ran = (evaluation.episodes, evaluation.seed, evaluation.deterministic)
-    if ran != (final.episodes, final.seed, True):
-        raise BcoError(
-            f"the BCO(0) evaluation ran {evaluation.episodes} "
-            f"{'deterministic' if evaluation.deterministic else 'stochastic'} episodes from "
-            f"seed {evaluation.seed}, the final evaluation runs {final.episodes} deterministic "
-            f"ones from seed {final.seed}: evaluate BCO(0) by the same protocol"
-        )
-    score = reference.normalize(evaluation.mean_return)
-    if (evaluation.random_return, evaluation.normalized_score) != (reference.random_return, score):
-        raise BcoError(
-            f"the BCO(0) evaluation is normalised by other returns (random "
-            f"{evaluation.random_return}, score {evaluation.normalized_score}) than this run's "
-            f"(random {reference.random_return}, score {score}): give both the same reference"
-        )
-
-
-def _described(arch: Architecture) -> str:
-    members = f", {arch.ensemble} members" if arch.ensemble > 1 else ""
-    return f"{arch.describe()} ({arch.activation}, std {arch.std_head}{members})"
 
 
 def _stop_reason(loop: _Loop, record: IterationRecord, settings: BcoAlphaRun, m: int) -> str | None:
@@ -405,10 +366,10 @@ def summarize(
     """The run's metrics: its iterations, and the final evaluation of its best policy and of
     BCO(0) on the same demos under the same protocol (what BCO(alpha) has to improve on).
     `bco0_evaluation`: that evaluation of `result.bco0_policy` where it ran already (checked by
-    `check_bco0_evaluation`)."""
+    `bco0.check_given_evaluation`)."""
     final = settings.final
     if bco0_evaluation is not None:
-        check_bco0_evaluation(bco0_evaluation, result.bco0_policy.env, final, reference)
+        bco0.check_given_evaluation(bco0_evaluation, result.bco0_policy.env, final, reference)
     # Same policy, same episodes, same evaluation: each policy is evaluated at most once, and
     # not at all where its evaluation is given (BCO(0) that stayed the best included).
     known = {} if bco0_evaluation is None else {id(result.bco0_policy): bco0_evaluation}
@@ -418,7 +379,7 @@ def summarize(
             known[id(policy)] = evaluate(policy, final, reference, workers=workers)[1]
         return known[id(policy)]
 
-    best, bco0 = evaluated(result.best_policy), evaluated(result.bco0_policy)
+    best, first = evaluated(result.best_policy), evaluated(result.bco0_policy)
     return BcoAlphaSummary(
         env_id=demos.env.env_id,
         alpha=settings.loop.alpha,
@@ -435,9 +396,9 @@ def summarize(
         iterations=len(result.rows) - 1,
         best_iteration=result.best_iteration,
         stop_reason=result.stop_reason,
-        bco0_normalized_score=bco0.normalized_score,
-        bco0_mean_return=bco0.mean_return,
-        bco0_stderr_return=bco0.stderr_return,
+        bco0_normalized_score=first.normalized_score,
+        bco0_mean_return=first.mean_return,
+        bco0_stderr_return=first.stderr_return,
         best_iteration_score=result.rows[result.best_iteration].normalized_score,
         final_policy_iteration_score=result.rows[-1].normalized_score,
         episodes=best.episodes,
