@@ -254,12 +254,8 @@ class _ForwardPlan:
 
 def transition_features(obs: np.ndarray, next_obs: np.ndarray, idx: list[int]) -> np.ndarray:
     """An inverse model's inputs: the agent features `idx` of s_t, and their change to s_t+1."""
-    # A run of consecutive indices (every feature, often) selects by a slice: no copy of the
-    # states before the one the result needs.
-    run = bool(idx) and list(idx) == list(range(idx[0], idx[0] + len(idx)))
-    pick: slice | list[int] = slice(idx[0], idx[0] + len(idx)) if run else idx
-    s = np.asarray(obs, dtype=np.float32)[..., pick]
-    s_next = np.asarray(next_obs, dtype=np.float32)[..., pick]
+    s = np.asarray(obs, dtype=np.float32)[..., idx]
+    s_next = np.asarray(next_obs, dtype=np.float32)[..., idx]
     return np.concatenate([s, s_next - s], axis=-1)
 
 
