@@ -116,8 +116,14 @@ def bco_alpha_command(
             workers=workers,
             on_iteration=lambda row: _report(row, advance),
         )
-    reused = {"bco0_evaluation": given_evaluation, "workers": workers}
-    summary = summarize(result, d, settings=settings, reference=normaliser, **reused)
+    summary = summarize(
+        result,
+        d,
+        settings=settings,
+        reference=normaliser,
+        bco0_evaluation=given_evaluation,
+        workers=workers,
+    )
     labels = normaliser.labels(summary.normalized_score)
     written = _write_run(outputs, result, {**summary.to_dict(), **labels})
     info(
