@@ -169,7 +169,7 @@ stages:
           action_repeat: ${defaults.explore.action_repeat}
           noise_exponent: ${defaults.explore.noise_exponent}
           min_amplitude: ${defaults.explore.min_amplitude}
-          strategy: ${domains.ant.explore.strategy}
+          strategy: ${defaults.explore.strategy}
           probe_share: ${defaults.explore.probe_share}
           probe_episodes: ${defaults.explore.probe_episodes}
         inverse_model:

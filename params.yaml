@@ -203,7 +203,6 @@ domains:
       max_transitions: 1000    # whole 1000-step episodes (the paper's Figure 5 cut them to 50)
     explore:
       steps: 500000            # paper: 5e5
-      strategy: fixed          # the paper's uniform exploration: auto scored lower (docs/guides/exploration.md)
     inverse_model:             # 105-dim Ant-v5 observation, every feature is the agent's
       batch_size: 1024         # 350k samples: larger steps, annealed, learn them in 40 epochs
       lr: 0.003

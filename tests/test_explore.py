@@ -11,6 +11,8 @@ from bco.envs import ActionSpace, EnvSpec, colored_actions
 from bco.errors import BcoError
 from bco.settings import ExploreSettings
 from bco.stages.explore import (
+    CORRELATED_MARGIN,
+    best_candidate,
     candidate_label,
     candidates,
     explore,
@@ -204,6 +206,28 @@ def test_candidates_are_scored_by_how_close_the_demo_transitions_are():
     assert mixture[0] < 0.7 * min(s.demo_distance for s in scores)
 
 
+def test_actions_correlated_in_time_must_come_nearer_by_the_margin():
+    """The known answer: probes from one distribution come about equally near demos drawn
+    from it, the independent draws' ahead on some seeds and behind on others. The independent
+    candidate is chosen on every seed: the held actions are nearer by less than the margin."""
+    pool = [RandomExploration(action_repeat=4), RandomExploration()]
+    demo = _cloud(0.0, 300, 4)
+    nearer_held = 0
+    for seed in range(8):
+        probes = [_cloud(0.0, 400, 10 + seed), _cloud(0.0, 400, 20 + seed)]
+        scores, mixture = score_candidates(pool, probes, demo.obs, demo.next_obs, [0, 1, 2])
+        held, independent = scores
+        assert held.demo_distance > (1 - CORRELATED_MARGIN) * independent.demo_distance
+        assert held.rank_distance == held.demo_distance / (1 - CORRELATED_MARGIN)
+        assert independent.rank_distance == independent.demo_distance
+        assert best_candidate(scores) == 1 and mixture is None
+        nearer_held += held.demo_distance < independent.demo_distance
+    assert 0 < nearer_held < 8  # the margin, not the distances alone, decided on some seeds
+    assert [c.correlated_in_time for c in candidates(EnvSpec("Pendulum-v1").describe())] == [
+        False, True, True, True, True, False, True, True, True, True
+    ]  # fmt: skip
+
+
 def _auto(demos: Demos, steps: int, seed: int, workers: int = 1, **probes):
     settings = ExploreSettings(steps=steps, seed=seed, strategy="auto", **probes)
     return explore(EnvSpec(demos.env.env_id), settings, demos=demos, workers=workers)
@@ -220,7 +244,7 @@ def test_auto_counts_every_candidate_and_records_its_choice(tmp_path):
     assert meta["strategy"] == "auto" and meta["steps"] == 6000
     assert [c["label"] for c in meta["candidates"]] == [candidate_label(c) for c in pool]
     assert all(c["steps"] == 300 for c in meta["candidates"])
-    best = min(meta["candidates"], key=lambda c: c["demo_distance"])
+    best = min(meta["candidates"], key=lambda c: c["rank_distance"])
     assert meta["chosen"][0] == best["label"] and 1 <= len(meta["chosen"]) <= 2
     labels, counts = np.unique(t.policy, return_counts=True)
     rows = dict(zip(labels.tolist(), counts.tolist(), strict=True))

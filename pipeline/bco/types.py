@@ -91,6 +91,12 @@ class RandomExploration:
         """The exploration an `explore` section (bco.settings.ExploreSettings) asks for."""
         return cls(settings.action_repeat, settings.noise_exponent, settings.min_amplitude)
 
+    @property
+    def correlated_in_time(self) -> bool:
+        """Whether an action depends on the ones before it (held, or colored noise): then the
+        state, whose velocities carry the last actions, predicts the next one in the data."""
+        return self.action_repeat > 1 or self.noise_exponent > 0
+
     def changed(self) -> dict[str, float]:
         """The fields not at the paper's value, in declared order (the file's metadata)."""
         paper = RandomExploration()

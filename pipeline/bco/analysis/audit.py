@@ -246,14 +246,16 @@ def audit_tables(report: dict[str, Any], title: str) -> list[Any]:
 
 def candidates_table(candidates: list[dict[str, Any]], chosen: list[str]) -> Any:
     """An auto exploration's candidates: each probe's steps, the mean distance of a demo
-    transition to its nearest explored one (the score, in the probes' spacing), the share
-    within two spacings, and which the rest of the steps went to."""
-    columns = ("candidate", "steps", "demo distance", "coverage", "chosen")
+    transition to its nearest explored one (in the probes' spacing), the share within two
+    spacings, the distance it was ranked by (a candidate correlated in time takes a margin:
+    bco.stages.explore.CORRELATED_MARGIN; files before it ranked by the distance itself), and
+    which the rest of the steps went to."""
+    columns = ("candidate", "steps", "demo distance", "coverage", "ranked by", "chosen")
     rows = [
         (c["label"], str(c["steps"]), f"{c['demo_distance']:.3f}", f"{c['coverage']:.3f}",
-         "yes" if c["label"] in chosen else "")
+         f"{c.get('rank_distance', c['demo_distance']):.3f}", "yes" if c["label"] in chosen else "")
         for c in candidates
     ]  # fmt: skip
     return terminal_table(
-        "exploration candidates (strategy auto)", columns, rows, columns[1:4], ("candidate",)
+        "exploration candidates (strategy auto)", columns, rows, columns[1:5], ("candidate",)
     )

@@ -5,10 +5,12 @@ default). With `strategy: auto` the exploration chooses itself. First come probe
 `probe_share` x `steps` more interactions spread over candidate random policies (colored
 noise, held actions, per-episode amplitudes). Each candidate is scored by how near its
 transitions come to the demonstrated ones in the inverse model's input space: the mean
-distance of a demo transition to its nearest explored one. Then the `steps` go to the best
-candidate, or to the best two mixed where the mixture comes nearer. The probes count in I_pre
-and stay in the data. Only the demo states are read: the demonstrator's actions stay
-withheld, and no episode starts anywhere but at the environment's own reset.
+distance of a demo transition to its nearest explored one. A candidate whose actions are
+correlated in time must come nearer than the independent ones by CORRELATED_MARGIN to rank above
+them. Then the `steps` go to the best candidate, or to the best two mixed where the mixture
+comes nearer. The probes count in I_pre and stay in the data. Only the demo states are read:
+the demonstrator's actions stay withheld, and no episode starts anywhere but at the
+environment's own reset.
 """
 
 from __future__ import annotations
@@ -47,6 +49,15 @@ CANDIDATES: tuple[RandomExploration, ...] = (
 actions held 4 and 10 steps. For continuous actions each comes twice more: also with
 per-episode amplitudes (min_amplitude 0)."""
 
+CORRELATED_MARGIN = 0.1
+"""A candidate whose actions are correlated in time (held, colored) ranks by its demo distance
+divided by 1 - CORRELATED_MARGIN. Such actions are predictable from the state, whose velocities
+carry the last actions, so an inverse model fitted to them may read the state where it should
+read the action's effect; the independent draws are the randomized experiment. Where the
+candidates come about equally near the demos (Ant), the independent ones label the demos
+better; where held or colored actions reach demo states that independent draws do not
+(MountainCar, Acrobot), they come nearer by far more than the margin."""
+
 
 @dataclass(frozen=True)
 class CandidateScore:
@@ -61,6 +72,11 @@ class CandidateScore:
     coverage: float
     """Share of demo transitions within RADIUS spacings of an explored one."""
 
+    @property
+    def rank_distance(self) -> float:
+        """The demo distance the candidates are ranked by (CORRELATED_MARGIN)."""
+        return _ranked(self.demo_distance, self.exploration.correlated_in_time)
+
     def record(self) -> dict[str, Any]:
         return {
             "label": self.label,
@@ -68,6 +84,8 @@ class CandidateScore:
             "steps": self.steps,
             "demo_distance": self.demo_distance,
             "coverage": self.coverage,
+            "correlated_in_time": self.exploration.correlated_in_time,
+            "rank_distance": self.rank_distance,
         }
 
 
@@ -225,7 +243,9 @@ def score_candidates(
 ) -> tuple[list[CandidateScore], tuple[float, int] | None]:
     """Each candidate's coverage of the demo transitions, and (demo distance, index of the
     second candidate) where half the best candidate's probe with half the runner-up's lies
-    closer to the demo transitions than the best one's alone (None otherwise).
+    closer to the demo transitions than the best one's alone (None otherwise). Candidates, and
+    the mixture, rank by `CandidateScore.rank_distance`: a mixture with a candidate correlated
+    in time takes its margin.
 
     Every candidate is measured on one scale: features (s, s' - s) of the agent-specific
     indices, normalised by the mean and standard deviation of all the probes together, and
@@ -254,19 +274,25 @@ def score_candidates(
         )
         for c, t, d in zip(pool, probes, distances, strict=True)
     ]
-    order = sorted(range(len(pool)), key=lambda k: (scores[k].demo_distance, k))
+    order = sorted(range(len(pool)), key=lambda k: (scores[k].rank_distance, k))
     best, runner_up = order[0], order[1]
     halves = [_half(points[k], rng) for k in (best, runner_up)]
     mixed = np.minimum(nearest_distances(demo, halves[0]), nearest_distances(demo, halves[1]))
     mixed_distance = float(np.mean(mixed / spacing))
-    if mixed_distance < scores[best].demo_distance:
+    correlated = any(pool[k].correlated_in_time for k in (best, runner_up))
+    if _ranked(mixed_distance, correlated) < scores[best].rank_distance:
         return scores, (mixed_distance, runner_up)
     return scores, None
 
 
 def best_candidate(scores: list[CandidateScore]) -> int:
-    """The index of the candidate nearest the demos (the first of equals)."""
-    return min(range(len(scores)), key=lambda k: (scores[k].demo_distance, k))
+    """The index of the best-ranked candidate (`CandidateScore.rank_distance`; the first of
+    equals)."""
+    return min(range(len(scores)), key=lambda k: (scores[k].rank_distance, k))
+
+
+def _ranked(demo_distance: float, correlated_in_time: bool) -> float:
+    return demo_distance / (1.0 - CORRELATED_MARGIN) if correlated_in_time else demo_distance
 
 
 def _half(points: np.ndarray, rng: np.random.Generator) -> np.ndarray:
