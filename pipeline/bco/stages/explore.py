@@ -54,9 +54,10 @@ CORRELATED_MARGIN = 0.1
 divided by 1 - CORRELATED_MARGIN. Such actions are predictable from the state, whose velocities
 carry the last actions, so an inverse model fitted to them may read the state where it should
 read the action's effect; the independent draws are the randomized experiment. Where the
-candidates come about equally near the demos (Ant), the independent ones label the demos
-better; where held or colored actions reach demo states that independent draws do not
-(MountainCar, Acrobot), they come nearer by far more than the margin."""
+candidates come about equally near the demos (Ant), policies cloned from the independent
+draws' labels score higher, though those labels are not closer on average; where held or
+colored actions reach demo states that independent draws do not (MountainCar, Acrobot), they
+come nearer by far more than the margin."""
 
 
 @dataclass(frozen=True)
