@@ -205,8 +205,9 @@ class ExploreSettings(Section):
     strategy: ExploreStrategy = "auto"
     """auto: first probes of candidate explorations, each scored by how near it comes to the
     demonstrated transitions, then the steps on the best one (or the best two mixed, where
-    mixing comes nearer); auto reads the demo states, never their actions. fixed: the random
-    policy the three settings above describe (at their defaults the paper's)."""
+    mixing comes nearer; held or colored actions must come 10% nearer than independent draws);
+    auto reads the demo states, never their actions. fixed: the random policy the three
+    settings above describe (at their defaults the paper's)."""
     probe_share: Annotated[float, Field(ge=0.05, le=1, allow_inf_nan=False)] = 0.5
     """With strategy auto: probes of probe_share x steps interactions in all, spread over
     the candidates, before the steps (counted in |I_pre|, and kept in the data)."""
