@@ -206,6 +206,7 @@ stages:
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
+          form: ${defaults.inverse_model.form}
           std_head: ${defaults.inverse_model.std_head}
       mountaincar:
         inverse_model:
@@ -220,6 +221,7 @@ stages:
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
+          form: ${defaults.inverse_model.form}
           std_head: ${defaults.inverse_model.std_head}
       reacher:
         inverse_model:
@@ -234,20 +236,22 @@ stages:
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: ${domains.reacher.inverse_model.ensemble}
+          form: ${defaults.inverse_model.form}
           std_head: ${domains.reacher.inverse_model.std_head}
       acrobot:
         inverse_model:
           agent_features: ${defaults.inverse_model.agent_features}
-          hidden: ${defaults.inverse_model.hidden}
+          hidden: ${domains.acrobot.inverse_model.hidden}
           activation: ${defaults.inverse_model.activation}
           lr: ${defaults.inverse_model.lr}
-          lr_schedule: constant
+          lr_schedule: ${domains.acrobot.inverse_model.lr_schedule}
           batch_size: ${defaults.inverse_model.batch_size}
-          max_epochs: ${defaults.inverse_model.max_epochs}
-          patience: ${defaults.inverse_model.patience}
+          max_epochs: ${domains.acrobot.inverse_model.max_epochs}
+          patience: ${domains.acrobot.inverse_model.patience}
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
+          form: ${domains.acrobot.inverse_model.form}
           std_head: ${defaults.inverse_model.std_head}
       ant:
         inverse_model:
@@ -262,6 +266,7 @@ stages:
           val_fraction: ${defaults.inverse_model.val_fraction}
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
+          form: ${defaults.inverse_model.form}
           std_head: ${domains.ant.inverse_model.std_head}
     do:
       cmd: >-
@@ -270,8 +275,8 @@ stages:
         --lr-schedule ${item.inverse_model.lr_schedule} --batch-size ${item.inverse_model.batch_size}
         --max-epochs ${item.inverse_model.max_epochs} --patience ${item.inverse_model.patience} --val-fraction
         ${item.inverse_model.val_fraction} --seed ${item.inverse_model.seed} --ensemble ${item.inverse_model.ensemble}
-        --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors --metrics-out
-        data/${key}/metrics/inverse_model.json
+        --form ${item.inverse_model.form} --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors
+        --metrics-out data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:
@@ -702,7 +707,7 @@ stages:
           drop_fraction: ${defaults.policy.drop_fraction}
         inverse_model:
           lr: ${defaults.inverse_model.lr}
-          lr_schedule: constant
+          lr_schedule: ${domains.acrobot.inverse_model.lr_schedule}
           batch_size: ${defaults.inverse_model.batch_size}
       ant:
         bco_alpha:

@@ -22,6 +22,7 @@ defaults:
   inverse_model:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
+    form: direct               # direct: M(a | s, s') (the paper's); forward: p(s' | s, a), by Bayes
     activation: leaky_relu
     lr: 0.001
     batch_size: 64
@@ -178,6 +179,12 @@ domains:
       max_transitions: 500     # an Acrobot episode is at most 500 steps
     explore:
       steps: 5000
+    inverse_model:
+      form: forward            # by Bayes: labels swings faster than the explored ones more often
+      hidden: 256,256          # right (docs/guides/exploration.md, Acrobot)
+      lr_schedule: cosine
+      max_epochs: 300
+      patience: 300
 
   ant:
     env_id: Ant-v5

@@ -470,11 +470,11 @@ stages:
       ${defaults.evaluate.seed} --hidden ${defaults.policy.hidden} --activation ${defaults.policy.activation}
       --lr ${defaults.policy.lr} --batch-size ${defaults.policy.batch_size} --max-epochs ${defaults.policy.max_epochs}
       --policy-patience ${defaults.policy.patience} --val-fraction ${defaults.policy.val_fraction} --policy-ensemble
-      1 --idm-lr ${defaults.inverse_model.lr} --idm-lr-schedule constant --idm-batch-size ${defaults.inverse_model.batch_size}
-      --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs} --refit-patience ${defaults.bco_alpha.refit_patience}
-      --refit-samples ${defaults.bco_alpha.refit_samples} --seed ${defaults.bco_alpha.seed} --weighting
-      ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction} --out ../data/acrobot/bco_alpha/a${item.alpha}-d${item.demos}
-      --metrics-out ../data/acrobot/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
+      1 --idm-lr ${defaults.inverse_model.lr} --idm-lr-schedule ${domains.acrobot.inverse_model.lr_schedule}
+      --idm-batch-size ${defaults.inverse_model.batch_size} --refit-max-epochs ${defaults.bco_alpha.refit_max_epochs}
+      --refit-patience ${defaults.bco_alpha.refit_patience} --refit-samples ${defaults.bco_alpha.refit_samples}
+      --seed ${defaults.bco_alpha.seed} --weighting ${defaults.policy.weighting} --drop-fraction ${defaults.policy.drop_fraction}
+      --out ../data/acrobot/bco_alpha/a${item.alpha}-d${item.demos} --metrics-out ../data/acrobot/metrics/bco_alpha/a${item.alpha}-d${item.demos}.json
     deps:
     - ../data/acrobot/exploration.parquet
     - ../data/acrobot/inverse_model.safetensors

@@ -24,6 +24,7 @@ from bco.settings import (
     ENSEMBLE_MAX,
     HIDDEN_MAX,
     Activation,
+    InverseForm,
     LrSchedule,
     StdHead,
     TrainSettings,
@@ -36,6 +37,8 @@ STD_HEADS = choices(StdHead)
 LR_SCHEDULES = choices(LrSchedule)
 LR_CONSTANT = LR_SCHEDULES[0]
 STD_FIXED, STD_INPUT = STD_HEADS
+FORMS = choices(InverseForm)
+FORM_DIRECT, FORM_FORWARD = FORMS
 # An input-dependent log std is kept in this range (nats), in training and in use: a model
 # cannot claim certainty (or ignorance) without bound on inputs it saw few of.
 LOG_STD_MIN, LOG_STD_MAX = -7.0, 2.0
@@ -65,8 +68,14 @@ class Architecture:
     (the network also outputs each input's log std: heteroscedastic)."""
     ensemble: int = 1
     """Inverse models: how many networks of this shape, trained alike from other seeds."""
+    form: str = FORM_DIRECT
+    """Inverse models of discrete actions: 'direct' (the paper's: the network maps the
+    transition to action logits) or 'forward' (the network maps the state to each action's mean
+    change of it; the logits are each action's Gaussian log-likelihood of the change seen)."""
 
     def __post_init__(self) -> None:
+        if self.form not in FORMS:
+            raise BcoError(f"unknown inverse-model form {self.form!r}; choose one of {list(FORMS)}")
         if not 1 <= self.ensemble <= ENSEMBLE_MAX:
             raise BcoError(f"an ensemble has 1..{ENSEMBLE_MAX} members, got {self.ensemble}")
         if self.std_head not in STD_HEADS:
@@ -80,6 +89,7 @@ class Architecture:
 
     def describe(self) -> str:
         head = ", input-dependent std" if self.std_head == STD_INPUT else ""
+        head += ", forward model" if self.form == FORM_FORWARD else ""
         members = f", ensemble of {self.ensemble}" if self.ensemble > 1 else ""
         if not self.hidden:
             return "linear" + head + members
@@ -95,7 +105,10 @@ class Architecture:
         """The architecture a training section asks for (std_head, ensemble: inverse models)."""
         hidden = hidden_sizes(settings.hidden)
         std_head = getattr(settings, "std_head", STD_FIXED)
-        return cls(hidden, settings.activation, std_head, getattr(settings, "ensemble", 1))
+        ensemble = getattr(settings, "ensemble", 1)
+        return cls(
+            hidden, settings.activation, std_head, ensemble, getattr(settings, "form", FORM_DIRECT)
+        )
 
 
 @dataclass
@@ -174,8 +187,21 @@ class Model:
         return self.architecture.std_head == STD_INPUT and not self.action_space.is_discrete
 
     @property
+    def is_forward(self) -> bool:
+        """Whether this inverse model is a forward model inverted by Bayes' rule."""
+        return self.architecture.form == FORM_FORWARD
+
+    @property
+    def network_input_dim(self) -> int:
+        """Width of the first layer's input: the features, or a forward model's state part."""
+        return len(self.input_indices) if self.is_forward else self.input_dim
+
+    @property
     def output_dim(self) -> int:
-        """Width of the last layer: logits or means, and the log stds of an 'input' head."""
+        """Width of the last layer: logits or means (a forward model's: each action's mean
+        change of the state), and the log stds of an 'input' head."""
+        if self.is_forward:
+            return self.action_space.n * len(self.input_indices)
         return self.action_space.dim * (2 if self.std_from_input else 1)
 
     @cached_property
@@ -211,11 +237,18 @@ class Model:
         x = (np.asarray(features, dtype=np.float32) - self.input_mean) / self.input_std
         if self.input_clip is not None:
             x = np.minimum(np.maximum(x, -self.input_clip), self.input_clip)
+        change = None
+        if self.is_forward:
+            width = len(self.input_indices)
+            x, change = x[..., :width], x[..., width:]
         last = len(plan.layers) - 1
         for i, (w_t, b) in enumerate(plan.layers):
             x = x @ w_t + b
             if i < last:
                 x = plan.activation(x)
+        if change is not None:
+            assert self.log_std is not None
+            return change_log_likelihoods(x, change, self.log_std)
         return x
 
     def greedy(self, out: np.ndarray) -> np.ndarray:
@@ -257,6 +290,17 @@ def transition_features(obs: np.ndarray, next_obs: np.ndarray, idx: list[int]) -
     s = np.asarray(obs, dtype=np.float32)[..., idx]
     s_next = np.asarray(next_obs, dtype=np.float32)[..., idx]
     return np.concatenate([s, s_next - s], axis=-1)
+
+
+def change_log_likelihoods(
+    means: np.ndarray, change: np.ndarray, log_std: np.ndarray
+) -> np.ndarray:
+    """A forward model's logits: each action's Gaussian log-likelihood of the (normalised)
+    change, from the actions' means side by side in `means`, without the constant they share."""
+    width = change.shape[-1]
+    mu = means.reshape(*means.shape[:-1], means.shape[-1] // width, width)
+    z = (change[..., None, :] - mu) / np.exp(log_std)
+    return -0.5 * (z * z).sum(axis=-1)
 
 
 def softmax(logits: np.ndarray) -> np.ndarray:

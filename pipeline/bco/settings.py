@@ -53,6 +53,7 @@ Alpha = Annotated[float, Field(gt=0, le=100.0, allow_inf_nan=False)]
 
 Activation = Literal[tuple(ACTIVATIONS)]  # type: ignore[valid-type]
 StdHead = Literal["fixed", "input"]
+InverseForm = Literal["direct", "forward"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
@@ -254,6 +255,12 @@ class InverseModelSettings(TrainSettings, _AgentFeatures):
 
     hidden: Hidden = "100,100"
     """Hidden layer sizes, comma-separated; 'linear' for a linear model."""
+    form: InverseForm = "direct"
+    """direct: a classifier of the transition, M(a | s, s') (the paper's). forward (discrete
+    actions): a Gaussian forward model p(s' - s | s, a), one mean per action, fitted to the
+    exploration by maximum likelihood and inverted by Bayes' rule under a uniform prior over
+    the actions: its fit learns from the whole change of every explored transition, not only
+    from which action caused it."""
     std_head: StdHead = "fixed"
     """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
     uncertainty)."""

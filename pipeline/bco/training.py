@@ -14,6 +14,7 @@ from bco import activations, seeds
 from bco.envs import ActionSpace, EnvInfo
 from bco.errors import BcoError
 from bco.models import (
+    FORM_FORWARD,
     LOG_STD_MAX,
     LOG_STD_MIN,
     LR_CONSTANT,
@@ -39,11 +40,22 @@ class TrainResult:
 
 
 class _TorchMlp(nn.Module):
-    def __init__(self, in_dim: int, out_dim: int, arch: Architecture, gaussian: bool) -> None:
+    """The network of a bco model, with its negative log-likelihood. `change_dim` > 0 makes it a
+    forward model of the last `change_dim` inputs (the change of the state) given the first
+    ones (the state), one mean per action, whose outputs are each action's log-likelihood of
+    the change seen: the logits of the inverse model by Bayes' rule (bco.models)."""
+
+    def __init__(
+        self, in_dim: int, out_dim: int, arch: Architecture, gaussian: bool, change_dim: int = 0
+    ) -> None:
         super().__init__()
         self.std_from_input = gaussian and arch.std_head == STD_INPUT
         self.out_dim = out_dim
-        sizes = [in_dim, *arch.hidden, out_dim * (2 if self.std_from_input else 1)]
+        self.change_dim = change_dim
+        if change_dim:
+            sizes = [in_dim - change_dim, *arch.hidden, out_dim * change_dim]
+        else:
+            sizes = [in_dim, *arch.hidden, out_dim * (2 if self.std_from_input else 1)]
         mods: list[nn.Module] = []
         for i in range(len(sizes) - 1):
             mods.append(nn.Linear(sizes[i], sizes[i + 1]))
@@ -51,18 +63,34 @@ class _TorchMlp(nn.Module):
                 mods.append(activations.torch_module(arch.activation)())
         self.net = nn.Sequential(*mods)
         fixed = gaussian and not self.std_from_input
-        self.log_std = nn.Parameter(torch.zeros(out_dim)) if fixed else None
+        std_dim = change_dim or (out_dim if fixed else 0)
+        self.log_std = nn.Parameter(torch.zeros(std_dim)) if std_dim else None
         self.gaussian = gaussian
 
     def linears(self) -> list[nn.Linear]:
         return [m for m in self.net if isinstance(m, nn.Linear)]
 
+    def outputs(self, x: torch.Tensor) -> torch.Tensor:
+        """Logits (discrete) or Gaussian means and log stds (continuous) for inputs `x`."""
+        if not self.change_dim:
+            return self.net(x)
+        assert self.log_std is not None
+        state, change = x[:, : -self.change_dim], x[:, -self.change_dim :]
+        means = self.net(state).view(len(x), self.out_dim, self.change_dim)
+        z = (change[:, None, :] - means) / torch.exp(self.log_std)
+        return -0.5 * (z * z).sum(dim=-1)
+
     def nll(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Per-sample negative log-likelihood of the targets."""
-        return self.nll_of(self.net(x), y)
+        return self.nll_of(self.outputs(x), y)
 
     def nll_of(self, out: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        """`nll` from the network's output `out` (net(x))."""
+        """`nll` from the network's outputs `out` (outputs(x)). A forward model's is the
+        change's, given the state and the action taken."""
+        if self.change_dim:
+            assert self.log_std is not None
+            constant = self.log_std.sum() + 0.5 * self.change_dim * math.log(2 * math.pi)
+            return constant - out.gather(1, y[:, None]).squeeze(1)
         if not self.gaussian:
             return nn.functional.cross_entropy(out, y, reduction="none")
         if self.std_from_input:
@@ -112,8 +140,15 @@ def train_max_likelihood(
     x = torch.from_numpy((inputs - mean) / std)
     y = _targets(targets, action_space, len(inputs))
 
+    change_dim = _change_dim(arch, action_space, x.shape[1])
     torch.manual_seed(seed)
-    model = _TorchMlp(x.shape[1], action_space.dim, arch, gaussian=not action_space.is_discrete)
+    model = _TorchMlp(
+        x.shape[1],
+        action_space.dim,
+        arch,
+        gaussian=not action_space.is_discrete,
+        change_dim=change_dim,
+    )
     if init is not None:
         _load_weights(model, init)
     x_tr, y_tr = x[train_idx], y[train_idx]
@@ -149,6 +184,21 @@ def train_max_likelihood(
     if log_std is not None:
         metrics["std"] = [float(s) for s in np.exp(log_std)]
     return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
+
+
+def _change_dim(arch: Architecture, action_space: ActionSpace, in_dim: int) -> int:
+    """The width of the state change a forward-form inverse model explains (0: direct form):
+    half its inputs, (s, s' - s)."""
+    if arch.form != FORM_FORWARD:
+        return 0
+    if not action_space.is_discrete:
+        raise BcoError(
+            "a forward-form inverse model labels discrete actions only; for continuous ones "
+            "use form direct"
+        )
+    if in_dim % 2:
+        raise BcoError(f"a forward model reads (s, s' - s); {in_dim} inputs cannot be split")
+    return in_dim // 2
 
 
 def _split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -200,7 +250,7 @@ def _fit(
 
     def validation() -> tuple[float, torch.Tensor]:
         with torch.no_grad():
-            out = model.net(x_va)
+            out = model.outputs(x_va)
             return float(reduce(model.nll_of(out, y_va), w_va)), out
 
     opt = Adam(list(model.parameters()), lr=config.learning_rate)
@@ -258,7 +308,7 @@ def _final_metrics(
     """Metrics of the trained model; `val_out` is its network output on the validation inputs
     (kept from the validation that chose it, the same numbers as computing it again)."""
     with torch.no_grad():
-        out_tr = model.net(x_tr)
+        out_tr = model.outputs(x_tr)
         metrics = {"train_loss": float(model.nll_of(out_tr, y_tr).mean())}
         if discrete:
             metrics["train_accuracy"] = _accuracy(out_tr, y_tr)

@@ -21,7 +21,7 @@ from bco.errors import BcoError
 from bco.io.files import atomic_path, require_file
 from bco.io.schemas import ModelHeader, validated
 from bco.io.tables import SCHEMA_VERSION
-from bco.models import Architecture, Model
+from bco.models import FORM_DIRECT, INPUT_TRANSITION, ROLE_INVERSE_MODEL, Architecture, Model
 
 MODEL_FORMAT = "bco.model"
 
@@ -65,6 +65,7 @@ def model_bytes(m: Model) -> bytes:
             # written only where it is not the paper's head, so other models keep their bytes
             **({"std_head": m.architecture.std_head} if m.architecture.std_head != "fixed" else {}),
             **({"ensemble": m.architecture.ensemble} if m.architecture.ensemble > 1 else {}),
+            **({"form": m.architecture.form} if m.architecture.form != FORM_DIRECT else {}),
         },
         "input_kind": m.input_kind,
         "input_indices": list(m.input_indices),
@@ -123,6 +124,7 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
             hidden=tuple(header.architecture.hidden),
             activation=header.architecture.activation,
             std_head=header.architecture.std_head,
+            form=header.architecture.form,
         ),
         input_kind=header.input_kind,
         input_indices=tuple(header.input_indices),
@@ -163,7 +165,13 @@ def _check_tensors(model: Model, path: Path, prefix: str = "") -> None:
     """Every tensor's shape follows from the architecture and the spaces; nothing else.
     `prefix` names an ensemble member's tensors in messages."""
     space = model.env.action_space
-    sizes = [model.input_dim, *model.architecture.hidden, model.output_dim]
+    if model.is_forward and (
+        model.role != ROLE_INVERSE_MODEL
+        or model.input_kind != INPUT_TRANSITION
+        or not space.is_discrete
+    ):
+        raise BcoError(f"{path}: only an inverse model of discrete actions can be a forward model")
+    sizes = [model.network_input_dim, *model.architecture.hidden, model.output_dim]
     expected = {"input.mean": (model.input_dim,), "input.std": (model.input_dim,)}
     for i in range(len(sizes) - 1):
         expected[f"layers.{i}.weight"] = (sizes[i + 1], sizes[i])
@@ -171,7 +179,12 @@ def _check_tensors(model: Model, path: Path, prefix: str = "") -> None:
     found = {"input.mean": model.input_mean, "input.std": model.input_std}
     for i, (w, b) in enumerate(model.layers):
         found[f"layers.{i}.weight"], found[f"layers.{i}.bias"] = w, b
-    if model.std_from_input:
+    if model.is_forward:
+        if model.log_std is None:
+            raise BcoError(f"{path}: a forward model needs the tensor '{prefix}head.log_std'")
+        expected["head.log_std"] = (len(model.input_indices),)
+        found["head.log_std"] = model.log_std
+    elif model.std_from_input:
         if model.log_std is not None:
             raise BcoError(
                 f"{path}: a model with an input-dependent std has a '{prefix}head.log_std'"

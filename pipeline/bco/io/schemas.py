@@ -19,7 +19,7 @@ from pydantic import (
 )
 
 from bco.errors import BcoError, first_problem
-from bco.settings import ENSEMBLE_MAX, HIDDEN_MAX, Activation, StdHead
+from bco.settings import ENSEMBLE_MAX, HIDDEN_MAX, Activation, InverseForm, StdHead
 from bco.types import Evaluation
 
 
@@ -74,6 +74,7 @@ class ArchitectureMeta(_Schema):
     activation: Activation
     std_head: StdHead = "fixed"
     ensemble: int = Field(1, ge=1, le=ENSEMBLE_MAX)
+    form: InverseForm = "direct"
 
     @field_validator("hidden")
     @classmethod

@@ -8,6 +8,7 @@ import numpy as np
 
 from bco.errors import BcoError
 from bco.models import (
+    FORM_FORWARD,
     INPUT_TRANSITION,
     ROLE_INVERSE_MODEL,
     Architecture,
@@ -42,6 +43,11 @@ def fit_inverse_model(
     the caller keeps them already: BCO(alpha) extends them by each iteration's transitions
     instead of building them again from every transition.
     """
+    if arch.form == FORM_FORWARD and not transitions.env.action_space.is_discrete:
+        raise BcoError(
+            f"inverse_model.form forward labels discrete actions; {transitions.env.env_id}'s "
+            "are continuous (use form direct)"
+        )
     idx = list(agent_indices)
     if features is None:
         x = transition_features(transitions.obs, transitions.next_obs, idx)

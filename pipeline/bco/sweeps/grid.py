@@ -13,7 +13,7 @@ from typing import Any
 from bco import methods
 from bco.errors import BcoError
 from bco.methods import PRE_DEMO_SECTIONS
-from bco.models import LR_CONSTANT
+from bco.models import FORM_DIRECT, LR_CONSTANT
 from bco.params_files import Params, StudyParams
 from bco.settings import EXPLORE_FIXED
 
@@ -93,8 +93,8 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     where no labels are inferred (BC clones the true actions). A BCO(alpha) cell runs at its
     own alpha, not at the tool's `bco_alpha.alpha`. A fixed exploration strategy, what every
     exploration ran before `strategy` existed, is left out with its probes' settings; a constant
-    learning rate, what every training ran before `lr_schedule` existed, too: so those cells
-    keep their keys."""
+    learning rate, what every training ran before `lr_schedule` existed, too, and the direct
+    inverse model, the only one before `form`: so those cells keep their keys."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
     explore = settings.get("explore")
@@ -104,6 +104,9 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
         trained = settings.get(section)
         if trained is not None and trained.get("lr_schedule") == LR_CONSTANT:
             del trained["lr_schedule"]
+    inverse_model = settings.get("inverse_model")
+    if inverse_model is not None and inverse_model.get("form") == FORM_DIRECT:
+        del inverse_model["form"]
     policy = settings.get("policy")
     if policy is not None:
         if method not in (BCO0, BCO_ALPHA):
