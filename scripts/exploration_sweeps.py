@@ -41,6 +41,16 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     # Inverse-model variants: less held out for early stopping (more to learn from).
     "idmval10": {"inverse_model": {"val_fraction": 0.1}},
     "idmval10ensemble5": {"inverse_model": {"val_fraction": 0.1, "ensemble": 5}},
+    # Acrobot's inverse model before the forward form: the defaults' direct classifier.
+    "direct": {
+        "inverse_model": {
+            "form": "direct",
+            "hidden": "100,100",
+            "lr_schedule": "constant",
+            "max_epochs": 1000,
+            "patience": 30,
+        }
+    },
     # A fixed schedule instead of early stopping at a constant rate (Reacher: issue 35).
     "idmcosine150": {
         "inverse_model": {"lr_schedule": "cosine", "max_epochs": 150, "patience": 150}

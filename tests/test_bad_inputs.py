@@ -499,6 +499,8 @@ CASES = [
          "Input should be 'constant' or 'cosine'", ("run",)),
     Case("params-lr-schedule", ("check-params", "{f}/p_schedule.yaml"),
          "lr_schedule: Input should be 'constant' or 'cosine'"),
+    Case("inverse-form-choice", (*FIT, "--form", "backward"),
+         "Input should be 'direct' or 'forward'", ("out.file", "m.json")),
     Case("explore-strategy-choice", ("explore", "--strategy", "best", *OUT),
          "Input should be 'fixed' or 'auto'", ("out.file",)),
     Case("explore-auto-features", ("explore", "--strategy", "auto", "--demos", D,

@@ -3,7 +3,10 @@
 Every model is an MLP over normalised input features with either a softmax head (discrete
 actions) or a Gaussian head whose standard deviation is a learned, input-independent parameter
 (continuous actions), as in the paper, or (inverse models, `std_head="input"`) a further output
-of the network: a per-input standard deviation, which the audit reports as uncertainty.
+of the network: a per-input standard deviation, which the audit reports as uncertainty. An
+inverse model of discrete actions may instead be a forward model (`form="forward"`): the network
+maps the state to each action's mean change of it, and its logits are each action's Gaussian
+log-likelihood of the change seen (Bayes' rule under a uniform prior over the actions).
 Acting uses this numpy forward pass, because a torch call per environment step costs far more
 than the arithmetic of a small MLP; training lives in `bco.training`, so commands that only act
 never import torch.
