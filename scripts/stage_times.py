@@ -233,6 +233,12 @@ def main() -> None:
         return
     if args.stamp:
         return stamp()
+    if not args.log and not Path.cwd().resolve().is_relative_to(REPO):
+        # Called from another checkout by path, it would run (and rewrite) this one's pipeline.
+        parser.error(
+            f"it runs the pipeline of the checkout it lies in, {REPO}, and the current folder "
+            f"is outside it: run that checkout's own scripts/stage_times.py"
+        )
     if args.run:
         rows, whole = run_and_time(shlex.split(args.run))
         print(table(rows))

@@ -224,6 +224,20 @@ def test_setup_refuses_an_unknown_installer_before_any_work(tmp_path):
     assert not venv.exists()
 
 
+def test_stage_times_refuses_to_run_another_checkouts_pipeline(tmp_path):
+    """Called by path from another folder, --run would time (and rewrite) the outputs of the
+    checkout the script lies in: refused in one line, nothing run."""
+    marker = tmp_path / "ran"
+    touch = f"open({str(marker)!r}, 'w')"
+    command = f"{sys.executable} -c {shlex.quote(touch)}"
+    done = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "stage_times.py"), "--run", command],
+        cwd=tmp_path, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 2 and "outside it" in done.stderr.splitlines()[-1]
+    assert not marker.exists()
+
+
 def test_stage_times_compares_two_runs(tmp_path):
     """--compare: per domain and per stage, before, after and their ratio, and the whole runs."""
     runs = []

@@ -40,10 +40,8 @@ class TrainResult:
 
 
 class _TorchMlp(nn.Module):
-    """The network of a bco model, with its negative log-likelihood. `change_dim` > 0 makes it a
-    forward model of the last `change_dim` inputs (the change of the state) given the first
-    ones (the state), one mean per action, whose outputs are each action's log-likelihood of
-    the change seen: the logits of the inverse model by Bayes' rule (bco.models)."""
+    """A bco model's network and likelihood; `change_dim` > 0: a forward model of the last inputs
+    (s' - s) given the first (s), whose outputs are the Bayes inverse's logits (bco.models)."""
 
     def __init__(
         self, in_dim: int, out_dim: int, arch: Architecture, gaussian: bool, change_dim: int = 0
@@ -85,8 +83,7 @@ class _TorchMlp(nn.Module):
         return self.nll_of(self.outputs(x), y)
 
     def nll_of(self, out: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        """`nll` from the network's outputs `out` (outputs(x)). A forward model's is the
-        change's, given the state and the action taken."""
+        """`nll` from `out` = outputs(x); a forward model's is of the change given (s, a)."""
         if self.change_dim:
             assert self.log_std is not None
             constant = self.log_std.sum() + 0.5 * self.change_dim * math.log(2 * math.pi)
@@ -119,14 +116,11 @@ def train_max_likelihood(
 ) -> TrainResult:
     """Fit p(target | input) by maximum likelihood; keep the weights of the best validation epoch.
 
-    `weights` (one per sample, >= 0) weight each sample's log-likelihood, in training and in
-    the validation loss that stops it. `normalization` (input mean, std) replaces the training
-    split's own (an ensemble's members share member 0's).
-
-    The split is a seeded permutation: the first val_fraction of it validates. With `init`,
-    training continues from that model's weights and input normalisation (BCO(alpha)'s
-    "improve the model"), and the result is never worse on validation than where it started.
-    """
+    `weights` (per sample, >= 0) weight each log-likelihood, in training and validation;
+    `normalization` (input mean, std) replaces the training split's own (ensemble members share
+    member 0's). The split is a seeded permutation whose first val_fraction validates. `init`:
+    continue from that model's weights and normalisation (BCO(alpha)'s "improve the model"),
+    never ending worse on validation than it started."""
     inputs = np.asarray(inputs, dtype=np.float32)
     train_idx, val_idx = _split(len(inputs), config.val_fraction, seed)
     if init is not None:
@@ -187,8 +181,7 @@ def train_max_likelihood(
 
 
 def _change_dim(arch: Architecture, action_space: ActionSpace, in_dim: int) -> int:
-    """The width of the state change a forward-form inverse model explains (0: direct form):
-    half its inputs, (s, s' - s)."""
+    """The width of s' - s that a forward-form model explains: half its inputs (0: direct)."""
     if arch.form != FORM_FORWARD:
         return 0
     if not action_space.is_discrete:
@@ -237,9 +230,7 @@ def _fit(
     weights: tuple[torch.Tensor, torch.Tensor] | None = None,
 ) -> tuple[int, int, float, torch.Tensor]:
     """Adam epochs until patience runs out; loads the best weights; (epochs, best, best loss,
-    the best weights' network output on the validation inputs).
-
-    Starting from a given model, its own validation loss is the one to beat (best epoch -1)."""
+    their validation outputs). From a given model, its own loss is the one to beat (best -1)."""
     w_tr, w_va = weights if weights is not None else (None, None)
 
     def loss_of(x: torch.Tensor, y: torch.Tensor, w: torch.Tensor | None) -> torch.Tensor:
@@ -305,8 +296,7 @@ def _final_metrics(
     y_va: torch.Tensor,
     discrete: bool,
 ) -> dict[str, float]:
-    """Metrics of the trained model; `val_out` is its network output on the validation inputs
-    (kept from the validation that chose it, the same numbers as computing it again)."""
+    """Metrics of the trained model; `val_out`: its validation outputs, kept from the choice."""
     with torch.no_grad():
         out_tr = model.outputs(x_tr)
         metrics = {"train_loss": float(model.nll_of(out_tr, y_tr).mean())}
@@ -375,9 +365,7 @@ def fit_model(
     weights: np.ndarray | None = None,
     normalization: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[Model, dict[str, Any]]:
-    """Train a model and package it with its provenance (data hash, settings, versions).
-
-    Returns the model and its training metrics (with the architecture and seed)."""
+    """A trained model with its provenance (data hash, settings, versions), and its metrics."""
     result = train_max_likelihood(
         inputs,
         targets,
@@ -420,12 +408,10 @@ def fit_members(
     **common: Any,
 ) -> tuple[Model, dict[str, Any]]:
     """`fit_model` for `arch.ensemble` members fitted alike, member k from its own seed
-    (seeds.ensemble_member_seed: member 0 is the single model), each continuing its own member
-    of `init`. Returns one model holding them, and member 0's metrics with every member's
-    validation loss.
-
-    The members share member 0's input normalisation: the ensemble stores one, and a member
-    that had trained on its own split's would act on inputs shifted from those it learnt."""
+    (seeds.ensemble_member_seed: member 0 is the single model), each continuing its member of
+    `init`: one model holding them, and member 0's metrics with every member's validation loss.
+    Members share member 0's input normalisation: the ensemble stores one, and a member trained
+    on its own split's would act on inputs shifted from those it learnt."""
     if init is not None and init.architecture.ensemble != arch.ensemble:
         raise BcoError(
             f"cannot continue an ensemble of {init.architecture.ensemble} as one of {arch.ensemble}"
@@ -455,8 +441,7 @@ def fit_members(
 
 
 def _recorded(config: TrainConfig) -> dict[str, Any]:
-    """The training settings a model's header records. An unset epoch_samples and a constant
-    lr_schedule are left out, so models trained before the settings existed keep their bytes."""
+    """A model header's training settings, without the defaults older models lack (their bytes)."""
     settings = {**asdict(config), "weight_decay": ADAM_WEIGHT_DECAY}
     if settings["epoch_samples"] is None:
         del settings["epoch_samples"]
