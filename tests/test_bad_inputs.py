@@ -165,6 +165,12 @@ def _bad_models(f: Path) -> None:
     _model_with(policy, f / "indices_out.safetensors", header=lambda h: json.dumps(
         {**h, "input_indices": [0, 1, 2, 9]}))  # fmt: skip
 
+    def forward(h: dict) -> str:
+        return json.dumps({**h, "architecture": {**h["architecture"], "form": "forward"}})
+
+    _model_with(f / "idm.safetensors", f / "forward_no_std.safetensors", header=forward)
+    _model_with(policy, f / "forward_policy.safetensors", header=forward)
+
 
 def _mcap(path: Path, states: list, episodes: list[int] | None = None) -> None:
     from mcap.writer import Writer
@@ -306,6 +312,7 @@ def _bad_other_files(f: Path) -> None:
     (f / "p_schedule.yaml").write_text(
         params.replace("      lr_schedule: cosine\n", "      lr_schedule: warm\n", 1)
     )
+    (f / "p_form.yaml").write_text(params.replace("    form: direct ", "    form: inverse ", 1))
     (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
     (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
     cartpole_demos = "    demos:\n      episodes: 10             # recorded; the largest"
@@ -501,6 +508,8 @@ CASES = [
          "lr_schedule: Input should be 'constant' or 'cosine'"),
     Case("inverse-form-choice", (*FIT, "--form", "backward"),
          "Input should be 'direct' or 'forward'", ("out.file", "m.json")),
+    Case("params-inverse-form", ("check-params", "{f}/p_form.yaml"),
+         "form: Input should be 'direct' or 'forward'"),
     Case("explore-strategy-choice", ("explore", "--strategy", "best", *OUT),
          "Input should be 'fixed' or 'auto'", ("out.file",)),
     Case("explore-auto-features", ("explore", "--strategy", "auto", "--demos", D,
@@ -707,6 +716,18 @@ CASES = [
         "log-std-on-discrete",
         (*EVAL[:2], "{f}/log_std_discrete.safetensors", *EVAL[3:]),
         "discrete-action model has a 'head.log_std'",
+        BOTH,
+    ),
+    Case(
+        "forward-model-without-std",
+        (*INFER[:4], "{f}/forward_no_std.safetensors", *INFER[5:]),
+        "a forward model needs the tensor 'head.log_std'",
+        ("out.file",),
+    ),
+    Case(
+        "forward-form-on-a-policy",
+        (*EVAL[:2], "{f}/forward_policy.safetensors", *EVAL[3:]),
+        "only an inverse model of discrete actions can be a forward model",
         BOTH,
     ),
     Case(
