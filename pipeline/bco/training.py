@@ -134,7 +134,9 @@ def train_max_likelihood(
     x = torch.from_numpy((inputs - mean) / std)
     y = _targets(targets, action_space, len(inputs))
 
-    change_dim = _change_dim(arch, action_space, x.shape[1])
+    # A forward form explains the second half of its inputs, (s, s' - s), by the first; that it
+    # labels discrete actions only is checked where inverse models are fitted (bco.stages).
+    change_dim = x.shape[1] // 2 if arch.form == FORM_FORWARD else 0
     torch.manual_seed(seed)
     model = _TorchMlp(
         x.shape[1],
@@ -178,20 +180,6 @@ def train_max_likelihood(
     if log_std is not None:
         metrics["std"] = [float(s) for s in np.exp(log_std)]
     return TrainResult(layers, log_std, mean.astype(np.float32), std, metrics)
-
-
-def _change_dim(arch: Architecture, action_space: ActionSpace, in_dim: int) -> int:
-    """The width of s' - s that a forward-form model explains: half its inputs (0: direct)."""
-    if arch.form != FORM_FORWARD:
-        return 0
-    if not action_space.is_discrete:
-        raise BcoError(
-            "a forward-form inverse model labels discrete actions only; for continuous ones "
-            "use form direct"
-        )
-    if in_dim % 2:
-        raise BcoError(f"a forward model reads (s, s' - s); {in_dim} inputs cannot be split")
-    return in_dim // 2
 
 
 def _split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
