@@ -207,6 +207,7 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
           form: ${defaults.inverse_model.form}
+          prior: ${defaults.inverse_model.prior}
           std_head: ${defaults.inverse_model.std_head}
       mountaincar:
         inverse_model:
@@ -222,6 +223,7 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
           form: ${defaults.inverse_model.form}
+          prior: ${defaults.inverse_model.prior}
           std_head: ${defaults.inverse_model.std_head}
       reacher:
         inverse_model:
@@ -237,6 +239,7 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: ${domains.reacher.inverse_model.ensemble}
           form: ${defaults.inverse_model.form}
+          prior: ${defaults.inverse_model.prior}
           std_head: ${domains.reacher.inverse_model.std_head}
       acrobot:
         inverse_model:
@@ -252,6 +255,7 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
           form: ${domains.acrobot.inverse_model.form}
+          prior: ${domains.acrobot.inverse_model.prior}
           std_head: ${defaults.inverse_model.std_head}
       ant:
         inverse_model:
@@ -267,6 +271,7 @@ stages:
           seed: ${defaults.inverse_model.seed}
           ensemble: 1
           form: ${defaults.inverse_model.form}
+          prior: ${defaults.inverse_model.prior}
           std_head: ${domains.ant.inverse_model.std_head}
     do:
       cmd: >-
@@ -275,8 +280,8 @@ stages:
         --lr-schedule ${item.inverse_model.lr_schedule} --batch-size ${item.inverse_model.batch_size}
         --max-epochs ${item.inverse_model.max_epochs} --patience ${item.inverse_model.patience} --val-fraction
         ${item.inverse_model.val_fraction} --seed ${item.inverse_model.seed} --ensemble ${item.inverse_model.ensemble}
-        --form ${item.inverse_model.form} --std-head ${item.inverse_model.std_head} --out data/${key}/inverse_model.safetensors
-        --metrics-out data/${key}/metrics/inverse_model.json
+        --form ${item.inverse_model.form} --prior ${item.inverse_model.prior} --std-head ${item.inverse_model.std_head}
+        --out data/${key}/inverse_model.safetensors --metrics-out data/${key}/metrics/inverse_model.json
       deps:
       - data/${key}/exploration.parquet
       outs:

@@ -23,6 +23,7 @@ defaults:
     agent_features: all        # observation indices the inverse model sees
     hidden: 100,100            # paper: 2 x 100 LeakyReLU (MuJoCo)
     form: direct               # direct: M(a | s, s') (the paper's); forward: p(s' | s, a), by Bayes
+    prior: uniform             # discrete: labels' action prior; demos: fitted to the demos (EM)
     activation: leaky_relu
     lr: 0.001
     batch_size: 64
@@ -181,7 +182,8 @@ domains:
       steps: 5000
     inverse_model:
       form: forward            # by Bayes: labels swings faster than the explored ones more often
-      hidden: 256,256          # right (docs/guides/exploration.md, Acrobot)
+      prior: demos             # right, under the demonstrator's action frequencies fitted to the
+      hidden: 256,256          # demos (docs/guides/exploration.md, Acrobot)
       lr_schedule: cosine
       max_epochs: 300
       patience: 300

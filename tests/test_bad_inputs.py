@@ -171,6 +171,11 @@ def _bad_models(f: Path) -> None:
     _model_with(f / "idm.safetensors", f / "forward_no_std.safetensors", header=forward)
     _model_with(policy, f / "forward_policy.safetensors", header=forward)
 
+    def demo_prior(h: dict) -> str:
+        return json.dumps({**h, "architecture": {**h["architecture"], "prior": "demos"}})
+
+    _model_with(policy, f / "prior_policy.safetensors", header=demo_prior)
+
 
 def _mcap(path: Path, states: list, episodes: list[int] | None = None) -> None:
     from mcap.writer import Writer
@@ -313,6 +318,7 @@ def _bad_other_files(f: Path) -> None:
         params.replace("      lr_schedule: cosine\n", "      lr_schedule: warm\n", 1)
     )
     (f / "p_form.yaml").write_text(params.replace("    form: direct ", "    form: inverse ", 1))
+    (f / "p_prior.yaml").write_text(params.replace("    prior: uniform ", "    prior: flat ", 1))
     (f / "p_cnn.yaml").write_text(params.replace("policy: MlpPolicy", "policy: CnnPolicy", 1))
     (f / "p_no_env.yaml").write_text(params.replace("env_id: CartPole-v1", "env_id: NoSuch-v0"))
     cartpole_demos = "    demos:\n      episodes: 10             # recorded; the largest"
@@ -510,6 +516,10 @@ CASES = [
          "Input should be 'direct' or 'forward'", ("out.file", "m.json")),
     Case("params-inverse-form", ("check-params", "{f}/p_form.yaml"),
          "form: Input should be 'direct' or 'forward'"),
+    Case("inverse-prior-choice", (*FIT, "--prior", "flat"),
+         "Input should be 'uniform' or 'demos'", ("out.file", "m.json")),
+    Case("params-inverse-prior", ("check-params", "{f}/p_prior.yaml"),
+         "prior: Input should be 'uniform' or 'demos'"),
     Case("explore-strategy-choice", ("explore", "--strategy", "best", *OUT),
          "Input should be 'fixed' or 'auto'", ("out.file",)),
     Case("explore-auto-features", ("explore", "--strategy", "auto", "--demos", D,
@@ -728,6 +738,12 @@ CASES = [
         "forward-form-on-a-policy",
         (*EVAL[:2], "{f}/forward_policy.safetensors", *EVAL[3:]),
         "only an inverse model of discrete actions can be a forward model",
+        BOTH,
+    ),
+    Case(
+        "demo-prior-on-a-policy",
+        (*EVAL[:2], "{f}/prior_policy.safetensors", *EVAL[3:]),
+        "only a single forward model can fit an action prior to demos",
         BOTH,
     ),
     Case(

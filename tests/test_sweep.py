@@ -135,9 +135,11 @@ def test_an_auto_exploration_reads_its_cells_demos_and_a_fixed_one_keeps_its_key
     assert by["bco0", 1, 0].pre_demo_key == by["bco_alpha", 1, 0].pre_demo_key
 
 
-def test_the_direct_inverse_model_keeps_its_keys_and_the_forward_one_reruns(project):
-    """The direct form, the only one before `form` existed, is left out of a cell's settings
-    (its cells keep their keys); a forward form reruns the cells that fit an inverse model."""
+@pytest.mark.parametrize(("option", "value"), [("form", "forward"), ("prior", "demos")])
+def test_the_papers_inverse_model_keeps_its_keys_and_another_one_reruns(project, option, value):
+    """The direct form and the uniform prior, the only ones before `form` and `prior` existed,
+    are left out of a cell's settings (its cells keep their keys); another form or prior reruns
+    the cells that fit an inverse model."""
     params = config.check_params(project / "params.yaml")
     study = config.check_study(project / "paper" / "params.yaml", params)
 
@@ -145,12 +147,12 @@ def test_the_direct_inverse_model_keeps_its_keys_and_the_forward_one_reruns(proj
         return {x.cell: x for x in grid.expand(p, study, inputs={"cartpole": "i"}, code="c")}
 
     base = plans(params)
-    assert all("form" not in x.settings.get("inverse_model", {}) for x in base.values())
-    forward = plans(_changed(params, "inverse_model", form="forward"))
-    for cell, plan in forward.items():
+    assert all(option not in x.settings.get("inverse_model", {}) for x in base.values())
+    other = plans(_changed(params, "inverse_model", **{option: value}))
+    for cell, plan in other.items():
         assert (plan.key == base[cell].key) == (cell.method == "bc"), cell
         if cell.method != "bc":
-            assert plan.settings["inverse_model"]["form"] == "forward"
+            assert plan.settings["inverse_model"][option] == value
 
 
 def test_a_fixed_cell_explores_as_the_paper_did_and_an_auto_one_by_its_demos(project):

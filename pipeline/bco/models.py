@@ -6,7 +6,8 @@ actions) or a Gaussian head whose standard deviation is a learned, input-indepen
 of the network: a per-input standard deviation, which the audit reports as uncertainty. An
 inverse model of discrete actions may instead be a forward model (`form="forward"`): the network
 maps the state to each action's mean change of it, and its logits are each action's Gaussian
-log-likelihood of the change seen (Bayes' rule under a uniform prior over the actions).
+log-likelihood of the change seen (Bayes' rule under a uniform prior over the actions, or with
+`prior="demos"` one fitted to the demos it labels, in bco.stages.infer).
 Acting uses this numpy forward pass, because a torch call per environment step costs far more
 than the arithmetic of a small MLP; training lives in `bco.training`, so commands that only act
 never import torch.
@@ -26,6 +27,7 @@ from bco.errors import BcoError
 from bco.settings import (
     ENSEMBLE_MAX,
     HIDDEN_MAX,
+    ActionPrior,
     Activation,
     InverseForm,
     LrSchedule,
@@ -42,6 +44,8 @@ LR_CONSTANT = LR_SCHEDULES[0]
 STD_FIXED, STD_INPUT = STD_HEADS
 FORMS = choices(InverseForm)
 FORM_DIRECT, FORM_FORWARD = FORMS
+PRIORS = choices(ActionPrior)
+PRIOR_UNIFORM, PRIOR_DEMOS = PRIORS
 # An input-dependent log std is kept in this range (nats), in training and in use: a model
 # cannot claim certainty (or ignorance) without bound on inputs it saw few of.
 LOG_STD_MIN, LOG_STD_MAX = -7.0, 2.0
@@ -75,10 +79,15 @@ class Architecture:
     """Inverse models of discrete actions: 'direct' (the paper's: the network maps the
     transition to action logits) or 'forward' (the network maps the state to each action's mean
     change of it; the logits are each action's Gaussian log-likelihood of the change seen)."""
+    prior: str = PRIOR_UNIFORM
+    """A forward model's action prior when it labels: 'uniform' (the paper's) or 'demos'
+    (fitted to the demos it labels, with its errors' scale: bco.stages.infer)."""
 
     def __post_init__(self) -> None:
         if self.form not in FORMS:
             raise BcoError(f"unknown inverse-model form {self.form!r}; choose one of {list(FORMS)}")
+        if self.prior not in PRIORS:
+            raise BcoError(f"unknown action prior {self.prior!r}; choose one of {list(PRIORS)}")
         if not 1 <= self.ensemble <= ENSEMBLE_MAX:
             raise BcoError(f"an ensemble has 1..{ENSEMBLE_MAX} members, got {self.ensemble}")
         if self.std_head not in STD_HEADS:
@@ -93,6 +102,7 @@ class Architecture:
     def describe(self) -> str:
         head = ", input-dependent std" if self.std_head == STD_INPUT else ""
         head += ", forward model" if self.form == FORM_FORWARD else ""
+        head += ", prior fitted to the demos" if self.prior == PRIOR_DEMOS else ""
         members = f", ensemble of {self.ensemble}" if self.ensemble > 1 else ""
         if not self.hidden:
             return "linear" + head + members
@@ -109,9 +119,9 @@ class Architecture:
         hidden = hidden_sizes(settings.hidden)
         std_head = getattr(settings, "std_head", STD_FIXED)
         ensemble = getattr(settings, "ensemble", 1)
-        return cls(
-            hidden, settings.activation, std_head, ensemble, getattr(settings, "form", FORM_DIRECT)
-        )
+        form = getattr(settings, "form", FORM_DIRECT)
+        prior = getattr(settings, "prior", PRIOR_UNIFORM)
+        return cls(hidden, settings.activation, std_head, ensemble, form, prior)
 
 
 @dataclass

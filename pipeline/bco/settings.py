@@ -54,6 +54,7 @@ Alpha = Annotated[float, Field(gt=0, le=100.0, allow_inf_nan=False)]
 Activation = Literal[tuple(ACTIVATIONS)]  # type: ignore[valid-type]
 StdHead = Literal["fixed", "input"]
 InverseForm = Literal["direct", "forward"]
+ActionPrior = Literal["uniform", "demos"]
 Weighting = Literal["none", "confidence", "drop"]
 Judge = Literal["shared", "fresh"]
 RewardSign = Literal["positive", "negative"]
@@ -261,6 +262,11 @@ class InverseModelSettings(TrainSettings, _AgentFeatures):
     exploration by maximum likelihood and inverted by Bayes' rule under a uniform prior over
     the actions: its fit learns from the whole change of every explored transition, not only
     from which action caused it."""
+    prior: ActionPrior = "uniform"
+    """The action prior a forward model's labels are inferred under. uniform: the paper's.
+    demos: the demonstrator's action frequencies, fitted with the scale of the model's errors
+    to the demo transitions being labelled, by expectation-maximisation of their likelihood
+    with the model held fixed (form forward, ensemble 1)."""
     std_head: StdHead = "fixed"
     """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
     uncertainty)."""

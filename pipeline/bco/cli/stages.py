@@ -179,6 +179,12 @@ def infer_demo_actions(
         spread = f"mean predicted std {result.uncertainty().mean():.3f} of the action range"
     else:
         spread = f"mean confidence {result.confidence.mean():.3f}"
+    prior = result.meta.get("prior")
+    if prior is not None:
+        frequencies = ", ".join(f"{p:.3f}" for p in prior["actions"])
+        spread += (
+            f"; prior fitted to the demos [{frequencies}], error scale {prior['error_scale']:.2f}"
+        )
     info(f"{len(result.actions)} actions inferred, {spread}")
     wrote(*outputs.paths)
 

@@ -21,7 +21,15 @@ from bco.errors import BcoError
 from bco.io.files import atomic_path, require_file
 from bco.io.schemas import ModelHeader, validated
 from bco.io.tables import SCHEMA_VERSION
-from bco.models import FORM_DIRECT, INPUT_TRANSITION, ROLE_INVERSE_MODEL, Architecture, Model
+from bco.models import (
+    FORM_DIRECT,
+    FORM_FORWARD,
+    INPUT_TRANSITION,
+    PRIOR_UNIFORM,
+    ROLE_INVERSE_MODEL,
+    Architecture,
+    Model,
+)
 
 MODEL_FORMAT = "bco.model"
 
@@ -66,6 +74,7 @@ def model_bytes(m: Model) -> bytes:
             **({"std_head": m.architecture.std_head} if m.architecture.std_head != "fixed" else {}),
             **({"ensemble": m.architecture.ensemble} if m.architecture.ensemble > 1 else {}),
             **({"form": m.architecture.form} if m.architecture.form != FORM_DIRECT else {}),
+            **({"prior": m.architecture.prior} if m.architecture.prior != PRIOR_UNIFORM else {}),
         },
         "input_kind": m.input_kind,
         "input_indices": list(m.input_indices),
@@ -100,6 +109,9 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
     if isinstance(data, dict) and data.get("format") != MODEL_FORMAT:
         raise BcoError(f"{path}: not a bco model (format {data.get('format')!r})")
     header = validated(ModelHeader, data, path, "model metadata")
+    arch = header.architecture
+    if arch.prior != PRIOR_UNIFORM and (arch.form != FORM_FORWARD or arch.ensemble > 1):
+        raise BcoError(f"{path}: only a single forward model can fit an action prior to demos")
     roles = (role,) if isinstance(role, str) else role
     if roles is not None and header.role not in roles:
         wanted = " or ".join(r.replace("_", " ") for r in roles)
@@ -125,6 +137,7 @@ def read_model(path: Path | str, role: str | tuple[str, ...] | None = None) -> M
             activation=header.architecture.activation,
             std_head=header.architecture.std_head,
             form=header.architecture.form,
+            prior=header.architecture.prior,
         ),
         input_kind=header.input_kind,
         input_indices=tuple(header.input_indices),

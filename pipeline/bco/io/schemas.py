@@ -19,7 +19,14 @@ from pydantic import (
 )
 
 from bco.errors import BcoError, first_problem
-from bco.settings import ENSEMBLE_MAX, HIDDEN_MAX, Activation, InverseForm, StdHead
+from bco.settings import (
+    ENSEMBLE_MAX,
+    HIDDEN_MAX,
+    ActionPrior,
+    Activation,
+    InverseForm,
+    StdHead,
+)
 from bco.types import Evaluation
 
 
@@ -75,6 +82,7 @@ class ArchitectureMeta(_Schema):
     std_head: StdHead = "fixed"
     ensemble: int = Field(1, ge=1, le=ENSEMBLE_MAX)
     form: InverseForm = "direct"
+    prior: ActionPrior = "uniform"
 
     @field_validator("hidden")
     @classmethod

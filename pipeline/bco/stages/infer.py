@@ -7,17 +7,51 @@ Its output is the audit file: per transition the inferred action, the model's pr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from bco.errors import BcoError
-from bco.models import INPUT_TRANSITION, ROLE_INVERSE_MODEL, Model, check_model_fits, softmax
+from bco.models import (
+    INPUT_TRANSITION,
+    PRIOR_DEMOS,
+    ROLE_INVERSE_MODEL,
+    Model,
+    check_model_fits,
+    softmax,
+)
 from bco.types import Demos, InferredActions
 
 # Continuous confidence: probability that the true action lies within this fraction of the
 # action range around the inferred mean, under the model's Gaussian.
 CONFIDENCE_BAND = 0.05
+
+# Expectation-maximisation of a demo prior stops when no parameter moves by more than this.
+PRIOR_TOLERANCE = 1e-9
+PRIOR_MAX_ITERATIONS = 10_000
+
+
+@dataclass(frozen=True)
+class DemoPrior:
+    """Demo labels under an action prior fitted to the demos (`fit_demo_prior`)."""
+
+    probs: np.ndarray
+    """Each transition's posterior over the actions, under the fitted prior."""
+    prior: np.ndarray
+    """The demonstrator's action frequencies, as fitted."""
+    error_scale: float
+    """How many times the forward model's own standard deviations its errors on the demos
+    are."""
+    iterations: int
+
+    def record(self) -> dict[str, Any]:
+        """The fit, for the audit file's metadata."""
+        return {
+            "actions": [round(float(p), 6) for p in self.prior],
+            "error_scale": round(self.error_scale, 6),
+            "iterations": self.iterations,
+        }
 
 
 def infer_demo_actions(
@@ -40,7 +74,14 @@ def infer_demo_actions(
     space = model.action_space
     features = model.features(obs, next_obs)
     probs = std = None
-    if model.others:
+    meta: dict[str, Any] = {}
+    if model.architecture.prior == PRIOR_DEMOS:
+        fitted = fit_demo_prior(model.forward(features), len(model.input_indices))
+        probs = fitted.probs.astype(np.float32)
+        actions = probs.argmax(axis=1)
+        confidence = probs.max(axis=1)
+        meta["prior"] = fitted.record()
+    elif model.others:
         probs, actions, std, confidence = _ensemble_labels(model, features)
     elif space.is_discrete:
         probs = softmax(model.forward(features)).astype(np.float32)
@@ -76,6 +117,41 @@ def infer_demo_actions(
         confidence=np.asarray(confidence, np.float32),
         bco_iteration=iteration,
         model_sha256=model_sha256,
+        meta=meta,
+    )
+
+
+def fit_demo_prior(logits: np.ndarray, change_dim: int) -> DemoPrior:
+    """The labels of transitions that a forward model's `logits` rate, under the action prior
+    and the error scale that make the transitions most likely, by expectation-maximisation with
+    the model held fixed (for a classifier's outputs and the prior alone: Saerens, Latinne &
+    Decaestecker, 2002, "Adjusting the outputs of a classifier to new a priori probabilities").
+
+    The logits are -q/2, q each action's squared standardised error over `change_dim`
+    features; the scale c of those errors is fitted with the prior: log p(change | s, a) =
+    -q / (2 c^2) - change_dim log c. Off the explored states a forward model's errors are
+    larger than its fitted standard deviations, so its likelihoods are sharper than they should
+    be and would outweigh any prior; where they are blunter, a prior alone fitted to them would
+    drift to one action."""
+    q = -2.0 * np.asarray(logits, dtype=np.float64)
+    n, k = q.shape
+    prior, scale2 = np.full(k, 1.0 / k), 1.0
+
+    def posterior() -> np.ndarray:
+        return softmax(-q / (2.0 * scale2) + np.log(np.maximum(prior, np.finfo(np.float64).tiny)))
+
+    iterations, moved = 0, math.inf
+    while moved >= PRIOR_TOLERANCE and iterations < PRIOR_MAX_ITERATIONS:
+        post = posterior()
+        new_prior, new_scale2 = post.mean(axis=0), float((post * q).sum()) / (n * change_dim)
+        new_scale2 = max(new_scale2, 1e-12)
+        moved = max(
+            float(np.abs(new_prior - prior).max()), abs(math.sqrt(new_scale2) - math.sqrt(scale2))
+        )
+        prior, scale2 = new_prior, new_scale2
+        iterations += 1
+    return DemoPrior(
+        probs=posterior(), prior=prior, error_scale=math.sqrt(scale2), iterations=iterations
     )
 
 

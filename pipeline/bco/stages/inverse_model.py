@@ -10,6 +10,7 @@ from bco.errors import BcoError
 from bco.models import (
     FORM_FORWARD,
     INPUT_TRANSITION,
+    PRIOR_DEMOS,
     ROLE_INVERSE_MODEL,
     Architecture,
     Model,
@@ -47,6 +48,21 @@ def fit_inverse_model(
         raise BcoError(
             f"inverse_model.form forward labels discrete actions; {transitions.env.env_id}'s "
             "are continuous (use form direct)"
+        )
+    if arch.prior == PRIOR_DEMOS and not transitions.env.action_space.is_discrete:
+        raise BcoError(
+            f"inverse_model.prior demos fits the demonstrator's action frequencies; "
+            f"{transitions.env.env_id}'s actions are continuous (use prior uniform)"
+        )
+    if arch.prior == PRIOR_DEMOS and arch.form != FORM_FORWARD:
+        raise BcoError(
+            "inverse_model.prior demos needs form forward: it fits the scale of a forward "
+            "model's likelihoods with the prior (a classifier's probabilities have none)"
+        )
+    if arch.prior == PRIOR_DEMOS and arch.ensemble > 1:
+        raise BcoError(
+            f"inverse_model.prior demos fits one forward model's likelihoods; ensemble "
+            f"{arch.ensemble} mixes several (use ensemble 1)"
         )
     idx = list(agent_indices)
     if features is None:

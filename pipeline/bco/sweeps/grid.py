@@ -13,7 +13,7 @@ from typing import Any
 from bco import methods
 from bco.errors import BcoError
 from bco.methods import PRE_DEMO_SECTIONS
-from bco.models import FORM_DIRECT, LR_CONSTANT
+from bco.models import FORM_DIRECT, LR_CONSTANT, PRIOR_UNIFORM
 from bco.params_files import Params, StudyParams
 from bco.settings import EXPLORE_FIXED
 
@@ -94,7 +94,8 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
     own alpha, not at the tool's `bco_alpha.alpha`. A fixed exploration strategy, what every
     exploration ran before `strategy` existed, is left out with its probes' settings; a constant
     learning rate, what every training ran before `lr_schedule` existed, too, and the direct
-    inverse model, the only one before `form`: so those cells keep their keys."""
+    inverse model, the only one before `form`, and its uniform prior, the only one before
+    `prior`: so those cells keep their keys."""
     if settings.get("bco_alpha") is not None:
         settings["bco_alpha"].pop("alpha", None)
     explore = settings.get("explore")
@@ -105,8 +106,11 @@ def _leave_out_unused_options(settings: dict[str, Any], method: str) -> None:
         if trained is not None and trained.get("lr_schedule") == LR_CONSTANT:
             del trained["lr_schedule"]
     inverse_model = settings.get("inverse_model")
-    if inverse_model is not None and inverse_model.get("form") == FORM_DIRECT:
-        del inverse_model["form"]
+    if inverse_model is not None:
+        if inverse_model.get("form") == FORM_DIRECT:
+            del inverse_model["form"]
+        if inverse_model.get("prior") == PRIOR_UNIFORM:
+            del inverse_model["prior"]
     policy = settings.get("policy")
     if policy is not None:
         if method not in (BCO0, BCO_ALPHA):
