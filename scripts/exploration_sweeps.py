@@ -45,12 +45,15 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     "direct": {
         "inverse_model": {
             "form": "direct",
+            "prior": "uniform",
             "hidden": "100,100",
             "lr_schedule": "constant",
             "max_epochs": 1000,
             "patience": 30,
         }
     },
+    # Acrobot's forward model before its prior was fitted to the demos: a uniform prior.
+    "forward-uniform": {"inverse_model": {"prior": "uniform"}},
     # A fixed schedule instead of early stopping at a constant rate (Reacher: issue 35).
     "idmcosine150": {
         "inverse_model": {"lr_schedule": "cosine", "max_epochs": 150, "patience": 150}
