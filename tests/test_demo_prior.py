@@ -23,7 +23,12 @@ from bco.stages.explore import ExploreSettings, explore
 from bco.stages.infer import fit_demo_prior, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import Demos
-from tests.test_forward_model import FORWARD_LINEAR, TRAIN, _linear_transitions
+from tests.test_forward_model import (
+    FORWARD_LINEAR,
+    TRAIN,
+    _linear_transitions,
+    pendulum_fit_refused,
+)
 
 DEMO_NOISE = 0.15
 """The demo transitions' error per feature, beyond the exploration's 0.01."""
@@ -135,10 +140,4 @@ def test_anything_but_one_forward_model_of_discrete_actions_is_refused(cli, tmp_
                            prior=PRIOR_DEMOS), "ensemble 2 mixes several")):  # fmt: skip
         with pytest.raises(BcoError, match=refusal):
             fit_inverse_model(cartpole, (0, 1, 2, 3), arch=other, config=TRAIN, seed=0)
-    path = tmp_path / "pendulum.parquet"
-    io.write_transitions(path, pendulum)
-    out = tmp_path / "idm.safetensors"
-    r = cli("fit-inverse-model", "--transitions", str(path), "--out", str(out),
-            "--metrics-out", str(tmp_path / "m.json"), "--prior", "demos")  # fmt: skip
-    assert r.code != 0 and "continuous (use prior uniform)" in r.err
-    assert len(r.err.strip().splitlines()) == 1 and not out.exists()
+    pendulum_fit_refused(cli, tmp_path, ("--prior", "demos"), "continuous (use prior uniform)")

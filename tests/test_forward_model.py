@@ -7,6 +7,7 @@ round-trip, and every other model's header stays as it was."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,16 +144,25 @@ def test_a_refit_continues_the_forward_model(linear_fit):
     assert refit_metrics["val_loss"] <= metrics["val_loss"]
 
 
-def test_continuous_actions_are_refused_in_one_line(cli, tmp_path):
+def pendulum_fit_refused(cli, tmp_path, flags: tuple[str, ...], refusal: str) -> Path:
+    """`fit-inverse-model` with `flags` on a Pendulum exploration, refused with `refusal` in one
+    line and no model left; the exploration's path."""
     pendulum = explore(EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=50))
-    with pytest.raises(BcoError, match="labels discrete actions; Pendulum-v1's are continuous"):
-        fit_inverse_model(pendulum, (0, 1, 2), arch=FORWARD_LINEAR, config=TRAIN, seed=0)
     path = tmp_path / "pendulum.parquet"
     io.write_transitions(path, pendulum)
     out = tmp_path / "idm.safetensors"
     r = cli("fit-inverse-model", "--transitions", str(path), "--out", str(out),
-            "--metrics-out", str(tmp_path / "m.json"), "--form", "forward")  # fmt: skip
-    assert r.code != 0 and "are continuous (use form direct)" in r.err
+            "--metrics-out", str(tmp_path / "m.json"), *flags)  # fmt: skip
+    assert r.code != 0 and refusal in r.err
     assert len(r.err.strip().splitlines()) == 1 and not out.exists()
+    return path
+
+
+def test_continuous_actions_are_refused_in_one_line(cli, tmp_path):
+    pendulum = explore(EnvSpec("Pendulum-v1"), ExploreSettings(strategy="fixed", steps=50))
+    with pytest.raises(BcoError, match="labels discrete actions; Pendulum-v1's are continuous"):
+        fit_inverse_model(pendulum, (0, 1, 2), arch=FORWARD_LINEAR, config=TRAIN, seed=0)
+    refusal = "are continuous (use form direct)"
+    path = pendulum_fit_refused(cli, tmp_path, ("--form", "forward"), refusal)
     r = cli("fit-inverse-model", "--transitions", str(path), "--form", "sideways")
     assert r.code == 2 and "'direct' or 'forward'" in r.err and len(r.err.splitlines()) == 1
