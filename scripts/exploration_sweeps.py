@@ -54,6 +54,17 @@ VARIANTS = {  # section -> keys written into the swept domains' own blocks
     },
     # Acrobot's forward model before its prior was fitted to the demos: a uniform prior.
     "forward-uniform": {"inverse_model": {"prior": "uniform"}},
+    # Acrobot's inverse model on another domain: forward, its prior fitted to the demos.
+    "forward-prior": {
+        "inverse_model": {
+            "form": "forward",
+            "prior": "demos",
+            "hidden": "256,256",
+            "lr_schedule": "cosine",
+            "max_epochs": 300,
+            "patience": 300,
+        }
+    },
     # A fixed schedule instead of early stopping at a constant rate (Reacher: issue 35).
     "idmcosine150": {
         "inverse_model": {"lr_schedule": "cosine", "max_epochs": 150, "patience": 150}

@@ -3,7 +3,8 @@ demos`). Known answers: where the demo transitions lie off the exploration, with
 times the model's fitted standard deviations, the fit gets back the demonstrator's action
 frequencies, the errors' true scale and the labels a uniform prior gets wrong; a demonstrator
 that uses every action alike keeps the model's own labels, whether the model's standard
-deviations are too small or too large. The setting travels in the model file, the fit in the
+deviations are too small or too large; heavy-tailed errors get heavy tails, where one Gaussian
+scale would drift the prior to one action. The setting travels in the model file, the fit in the
 audit file's metadata; anything but one forward model of discrete actions is refused."""
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from bco.envs import EnvSpec
 from bco.errors import BcoError
 from bco.models import PRIOR_DEMOS, Architecture
 from bco.stages.explore import ExploreSettings, explore
-from bco.stages.infer import fit_demo_prior, infer_demo_actions
+from bco.stages.infer import TAIL_DEGREES, _fit_student_t, fit_demo_prior, infer_demo_actions
 from bco.stages.inverse_model import fit_inverse_model
 from bco.types import Demos
 from tests.test_forward_model import (
@@ -41,9 +42,10 @@ def _forward_logits(change: np.ndarray, means: np.ndarray, model_std: float) -> 
 
 @pytest.mark.parametrize("model_std", [0.25, 2.0])
 def test_a_demonstrator_using_every_action_alike_keeps_the_models_labels(model_std):
-    """Whether the model's standard deviation is smaller or larger than its errors (0.5), the
-    fit finds the errors' scale and the uniform prior, and labels as the model does; a prior
-    fitted alone to blunt likelihoods would drift to the middle action."""
+    """Whether the model's standard deviation is smaller or larger than its errors (0.5,
+    Gaussian), the fit finds the errors' scale, all but Gaussian tails and the uniform prior,
+    and labels as the model does; a prior fitted alone to blunt likelihoods would drift to the
+    middle action."""
     rng = np.random.default_rng(1)
     means = np.array([-1.0, 0.0, 1.0])
     actions = rng.integers(0, 3, 20_000)
@@ -51,9 +53,31 @@ def test_a_demonstrator_using_every_action_alike_keeps_the_models_labels(model_s
     logits = _forward_logits(change, means, model_std)
     fitted = fit_demo_prior(logits, 1)
     np.testing.assert_allclose(fitted.prior, 1 / 3, atol=0.02)
+    assert fitted.degrees_of_freedom >= 16
     assert fitted.error_scale == pytest.approx(0.5 / model_std, rel=0.05)
     assert np.mean(fitted.probs.argmax(axis=1) == logits.argmax(axis=1)) >= 0.99
     np.testing.assert_allclose(fitted.probs.sum(axis=1), 1.0)
+
+
+def test_heavy_tailed_errors_keep_the_prior_where_one_gaussian_scale_drifts():
+    """MountainCar's failure, in small: the actions' changes one model std apart, 95% of the
+    errors a tenth of it and 5% ten times it. One Gaussian scale, set by the few, blunts the
+    likelihoods of the many until the prior drifts to the middle action and the labels are
+    nearly all wrong; the likeliest tails (heavy) keep the frequencies and the labels."""
+    rng = np.random.default_rng(2)
+    means, prior = np.array([-1.0, 0.0, 1.0]), np.array([0.36, 0.02, 0.62])
+    actions = rng.choice(3, 5000, p=prior)
+    far = rng.random(len(actions)) < 0.05
+    errors = np.where(far, rng.normal(scale=10.0, size=far.shape), 0.1 * rng.normal(size=far.shape))
+    logits = _forward_logits(means[actions] + errors, means, 1.0)
+    fitted = fit_demo_prior(logits, 1)
+    assert fitted.degrees_of_freedom <= 2
+    np.testing.assert_allclose(fitted.prior, prior, atol=0.02)
+    uniform_right = np.mean(logits.argmax(axis=1) == actions)
+    assert np.mean(fitted.probs.argmax(axis=1) == actions) >= uniform_right - 0.01
+    gaussian = _fit_student_t(-2 * logits, 1, TAIL_DEGREES[-1])
+    assert gaussian.log_likelihood < fitted.log_likelihood
+    assert np.mean(gaussian.probs.argmax(axis=1) == actions) < 0.5
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +102,8 @@ def test_a_forward_model_gets_the_demos_frequencies_error_scale_and_labels(off_e
     errors' standard deviation over the model's own, as a root mean square over the features;
     the labels of the two actions taken, nearly all right, where a uniform prior's are not.
     Over seeds 0-2 of data and network the uniform prior labelled 95.8-96.4% right, the
-    fitted one 99.9-100%, its scale within 1% of the known one."""
+    fitted one 99.9-100%, its tails the least heavy tried (the errors are Gaussian) and its
+    scale 0.980-0.989 of the known one."""
     model, demo, actions = off_exploration
     logits = model.forward(model.features(demo.obs, demo.next_obs))
     fitted = fit_demo_prior(logits, 6)

@@ -264,9 +264,9 @@ class InverseModelSettings(TrainSettings, _AgentFeatures):
     from which action caused it."""
     prior: ActionPrior = "uniform"
     """The action prior a forward model's labels are inferred under. uniform: the paper's.
-    demos: the demonstrator's action frequencies, fitted with the scale of the model's errors
-    to the demo transitions being labelled, by expectation-maximisation of their likelihood
-    with the model held fixed (form forward, ensemble 1)."""
+    demos: the demonstrator's action frequencies, fitted with the scale and tails of the
+    model's errors to the demo transitions being labelled, by expectation-maximisation of their
+    likelihood with the model held fixed (form forward, ensemble 1)."""
     std_head: StdHead = "fixed"
     """Continuous actions: 'fixed' std (the paper's) or 'input' (per-input std, the audit's
     uncertainty)."""

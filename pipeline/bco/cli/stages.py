@@ -184,6 +184,7 @@ def infer_demo_actions(
         frequencies = ", ".join(f"{p:.3f}" for p in prior["actions"])
         spread += (
             f"; prior fitted to the demos [{frequencies}], error scale {prior['error_scale']:.2f}"
+            f" (Student-t, {prior['degrees_of_freedom']:g} degrees of freedom)"
         )
     info(f"{len(result.actions)} actions inferred, {spread}")
     wrote(*outputs.paths)

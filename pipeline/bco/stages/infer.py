@@ -30,6 +30,9 @@ CONFIDENCE_BAND = 0.05
 # Expectation-maximisation of a demo prior stops when no parameter moves by more than this.
 PRIOR_TOLERANCE = 1e-9
 PRIOR_MAX_ITERATIONS = 10_000
+TAIL_DEGREES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
+"""The degrees of freedom of the Student-t errors `fit_demo_prior` tries, heaviest tails
+first; 64 is all but Gaussian."""
 
 
 @dataclass(frozen=True)
@@ -41,8 +44,11 @@ class DemoPrior:
     prior: np.ndarray
     """The demonstrator's action frequencies, as fitted."""
     error_scale: float
-    """How many times the forward model's own standard deviations its errors on the demos
-    are."""
+    """The scale of the model's errors on the demos, in units of its own standard deviations."""
+    degrees_of_freedom: float
+    """The tails of those errors (Student-t), the likeliest of TAIL_DEGREES."""
+    log_likelihood: float
+    """Of the demo transitions' changes, in the model's normalised units."""
     iterations: int
 
     def record(self) -> dict[str, Any]:
@@ -50,6 +56,7 @@ class DemoPrior:
         return {
             "actions": [round(float(p), 6) for p in self.prior],
             "error_scale": round(self.error_scale, 6),
+            "degrees_of_freedom": self.degrees_of_freedom,
             "iterations": self.iterations,
         }
 
@@ -123,35 +130,56 @@ def infer_demo_actions(
 
 def fit_demo_prior(logits: np.ndarray, change_dim: int) -> DemoPrior:
     """The labels of transitions that a forward model's `logits` rate, under the action prior
-    and the error scale that make the transitions most likely, by expectation-maximisation with
-    the model held fixed (for a classifier's outputs and the prior alone: Saerens, Latinne &
-    Decaestecker, 2002, "Adjusting the outputs of a classifier to new a priori probabilities").
+    and the error distribution that make the transitions most likely, fitted by
+    expectation-maximisation with the model held fixed (for a classifier's outputs and the
+    prior alone: Saerens, Latinne & Decaestecker, 2002, "Adjusting the outputs of a classifier
+    to new a priori probabilities").
 
     The logits are -q/2, q each action's squared standardised error over `change_dim`
-    features; the scale c of those errors is fitted with the prior: log p(change | s, a) =
-    -q / (2 c^2) - change_dim log c. Off the explored states a forward model's errors are
-    larger than its fitted standard deviations, so its likelihoods are sharper than they should
-    be and would outweigh any prior; where they are blunter, a prior alone fitted to them would
-    drift to one action."""
+    features. The errors on the demos are taken as Student-t of scale c (in the model's
+    standard deviations) with nu degrees of freedom, c fitted with the prior for each nu of
+    TAIL_DEGREES and the likeliest kept. Both matter: off the explored states the model's
+    errors are larger than its standard deviations, so its likelihoods are sharper than they
+    should be and would outweigh any prior; and its errors there are heavy-tailed (few
+    transitions far off), so one Gaussian scale set by those few blunts the likelihoods of the
+    rest until the prior drifts to one action."""
     q = -2.0 * np.asarray(logits, dtype=np.float64)
+    fits = [_fit_student_t(q, change_dim, nu) for nu in TAIL_DEGREES]
+    return max(fits, key=lambda f: f.log_likelihood)
+
+
+def _fit_student_t(q: np.ndarray, dim: int, nu: float) -> DemoPrior:
+    """EM for the prior and the scale under Student-t errors of `nu` degrees of freedom; each
+    row's latent precision weight (nu + dim) / (nu + q / c^2) is the E-step's, as usual."""
     n, k = q.shape
     prior, scale2 = np.full(k, 1.0 / k), 1.0
+    constant = math.lgamma((nu + dim) / 2) - math.lgamma(nu / 2) - dim / 2 * math.log(nu * math.pi)
 
-    def posterior() -> np.ndarray:
-        return softmax(-q / (2.0 * scale2) + np.log(np.maximum(prior, np.finfo(np.float64).tiny)))
+    def joint() -> np.ndarray:  # log p(change, a) per row and action
+        rated = -(nu + dim) / 2 * np.log1p(q / (nu * scale2)) - dim / 2 * math.log(scale2)
+        return rated + constant + np.log(np.maximum(prior, np.finfo(np.float64).tiny))
 
     iterations, moved = 0, math.inf
     while moved >= PRIOR_TOLERANCE and iterations < PRIOR_MAX_ITERATIONS:
-        post = posterior()
-        new_prior, new_scale2 = post.mean(axis=0), float((post * q).sum()) / (n * change_dim)
-        new_scale2 = max(new_scale2, 1e-12)
+        post = softmax(joint())
+        weights = (nu + dim) / (nu + q / scale2)
+        new_prior = post.mean(axis=0)
+        new_scale2 = max(float((post * weights * q).sum()) / (n * dim), 1e-12)
         moved = max(
             float(np.abs(new_prior - prior).max()), abs(math.sqrt(new_scale2) - math.sqrt(scale2))
         )
         prior, scale2 = new_prior, new_scale2
         iterations += 1
+    z = joint()
+    top = z.max(axis=1)
+    log_likelihood = float((top + np.log(np.exp(z - top[:, None]).sum(axis=1))).sum())
     return DemoPrior(
-        probs=posterior(), prior=prior, error_scale=math.sqrt(scale2), iterations=iterations
+        probs=softmax(z),
+        prior=prior,
+        error_scale=math.sqrt(scale2),
+        degrees_of_freedom=nu,
+        log_likelihood=log_likelihood,
+        iterations=iterations,
     )
 
 
