@@ -101,9 +101,9 @@ def test_a_forward_model_gets_the_demos_frequencies_error_scale_and_labels(off_e
     """The known answers: the demonstrator's frequencies; an error scale equal to the demo
     errors' standard deviation over the model's own, as a root mean square over the features;
     the labels of the two actions taken, nearly all right, where a uniform prior's are not.
-    Over seeds 0-2 of data and network the uniform prior labelled 95.8-96.4% right, the
-    fitted one 99.9-100%, its tails the least heavy tried (the errors are Gaussian) and its
-    scale 0.980-0.989 of the known one."""
+    Over seeds 0-9 of data and network (AVX2 and default kernels alike) the uniform prior
+    labelled at most 97.3% right, the fitted one at least 99.9%, with the least heavy tails
+    tried (the errors are Gaussian) and a scale 0.973-0.993 of the known one."""
     model, demo, actions = off_exploration
     logits = model.forward(model.features(demo.obs, demo.next_obs))
     fitted = fit_demo_prior(logits, 6)
